@@ -1,0 +1,322 @@
+"""The scene: initial state E_init plus propositional regions (contract section 1).
+
+`scene_from_dict` validates a YAML/JSON document and names the first field at fault;
+`load_scene` reads any of the three scene formats (YAML, JSON, OWL from `ontoplan formulate`).
+Scenes are immutable; a state of the world during planning is kept elsewhere (poses by body name).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+from shapely.geometry import Polygon, box as shapely_box
+from shapely import affinity
+
+from kb.errors import SceneError
+
+NAME_RE = re.compile(r"^[a-z0-9-]+$")
+#: Region names are LTL propositions: lower-case identifiers that are not operator words.
+PROPOSITION_RE = re.compile(r"^[a-z_][a-z0-9_]*$")
+LTL_KEYWORDS = frozenset({"true", "false", "not", "and", "or", "xor", "implies", "iff"})
+ROBOT_MODELS = ("sphere", "car")
+PUSH_AXES = ("x", "y")
+
+
+@dataclass(frozen=True)
+class BoxShape:
+    center: tuple[float, float]
+    size: tuple[float, float]
+    height: float
+    yaw: float = 0.0
+
+    def footprint(self, pose: tuple[float, float, float] | None = None) -> Polygon:
+        """The box's rectangle in the plane, at its scene pose or at `pose` (x, y, yaw)."""
+        x, y, yaw = pose if pose is not None else (*self.center, self.yaw)
+        sx, sy = self.size
+        rect = shapely_box(-sx / 2, -sy / 2, sx / 2, sy / 2)
+        return affinity.translate(affinity.rotate(rect, yaw, use_radians=True, origin=(0, 0)), x, y)
+
+
+@dataclass(frozen=True)
+class Body:
+    name: str
+    movable: bool
+    box: BoxShape
+    mass: float | None = None
+    friction: float | None = None
+    push_axes: tuple[str, ...] = PUSH_AXES
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        return (self.box.center[0], self.box.center[1], self.box.yaw)
+
+
+@dataclass(frozen=True)
+class Robot:
+    model: str
+    radius: float
+    mass: float
+    start: tuple[float, float, float]
+    max_force: float
+    max_speed: float
+
+
+@dataclass(frozen=True)
+class Region:
+    name: str
+    polygon: tuple[tuple[float, float], ...]
+
+    @property
+    def shape(self) -> Polygon:
+        return Polygon(self.polygon)
+
+
+@dataclass(frozen=True)
+class Scene:
+    name: str
+    workspace: tuple[float, float, float, float]
+    robot: Robot
+    bodies: tuple[Body, ...]
+    regions: tuple[Region, ...]
+    formula: str | None = None
+    source: str | None = field(default=None, compare=False)
+
+    def body(self, name: str) -> Body:
+        for b in self.bodies:
+            if b.name == name:
+                return b
+        raise KeyError(name)
+
+    def region(self, name: str) -> Region:
+        for r in self.regions:
+            if r.name == name:
+                return r
+        raise KeyError(name)
+
+    @property
+    def proposition_names(self) -> tuple[str, ...]:
+        return tuple(r.name for r in self.regions)
+
+    @property
+    def movable_bodies(self) -> tuple[Body, ...]:
+        return tuple(b for b in self.bodies if b.movable)
+
+    def to_dict(self) -> dict:
+        """The scene as a contract document (what `scene_from_dict` reads back)."""
+        d = {
+            "name": self.name,
+            "workspace": list(self.workspace),
+            "robot": {
+                "model": self.robot.model,
+                "radius": self.robot.radius,
+                "mass": self.robot.mass,
+                "start": list(self.robot.start),
+                "max_force": self.robot.max_force,
+                "max_speed": self.robot.max_speed,
+            },
+            "bodies": [],
+            "regions": [{"name": r.name, "polygon": [list(p) for p in r.polygon]} for r in self.regions],
+        }
+        for b in self.bodies:
+            bd = {
+                "name": b.name,
+                "movable": b.movable,
+                "box": {"center": list(b.box.center), "size": list(b.box.size),
+                        "height": b.box.height, "yaw": b.box.yaw},
+            }
+            if b.movable:
+                bd.update(mass=b.mass, friction=b.friction, push_axes=list(b.push_axes))
+            d["bodies"].append(bd)
+        if self.formula is not None:
+            d["formula"] = self.formula
+        return d
+
+
+# --- validation -----------------------------------------------------------------------------
+
+
+def _require(doc: dict, key: str, where: str):
+    if not isinstance(doc, dict):
+        raise SceneError("expected a mapping", where or "scene")
+    if key not in doc:
+        raise SceneError("missing field", f"{where}.{key}" if where else key)
+    return doc[key]
+
+
+def _number(value, where: str, *, positive=False, nonnegative=False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise SceneError(f"expected a number, got {value!r}", where)
+    v = float(value)
+    if not math.isfinite(v):
+        raise SceneError(f"expected a finite number, got {value!r}", where)
+    if positive and v <= 0:
+        raise SceneError(f"must be > 0, got {v}", where)
+    if nonnegative and v < 0:
+        raise SceneError(f"must be >= 0, got {v}", where)
+    return v
+
+
+def _vector(value, n: int, where: str, **kw) -> tuple[float, ...]:
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        raise SceneError(f"expected a list of {n} numbers, got {value!r}", where)
+    return tuple(_number(v, f"{where}[{i}]", **kw) for i, v in enumerate(value))
+
+
+def _name(value, where: str, pattern=NAME_RE, what="[a-z0-9-]+") -> str:
+    if not isinstance(value, str) or not pattern.match(value):
+        raise SceneError(f"expected a name matching {what}, got {value!r}", where)
+    return value
+
+
+def _unknown_keys(doc: dict, allowed: set[str], where: str):
+    extra = sorted(set(doc) - allowed)
+    if extra:
+        raise SceneError(f"unknown field (allowed: {', '.join(sorted(allowed))})",
+                         f"{where}.{extra[0]}" if where else extra[0])
+
+
+def _robot(doc, where="robot") -> Robot:
+    if not isinstance(doc, dict):
+        raise SceneError("expected a mapping", where)
+    _unknown_keys(doc, {"model", "radius", "mass", "start", "max_force", "max_speed"}, where)
+    model = _require(doc, "model", where)
+    if model not in ROBOT_MODELS:
+        raise SceneError(f"unknown robot model {model!r} (known: {', '.join(ROBOT_MODELS)})", f"{where}.model")
+    car = model == "car"
+    radius = _number(_require(doc, "radius", where), f"{where}.radius", nonnegative=car, positive=not car)
+    mass = _number(doc.get("mass", 1.0), f"{where}.mass", positive=True)
+    start = _vector(_require(doc, "start", where), 3, f"{where}.start")
+    max_force = _number(doc.get("max_force", 10.0) if car else _require(doc, "max_force", where),
+                        f"{where}.max_force", positive=True)
+    max_speed = _number(_require(doc, "max_speed", where), f"{where}.max_speed", positive=True)
+    return Robot(model, radius, mass, start, max_force, max_speed)
+
+
+def _body(doc, where: str) -> Body:
+    if not isinstance(doc, dict):
+        raise SceneError("expected a mapping", where)
+    _unknown_keys(doc, {"name", "movable", "box", "mass", "friction", "push_axes"}, where)
+    name = _name(_require(doc, "name", where), f"{where}.name")
+    movable = _require(doc, "movable", where)
+    if not isinstance(movable, bool):
+        raise SceneError(f"expected true or false, got {movable!r}", f"{where}.movable")
+    bdoc = _require(doc, "box", where)
+    bw = f"{where}.box"
+    if not isinstance(bdoc, dict):
+        raise SceneError("expected a mapping", bw)
+    _unknown_keys(bdoc, {"center", "size", "height", "yaw"}, bw)
+    shape = BoxShape(
+        center=_vector(_require(bdoc, "center", bw), 2, f"{bw}.center"),
+        size=_vector(_require(bdoc, "size", bw), 2, f"{bw}.size", positive=True),
+        height=_number(bdoc.get("height", 0.5), f"{bw}.height", positive=True),
+        yaw=_number(bdoc.get("yaw", 0.0), f"{bw}.yaw"),
+    )
+    if not movable:
+        for key in ("mass", "friction", "push_axes"):
+            if key in doc:
+                raise SceneError("only movable bodies have this field", f"{where}.{key}")
+        return Body(name, False, shape)
+    mass = _number(_require(doc, "mass", where), f"{where}.mass", positive=True)
+    friction = _number(_require(doc, "friction", where), f"{where}.friction", nonnegative=True)
+    axes = doc.get("push_axes", list(PUSH_AXES))
+    if (not isinstance(axes, list) or not axes or any(a not in PUSH_AXES for a in axes)
+            or len(set(axes)) != len(axes)):
+        raise SceneError(f"expected a non-empty list of distinct axes from {list(PUSH_AXES)}, got {axes!r}",
+                         f"{where}.push_axes")
+    return Body(name, True, shape, mass, friction, tuple(a for a in PUSH_AXES if a in axes))
+
+
+def _region(doc, where: str) -> Region:
+    if not isinstance(doc, dict):
+        raise SceneError("expected a mapping", where)
+    _unknown_keys(doc, {"name", "polygon"}, where)
+    name = _name(_require(doc, "name", where), f"{where}.name", PROPOSITION_RE, "[a-z_][a-z0-9_]*")
+    if name in LTL_KEYWORDS:
+        raise SceneError(f"{name!r} is an LTL keyword and cannot name a region", f"{where}.name")
+    pts = _require(doc, "polygon", where)
+    if not isinstance(pts, list) or len(pts) < 3:
+        raise SceneError("expected a list of at least 3 points", f"{where}.polygon")
+    poly = tuple(_vector(p, 2, f"{where}.polygon[{i}]") for i, p in enumerate(pts))
+    shape = Polygon(poly)
+    if not shape.is_valid or shape.area <= 0:
+        raise SceneError("the polygon is not simple or has no area", f"{where}.polygon")
+    if not shape.exterior.is_ccw:  # accepted and stored counter-clockwise, as the contract writes them
+        poly = tuple(reversed(poly))
+    return Region(name, poly)
+
+
+def scene_from_dict(doc, source: str | None = None) -> Scene:
+    """Validate a contract scene document; raise SceneError naming the first bad field."""
+    if not isinstance(doc, dict):
+        raise SceneError("a scene must be a mapping", "scene")
+    _unknown_keys(doc, {"name", "workspace", "robot", "bodies", "regions", "formula"}, "")
+    name = _name(_require(doc, "name", ""), "name")
+    ws = _vector(_require(doc, "workspace", ""), 4, "workspace")
+    if ws[2] <= ws[0] or ws[3] <= ws[1]:
+        raise SceneError("expected xmin < xmax and ymin < ymax", "workspace")
+    robot = _robot(_require(doc, "robot", ""))
+    bodies_doc = doc.get("bodies", [])
+    if not isinstance(bodies_doc, list):
+        raise SceneError("expected a list", "bodies")
+    bodies = tuple(_body(b, f"bodies[{i}]") for i, b in enumerate(bodies_doc))
+    regions_doc = _require(doc, "regions", "")
+    if not isinstance(regions_doc, list):
+        raise SceneError("expected a list", "regions")
+    regions = tuple(_region(r, f"regions[{i}]") for i, r in enumerate(regions_doc))
+    _unique([b.name for b in bodies], "bodies")
+    _unique([r.name for r in regions], "regions")
+    for i, a in enumerate(regions):
+        for j in range(i):
+            if a.shape.intersection(regions[j].shape).area > 1e-9:
+                raise SceneError(f"region {a.name!r} overlaps region {regions[j].name!r}",
+                                 f"regions[{i}].polygon")
+    if robot.model == "car":
+        for i, b in enumerate(bodies):
+            if b.movable:
+                raise SceneError("a car scene has fixed bodies only", f"bodies[{i}].movable")
+    formula = doc.get("formula")
+    if formula is not None and not isinstance(formula, str):
+        raise SceneError("expected a string", "formula")
+    return Scene(name, ws, robot, bodies, regions, formula, source)
+
+
+def _unique(names, where):
+    seen = set()
+    for i, n in enumerate(names):
+        if n in seen:
+            raise SceneError(f"duplicate name {n!r}", f"{where}[{i}].name")
+        seen.add(n)
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read a scene from YAML, JSON or OWL (RDF/XML written by `ontoplan formulate`)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SceneError("no such file", str(path)) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError(f"cannot read: {exc}", str(path)) from None
+    return parse_scene_text(text, str(path))
+
+
+def parse_scene_text(text: str, source: str = "scene") -> Scene:
+    """Parse scene text of any of the three formats, told apart by their content."""
+    head = text.lstrip()[:512]
+    if head.startswith("<") and ("rdf:RDF" in head or "<?xml" in head or "Ontology" in head):
+        from kb.formulation import scene_from_owl  # imported lazily: rdflib is slow to import
+
+        return scene_from_owl(text, source)
+    try:
+        doc = json.loads(text) if head.startswith("{") else yaml.safe_load(text)
+    except (json.JSONDecodeError, yaml.YAMLError) as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark is not None else (
+            f"line {exc.lineno}" if isinstance(exc, json.JSONDecodeError) else None)
+        raise SceneError(f"not valid YAML/JSON: {getattr(exc, 'problem', None) or exc}", where) from None
+    return scene_from_dict(doc, source)

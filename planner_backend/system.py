@@ -1,0 +1,79 @@
+"""The two small interfaces between the LTL planner and everything else.
+
+The planner never touches the simulator or the knowledge base: it gets a `System` (propagate,
+validity, sampling; pybullet-planning style) and, through the system, a `KnowledgeBase`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol, Sequence
+
+import numpy as np
+
+#: A snapshot of the world E = robot state + body states; opaque to the planner, immutable,
+#: cheap to keep in every tree node (for pybullet: one small float array, not a saveState).
+WorldState = Any
+Control = tuple[float, ...]
+
+
+@dataclass
+class StepResult:
+    """What one call of `System.propagate` produced: the valid states reached, one per step,
+    and why it stopped early (None when all steps were valid)."""
+
+    states: list[WorldState]
+    stopped: str | None = None
+    pushes: int = 0  # steps in which the robot moved a body
+    kb_queries: int = 0  # knowledge-base calls made while propagating
+
+
+class System(Protocol):
+    """A controllable robot in a world: the planner's whole view of the physics."""
+
+    dt: float  # seconds per propagation step
+    min_steps: int
+    max_steps: int
+
+    def start(self) -> WorldState:
+        """E_init."""
+
+    def position(self, state: WorldState) -> tuple[float, float]:
+        """The robot's reference point, which decides the propositional region it is in."""
+
+    def sample_control(self, rng: np.random.Generator, state: WorldState,
+                       toward: tuple[float, float] | None = None) -> Control:
+        """A control in the control space; with `toward`, biased to move the robot there."""
+
+    def propagate(self, state: WorldState, control: Control, steps: int) -> StepResult:
+        """Apply `control` for up to `steps` steps of `dt` from `state` (PROPAGATOR), checking
+        every new state (VALIDITYCHECKER) and updating knowledge (INFERENCE) as it goes."""
+
+
+class KnowledgeBase(Protocol):
+    """The knowledge service as the planner and the HTTP API see it; the in-process one
+    (`kb.local.LocalKnowledgeBase`) and the HTTP client (`kb.remote.RemoteKnowledgeBase`)
+    answer identically. States are `{"robot": [x, y, yaw], "bodies": {name: [x, y, yaw]}}`."""
+
+    def load(self, scene) -> str:
+        """Load a `kb.scene.Scene` (OntologyFormulation); returns its scene id."""
+
+    def evaluate(self, scene_id: str, formula: str | None = None) -> dict:
+        """Algorithm 2 as `ontoplan evaluate --json` prints it."""
+
+    def inference(self, scene_id: str, state: dict, previous: dict | None = None) -> dict:
+        """INFERENCE: the instantiated knowledge for `state` (and its changes since `previous`)."""
+
+    def validity(self, scene_id: str, state: dict, contacts: Sequence[str]) -> dict:
+        """The knowledge part of VALIDITYCHECKER: `{"valid": bool, "violations": [...]}`."""
+
+
+@dataclass
+class PlanStats:
+    """Counters reported with every plan."""
+
+    iterations: int = 0
+    tree_size: int = 0
+    kb_queries: int = 0
+    pushes: int = 0
+    extra: dict = field(default_factory=dict)
