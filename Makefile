@@ -6,16 +6,26 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out/scenario-a
 
-.PHONY: install demo test test-slow test-prolog bench clean
+.PHONY: install system-deps demo test test-slow clean
 
 install: $(STAMP)
 
+# Debian packages, each installed only when its command is missing: SWI-Prolog (the rule base),
+# a Java runtime (HermiT, the OWL reasoner owlready2 ships, runs on it), venv support for Python.
+SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+APT := DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends
+
+system-deps:
+	@need=""; \
+	command -v swipl >/dev/null 2>&1 || need="$$need swi-prolog-nox"; \
+	command -v java >/dev/null 2>&1 || need="$$need default-jre-headless"; \
+	command -v $(PYTHON) >/dev/null 2>&1 || need="$$need python3 python3-venv"; \
+	$(PYTHON) -c 'import ensurepip, venv' >/dev/null 2>&1 || need="$$need python3-venv"; \
+	if [ -n "$$need" ]; then echo "installing from Debian:$$need"; \
+	  $(SUDO) apt-get update -qq && $(APT) $$need; fi
+
 $(STAMP): pyproject.toml
-	@command -v swipl >/dev/null 2>&1 || { \
-	  echo "installing SWI-Prolog (swi-prolog-nox) from Debian"; \
-	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
-	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq swi-prolog-nox; }
-	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "$(PYTHON) is required"; exit 1; }
+	@$(MAKE) --no-print-directory system-deps
 	@[ -x $(PY) ] || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q -e '.[test]'
