@@ -1,0 +1,266 @@
+"""The pybullet world of a sphere-robot scene: PROPAGATOR as a pure function of a snapshot.
+
+Design (why it looks like this):
+
+- One pybullet client per `PhysicsWorld`, in DIRECT mode, and every call names it: several
+  worlds live in one process (planner + certification) without seeing each other.
+- Determinism: fixed time step, fixed solver iterations, deterministic overlapping pairs. The
+  world's whole dynamic state is the snapshot; `restore` first parks every dynamic body out of
+  reach and runs one collision pass, so no contact cached from an earlier, unrelated state
+  survives into the next step. With that, `propagate(snapshot, control, substeps)` depends on
+  its arguments only: a long-lived world and a fresh one give the same floats.
+- Planar motion by construction: the robot and every movable box hang on joints of a fixed,
+  shapeless base (robot: prismatic x, prismatic y; box: prismatic x, prismatic y, revolute z),
+  at the height that puts them on the floor. They cannot fly, tip or sink, and gravity is
+  carried by the joints. (Free bodies standing on a pybullet floor were tried first: sliding
+  boxes sank centimetres into the floor and, with roll and pitch locked by inertia, spun.)
+- Floor friction: the bodies do not touch the floor (that collision is filtered out), so the
+  floor's Coulomb friction is applied on the joints, as velocity motors with target 0 whose
+  force bound is the friction: μ·m·g opposite to the sliding direction (split over x and y by
+  the current velocity; μ·m·g per axis at rest), and about z the torque μ·m·g·c, with c the
+  mean distance of the footprint from its centre (uniform pressure). This is the planar
+  pushing model with a decoupled limit surface. The scene's μ is the box–floor coefficient
+  itself; pybullet's contact friction (the product of the two bodies' coefficients) is used
+  only between bodies: fixed bodies and walls have 1.0, so box–wall friction is the box's μ,
+  and the robot has 0, so it pushes along contact normals and slides along what it touches.
+- Controls: a planar force (fx, fy), |f| ≤ max_force, applied on the robot's joints every
+  sub-step; the robot's speed is clamped to max_speed after every sub-step.
+
+Snapshot layout (one float64 array): robot x, y, vx, vy, then per movable body (scene order)
+x, y, yaw, vx, vy, ωz.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as pb
+
+from kb.scene import Scene
+
+ROBOT_FIELDS = 4
+BODY_FIELDS = 6
+WALL_THICKNESS = 0.5
+WALL_HEIGHT = 1.0
+FAR_AWAY = 1e4  # where `restore` parks dynamic bodies to drop cached contacts
+CARRIER_MASS = 1e-6  # the shapeless intermediate links of a planar joint chain
+_FLAT = (0.0, 0.0, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class Contacts:
+    """What the robot touched in a sub-step: a fixed body or wall, and which movable bodies."""
+
+    fixed: bool
+    movable: frozenset[int]
+
+
+class PhysicsWorld:
+    """A scene in its own pybullet client. `close()` frees it (also on garbage collection)."""
+
+    def __init__(self, scene: Scene, *, time_step: float = 1.0 / 60.0, solver_iterations: int = 20,
+                 gravity: float = 9.81):
+        if scene.robot.model != "sphere":
+            raise ValueError("PhysicsWorld simulates the sphere robot only")
+        self.scene = scene
+        self.time_step = time_step
+        self.max_force = scene.robot.max_force
+        self.max_speed = scene.robot.max_speed
+        self.movable_names = tuple(b.name for b in scene.movable_bodies)
+        self.client = pb.connect(pb.DIRECT)
+        c = self.client
+        pb.setPhysicsEngineParameter(fixedTimeStep=time_step, numSolverIterations=solver_iterations,
+                                     numSubSteps=0, deterministicOverlappingPairs=1, physicsClientId=c)
+        pb.setGravity(0, 0, -gravity, physicsClientId=c)
+        self.floor = pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c),
+                                        physicsClientId=c)
+        self.fixed_ids = {self._static_box((*b.box.center, b.box.height / 2), b.box.yaw,
+                                           (*b.box.size, b.box.height)): b.name
+                          for b in scene.bodies if not b.movable}
+        self.wall_ids = tuple(self._walls(scene.workspace))
+        self.movable_ids = tuple(self._movable_box(b) for b in scene.movable_bodies)
+        #: per movable body: sliding friction force μ·m·g and friction torque μ·m·g·c
+        self._friction = tuple((b.friction * b.mass * gravity,
+                                b.friction * b.mass * gravity * mean_radius(b.box.size))
+                               for b in scene.movable_bodies)
+        self.robot = self._robot(scene.robot)
+        self._robot_mass = scene.robot.mass + 2 * CARRIER_MASS
+        self._obstacles = frozenset(self.fixed_ids) | frozenset(self.wall_ids)
+        self._movable_set = frozenset(self.movable_ids)
+        self.initial = self._initial_snapshot(scene)
+        self.restore(self.initial)
+
+    # --- construction ---------------------------------------------------------------------
+
+    def _static_box(self, position, yaw, size) -> int:
+        c = self.client
+        shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[v / 2 for v in size], physicsClientId=c)
+        body = pb.createMultiBody(0, shape, basePosition=position,
+                                  baseOrientation=pb.getQuaternionFromEuler((0, 0, yaw)), physicsClientId=c)
+        pb.changeDynamics(body, -1, lateralFriction=1.0, restitution=0.0, physicsClientId=c)
+        return body
+
+    def _walls(self, workspace):
+        """The workspace boundary as four fixed boxes just outside it."""
+        x0, y0, x1, y1 = workspace
+        t, w, h, z = WALL_THICKNESS, x1 - x0, y1 - y0, WALL_HEIGHT / 2
+        yield self._static_box(((x0 + x1) / 2, y0 - t / 2, z), 0.0, (w + 2 * t, t, WALL_HEIGHT))
+        yield self._static_box(((x0 + x1) / 2, y1 + t / 2, z), 0.0, (w + 2 * t, t, WALL_HEIGHT))
+        yield self._static_box((x0 - t / 2, (y0 + y1) / 2, z), 0.0, (t, h, WALL_HEIGHT))
+        yield self._static_box((x1 + t / 2, (y0 + y1) / 2, z), 0.0, (t, h, WALL_HEIGHT))
+
+    def _planar_chain(self, height: float, shape: int, mass: float, yaw_joint: bool) -> int:
+        """A fixed shapeless base at `height` carrying `shape` on prismatic x, prismatic y (and a
+        revolute z): the joint positions are the body's planar pose in world coordinates."""
+        c = self.client
+        types = [pb.JOINT_PRISMATIC, pb.JOINT_PRISMATIC] + ([pb.JOINT_REVOLUTE] if yaw_joint else [])
+        n = len(types)
+        body = pb.createMultiBody(
+            baseMass=0, basePosition=(0, 0, height),
+            linkMasses=[CARRIER_MASS] * (n - 1) + [mass],
+            linkCollisionShapeIndices=[-1] * (n - 1) + [shape], linkVisualShapeIndices=[-1] * n,
+            linkPositions=[(0, 0, 0)] * n, linkOrientations=[_FLAT] * n,
+            linkInertialFramePositions=[(0, 0, 0)] * n, linkInertialFrameOrientations=[_FLAT] * n,
+            linkParentIndices=list(range(n)), linkJointTypes=types,
+            linkJointAxis=[(1, 0, 0), (0, 1, 0), (0, 0, 1)][:n], physicsClientId=c)
+        for link in range(-1, n):
+            pb.changeDynamics(body, link, restitution=0.0, linearDamping=0.0, angularDamping=0.0,
+                              jointDamping=0.0, physicsClientId=c)
+            pb.setCollisionFilterPair(body, self.floor, link, -1, 0, physicsClientId=c)
+        return body
+
+    def _movable_box(self, body) -> int:
+        c = self.client
+        (sx, sy), h = body.box.size, body.box.height
+        shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=(sx / 2, sy / 2, h / 2), physicsClientId=c)
+        uid = self._planar_chain(h / 2, shape, body.mass, yaw_joint=True)
+        pb.changeDynamics(uid, 2, lateralFriction=body.friction, physicsClientId=c)
+        return uid
+
+    def _robot(self, robot) -> int:
+        c = self.client
+        sphere = pb.createCollisionShape(pb.GEOM_SPHERE, radius=robot.radius, physicsClientId=c)
+        uid = self._planar_chain(robot.radius, sphere, robot.mass, yaw_joint=False)
+        pb.changeDynamics(uid, 1, lateralFriction=0.0, physicsClientId=c)
+        # joints start with velocity motors; switch them off so the control force is the only drive
+        pb.setJointMotorControlArray(uid, (0, 1), pb.VELOCITY_CONTROL, forces=(0, 0), physicsClientId=c)
+        return uid
+
+    def _initial_snapshot(self, scene) -> np.ndarray:
+        state = [scene.robot.start[0], scene.robot.start[1], 0.0, 0.0]
+        for b in scene.movable_bodies:
+            state += [b.box.center[0], b.box.center[1], b.box.yaw, 0.0, 0.0, 0.0]
+        return np.array(state, dtype=np.float64)
+
+    def close(self):
+        if self.client is not None and pb.isConnected(self.client):
+            pb.disconnect(self.client)
+        self.client = None
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # interpreter shutdown: pybullet may be gone already
+            pass
+
+    # --- snapshot and restore -------------------------------------------------------------
+
+    def _set_joints(self, uid: int, positions, velocities):
+        for joint, (q, v) in enumerate(zip(positions, velocities)):
+            pb.resetJointState(uid, joint, q, v, physicsClientId=self.client)
+
+    def restore(self, snapshot: np.ndarray):
+        """Put the world into `snapshot`, with no contact remembered from before."""
+        for k, uid in enumerate((self.robot, *self.movable_ids)):
+            self._set_joints(uid, (FAR_AWAY * (k + 1), FAR_AWAY, 0.0)[:2 if uid == self.robot else 3], (0, 0, 0))
+        pb.performCollisionDetection(physicsClientId=self.client)
+        s = snapshot.tolist()
+        self._set_joints(self.robot, s[0:2], s[2:4])
+        self._robot_velocity = (s[2], s[3])
+        for k, uid in enumerate(self.movable_ids):
+            base = ROBOT_FIELDS + BODY_FIELDS * k
+            self._set_joints(uid, s[base:base + 3], s[base + 3:base + 6])
+
+    def snapshot(self) -> np.ndarray:
+        """The current world as one float array (see the module docstring for the layout)."""
+        c = self.client
+        (x, vx, *_), (y, vy, *_) = pb.getJointStates(self.robot, (0, 1), physicsClientId=c)
+        state = [x, y, vx, vy]
+        for uid in self.movable_ids:
+            (bx, bvx, *_), (by, bvy, *_), (yaw, wz, *_) = pb.getJointStates(uid, (0, 1, 2), physicsClientId=c)
+            state += [bx, by, yaw, bvx, bvy, wz]
+        return np.array(state, dtype=np.float64)
+
+    # --- stepping -------------------------------------------------------------------------
+
+    def clamp_force(self, fx: float, fy: float) -> tuple[float, float]:
+        """The control force limited to |f| ≤ max_force (direction kept)."""
+        norm = math.hypot(fx, fy)
+        if norm > self.max_force:
+            fx, fy = fx * self.max_force / norm, fy * self.max_force / norm
+        return fx, fy
+
+    def _apply_floor_friction(self):
+        c = self.client
+        for uid, (force, torque) in zip(self.movable_ids, self._friction):
+            (_, vx, *_), (_, vy, *_) = pb.getJointStates(uid, (0, 1), physicsClientId=c)
+            speed = math.hypot(vx, vy)
+            fx, fy = (force * abs(vx) / speed, force * abs(vy) / speed) if speed > 1e-6 else (force, force)
+            pb.setJointMotorControlArray(uid, (0, 1, 2), pb.VELOCITY_CONTROL, targetVelocities=(0, 0, 0),
+                                         forces=(fx, fy, torque), physicsClientId=c)
+
+    def _speed_limited(self, fx: float, fy: float) -> tuple[float, float]:
+        """The force scaled down so that one free step does not take the robot past max_speed."""
+        vx, vy = self._robot_velocity
+        k = self.time_step / self._robot_mass
+        ax, ay = fx * k, fy * k
+        a2 = ax * ax + ay * ay
+        if a2 == 0.0 or (vx + ax) ** 2 + (vy + ay) ** 2 <= self.max_speed ** 2:
+            return fx, fy
+        # largest s in [0, 1] with |v + s·a| ≤ max_speed (0 when already at or beyond it)
+        b = vx * ax + vy * ay
+        disc = b * b - a2 * (vx * vx + vy * vy - self.max_speed ** 2)
+        s = (-b + math.sqrt(disc)) / a2 if disc > 0 else 0.0
+        s = min(1.0, max(0.0, s))
+        return fx * s, fy * s
+
+    def substep(self, fx: float, fy: float) -> Contacts:
+        """One physics step under force (fx, fy) (already clamped); returns what the robot touches.
+
+        Speed: the force is first reduced so the step cannot exceed max_speed on its own, and
+        a speed gained anyway (a collision impulse) is cut back to max_speed after the step."""
+        c, robot = self.client, self.robot
+        self._apply_floor_friction()
+        pb.setJointMotorControlArray(robot, (0, 1), pb.TORQUE_CONTROL, forces=self._speed_limited(fx, fy),
+                                     physicsClientId=c)
+        pb.stepSimulation(physicsClientId=c)
+        (x, vx, *_), (y, vy, *_) = pb.getJointStates(robot, (0, 1), physicsClientId=c)
+        speed = math.hypot(vx, vy)
+        if speed > self.max_speed:
+            vx, vy = vx * self.max_speed / speed, vy * self.max_speed / speed
+            pb.resetJointState(robot, 0, x, vx, physicsClientId=c)
+            pb.resetJointState(robot, 1, y, vy, physicsClientId=c)
+        self._robot_velocity = (vx, vy)
+        touched = {pt[2] for pt in pb.getContactPoints(bodyA=robot, physicsClientId=c)}
+        return Contacts(fixed=not touched.isdisjoint(self._obstacles),
+                        movable=frozenset(touched & self._movable_set))
+
+    def propagate(self, snapshot: np.ndarray, control, substeps: int) -> list[np.ndarray]:
+        """PROPAGATOR without any checking: the snapshots after each of `substeps` physics steps."""
+        self.restore(snapshot)
+        fx, fy = self.clamp_force(*control)
+        out = []
+        for _ in range(substeps):
+            self.substep(fx, fy)
+            out.append(self.snapshot())
+        return out
+
+
+def mean_radius(size, samples: int = 64) -> float:
+    """Mean distance of a rectangle's points from its centre (the lever arm of floor friction)."""
+    sx, sy = size
+    u = (np.arange(samples) + 0.5) / samples - 0.5
+    xs, ys = np.meshgrid(u * sx, u * sy)
+    return float(np.hypot(xs, ys).mean())
