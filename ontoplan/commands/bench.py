@@ -1,0 +1,73 @@
+"""`ontoplan bench`: the benchmark suite (contract section 3), see planner_backend.benchmark."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from kb.scene import load_scene
+from planner_backend.benchmark import (CONFIGS, DEFAULT_CONFIGS, DEFAULT_GRACE, run_campaign,
+                                       validate_campaign)
+from planner_backend.scenegen import parse_generate, rooms_scene, write_scene
+
+
+def register(subparsers):
+    cmd = subparsers.add_parser(
+        "bench", help="benchmark planner configurations on scenes",
+        description="Every scene x configuration x run, one seed and one process per run. Writes "
+                    "OMPL benchmark logs (one per scene), their Planner Arena database, a plot and "
+                    "summary.json into --out.")
+    cmd.add_argument("scenes", nargs="*", metavar="SCENE", help="scene files (YAML, JSON or OWL)")
+    cmd.add_argument("--runs", type=int, default=10, help="runs per scene and configuration (10)")
+    cmd.add_argument("--time-limit", type=float, default=60.0, metavar="S",
+                     help="planning time limit per run, seconds (60)")
+    cmd.add_argument("--configs", default=",".join(DEFAULT_CONFIGS),
+                     help=f"comma-separated, from {','.join(CONFIGS)} (default: %(default)s)")
+    cmd.add_argument("--out", default="out/bench", metavar="DIR", help="output directory (out/bench)")
+    cmd.add_argument("--workers", type=int, default=None, metavar="N",
+                     help="runs at a time (default: the number of cores)")
+    cmd.add_argument("--scheduler", default=None, metavar="ADDRESS|local",
+                     help="run on Dask: a scheduler address, or 'local' for a LocalCluster of "
+                          "--workers workers (default: a local process pool)")
+    cmd.add_argument("--generate", action="append", default=[], metavar="rooms=N[,N...]",
+                     help="add generated scenes with N blocked rooms (written to DIR/scenes/)")
+    cmd.add_argument("--seed", type=int, default=1, help="seed of run 0; run i uses seed + i (1)")
+    cmd.add_argument("--memory-limit", type=float, default=None, metavar="MB",
+                     help="address-space limit per run (default: none)")
+    cmd.add_argument("--grace", type=float, default=DEFAULT_GRACE, metavar="S",
+                     help="seconds a run may exceed 1.25 x the time limit before it counts as "
+                          "hung and is killed (%(default)s)")
+    cmd.set_defaults(run=run)
+    return cmd
+
+
+def run(args):
+    scenes = [load_scene(path).to_dict() for path in args.scenes]
+    generated = [rooms_scene(n) for spec in args.generate for n in parse_generate(spec)]
+    configs = [c.strip() for c in args.configs.split(",") if c.strip()]
+    validate_campaign(scenes + generated, configs, args.runs, args.time_limit, args.workers)
+    for doc in generated:  # kept beside the results, so that a run can be repeated with `plan`
+        write_scene(doc, Path(args.out) / "scenes" / f"{doc['name']}.yaml")
+    summary = run_campaign(
+        scenes + generated, configs=configs, runs=args.runs, time_limit=args.time_limit,
+        out_dir=args.out, workers=args.workers, scheduler=args.scheduler, seed=args.seed,
+        memory_limit_mb=args.memory_limit, grace=args.grace)
+    return summary, 0
+
+
+def _cell(value, fmt="{:.1f}"):
+    return "-" if value is None else fmt.format(value)
+
+
+def render(summary: dict) -> str:
+    """The summary as a table, one row per scene and configuration."""
+    header = f"{'scene':<14} {'config':<13} {'solved':>7} {'rate':>5} {'t median':>9} {'t mean':>8} " \
+             f"{'pushes':>6} {'length':>7}"
+    rows = [header, "-" * len(header)]
+    for r in summary["results"]:
+        rows.append(f"{r['scene']:<14} {r['config']:<13} {r['solved']:>3}/{r['runs']:<3} "
+                    f"{r['success_rate']:>5.0%} {_cell(r['time_median']):>9} {_cell(r['time_mean']):>8} "
+                    f"{_cell(r['pushes_median'], '{:g}'):>6} {_cell(r['path_length_median']):>7}")
+    rows += ["", f"machine: {summary['machine']}", f"engine: {summary['engine']}",
+             f"logs: {', '.join(summary['logs'])}", f"database: {summary['db']}",
+             f"plot: {summary['plot']}"]
+    return "\n".join(rows)
