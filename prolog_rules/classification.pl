@@ -1,0 +1,68 @@
+:- module(classification,
+    [ body_kind/3,             % ?Scene, ?Body, ?Kind
+      friction_force/3,        % +Scene, +Body, -Newtons
+      classify/5               % +Scene, +Footprints, +Body, -Class, -Knowledge
+    ]).
+/** <module> Classification of the rigid bodies (the paper's B_fixed, B_free, B_co)
+
+A body's kind is fixed by the scene and this robot: `fixed` (op:FixedBody), `immovable` (an
+op:MovableBody whose floor friction force mu m g exceeds the robot's force bound, so for this
+robot it is an obstacle) or `movable`. The class of a movable body depends on the state: an
+op:FreelyMovableBody while all four push directions are available, an
+op:ConstraintOrientedMovableBody otherwise. Fixed and immovable bodies are of class
+op:FixedBody.
+*/
+
+:- set_prolog_flag(optimise, true).
+
+:- use_module(library(apply)).
+:- use_module(library(lists)).
+:- use_module(scene_kb).
+:- use_module(mregions).
+
+%! body_kind(?Scene, ?Body, ?Kind) is nondet.
+%  Kind is `fixed`, `immovable` or `movable` (see the module header).
+body_kind(Scene, Body, Kind) :-
+    body(Scene, Body, Declared),
+    (   Declared == fixed -> Kind = fixed
+    ;   friction_force(Scene, Body, F),
+        robot_max_force(Scene, Max),
+        F > Max
+    ->  Kind = immovable
+    ;   Kind = movable
+    ).
+
+%! friction_force(+Scene, +Body, -Newtons) is semidet.
+%  The floor friction force mu m g that a push of movable Body must overcome.
+friction_force(Scene, Body, F) :-
+    body_mass(Scene, Body, M),
+    body_friction(Scene, Body, Mu),
+    gravity(Scene, G),
+    F is Mu * M * G.
+
+%! classify(+Scene, +Footprints, +Body, -Class, -Knowledge) is det.
+%
+%  The class of Body in the state of Footprints and what it rests on:
+%  `knowledge(Immovable, PushDirections, MRegions)` with Immovable `true`/`false`, the active push
+%  directions in the order of push_direction/1, and the mRegions (`[]` for fixed and immovable
+%  bodies, which are not pushed).
+classify(Scene, Footprints, Body, Class, knowledge(Immovable, Directions, MRegions)) :-
+    body_kind(Scene, Body, Kind),
+    (   Kind == movable
+    ->  Immovable = false,
+        body_mregions(Scene, Footprints, Body, MRegions),
+        include(active, MRegions, Active),
+        maplist(direction, Active, Directions),
+        (   length(Directions, 4)
+        ->  Class = 'FreelyMovableBody'
+        ;   Class = 'ConstraintOrientedMovableBody'
+        )
+    ;   Class = 'FixedBody',
+        ( Kind == immovable -> Immovable = true ; Immovable = false ),
+        Directions = [],
+        MRegions = []
+    ).
+
+active(mregion(_, _, true, _, _)).
+
+direction(mregion(D, _, _, _, _), D).

@@ -1,0 +1,126 @@
+:- module(inference,
+    [ kappa/3,                 % +Scene, +State, -Bodies
+      inference/4,             % +Scene, +State, +Previous, -Kappa
+      validity/4,              % +Scene, +State, +Contacts, -Validity
+      evaluate/3,              % +Scene, +Formula, -Evaluation
+      initial_state/2          % +Scene, -State
+    ]).
+/** <module> INFERENCE, the knowledge part of VALIDITYCHECKER, and Evaluate (Algorithm 2)
+
+The instantiated knowledge kappa of a state is, for every body in the scene's order,
+`body(Name, Class, Immovable, PushDirections, MRegions)` (see classification:classify/5).
+INFERENCE: E_{i+1} x kappa_i -> kappa_{i+1} is kappa of the new state, together with how it
+changed against the previous state: `change(Body, FromClass, ToClass, Activated, Deactivated)`
+for every body whose class or push directions differ.
+
+States are `state(robot(X, Y, Yaw), Poses)`, Poses a list of `pose(Body, X, Y, Yaw)`; bodies
+without a pose stand at their scene pose.
+*/
+
+:- set_prolog_flag(optimise, true).
+
+:- use_module(library(apply)).
+:- use_module(library(lists)).
+:- use_module(scene_kb).
+:- use_module(classification).
+:- use_module(mregions).
+:- use_module(accessibility).
+:- use_module(ltl).
+
+%! kappa(+Scene, +State, -Bodies:list) is det.
+%  The instantiated knowledge of every body in State.
+kappa(Scene, State, Bodies) :-
+    footprints(Scene, State, Footprints),
+    findall(body(B, Class, Immovable, Directions, MRegions),
+            ( member(fp(B, _, _, _), Footprints),
+              classify(Scene, Footprints, B, Class, knowledge(Immovable, Directions, MRegions)) ),
+            Bodies).
+
+%! inference(+Scene, +State, +Previous, -Kappa) is det.
+%
+%  Kappa = kappa(Bodies, Changes): the knowledge of State and its changes since the state
+%  Previous (Changes is `none` when Previous is `none`).
+inference(Scene, State, Previous, kappa(Bodies, Changes)) :-
+    kappa(Scene, State, Bodies),
+    (   Previous == none
+    ->  Changes = none
+    ;   kappa(Scene, Previous, Before),
+        changes(Before, Bodies, Changes)
+    ).
+
+changes(Before, After, Changes) :-
+    foldl(change, Before, After, Found, []),
+    Changes = Found.
+
+change(body(B, From, _, Old, _), body(B, To, _, New, _), Changes, Rest) :-
+    (   From == To, Old == New
+    ->  Changes = Rest
+    ;   subtract(New, Old, Activated),
+        subtract(Old, New, Deactivated),
+        Changes = [change(B, From, To, Activated, Deactivated)|Rest]
+    ).
+
+%! validity(+Scene, +State, +Contacts:list, -Validity) is det.
+%
+%  Whether the robot's contacts with the bodies named in Contacts are allowed in State:
+%  Validity = validity(Valid, Violations), Valid `true` when Violations is empty. A violation is
+%  `violation(Body, Reason, Detail)` with Reason `'unknown-body'`, `'fixed-body'` (also an
+%  immovable body) or `'not-in-active-mregion'`, or `violation(none, 'outside-workspace', Detail)`
+%  when the robot's reference point has left the workspace. A contact with a movable body is
+%  allowed when the robot's reference point lies in one of that body's active mRegions.
+validity(Scene, State, Contacts, validity(Valid, Violations)) :-
+    State = state(robot(X, Y, _), _),
+    sort(Contacts, Bodies),
+    footprints(Scene, State, Footprints),
+    convlist(contact_violation(Scene, Footprints, X, Y), Bodies, ContactViolations),
+    (   inside_workspace(Scene, X, Y)
+    ->  Violations = ContactViolations
+    ;   format(string(D), "the robot's reference point (~4f, ~4f) is outside the workspace", [X, Y]),
+        append(ContactViolations, [violation(none, 'outside-workspace', D)], Violations)
+    ),
+    ( Violations == [] -> Valid = true ; Valid = false ).
+
+contact_violation(Scene, _, _, _, Body, violation(Body, 'unknown-body', D)) :-
+    \+ body(Scene, Body, _), !,
+    format(string(D), "the scene has no body named ~q", [Body]).
+contact_violation(Scene, Footprints, X, Y, Body, Violation) :-
+    classify(Scene, Footprints, Body, Class, knowledge(Immovable, Directions, MRegions)),
+    (   Class == 'FixedBody'
+    ->  fixed_detail(Scene, Body, Immovable, D),
+        Violation = violation(Body, 'fixed-body', D)
+    ;   \+ ( member(mregion(_, Corners, true, _, _), MRegions),
+             point_in_rectangle(X, Y, Corners) )
+    ->  atomic_list_concat(Directions, ', ', Active),
+        format(string(D), "the robot at (~4f, ~4f) is in no active mRegion of ~w (active: ~w)",
+               [X, Y, Body, Active]),
+        Violation = violation(Body, 'not-in-active-mregion', D)
+    ).
+
+fixed_detail(_, Body, false, D) :-
+    format(string(D), "~w is a fixed body", [Body]).
+fixed_detail(Scene, Body, true, D) :-
+    friction_force(Scene, Body, F),
+    robot_max_force(Scene, Max),
+    format(string(D), "~w is immovable for this robot: its friction force ~2f N exceeds ~w N",
+           [Body, F, Max]).
+
+%! initial_state(+Scene, -State) is det.
+%  E_init: the robot at its start, every body at its scene pose.
+initial_state(Scene, state(robot(X, Y, Yaw), [])) :-
+    robot_start(Scene, X, Y, Yaw).
+
+%! evaluate(+Scene, +Formula, -Evaluation) is det.
+%
+%  Algorithm 2 on Formula (an LTL term in negation normal form, or `none`):
+%  Evaluation = evaluation(Psi, Nonvalid, Bodies) with Psi the simplified formula or `null` when
+%  it is infeasible (`none` without a formula), Nonvalid the scene's nonvalid propositions
+%  (accessibility:nonvalid_propositions/2) and Bodies the knowledge of E_init (kappa/3).
+evaluate(Scene, Formula, evaluation(Psi, Nonvalid, Bodies)) :-
+    nonvalid_propositions(Scene, Nonvalid),
+    (   Formula == none
+    ->  Psi = none
+    ;   findall(P, member(nonvalid(P, _, _), Nonvalid), Props),
+        simplify(Formula, Props, Psi)
+    ),
+    initial_state(Scene, State),
+    kappa(Scene, State, Bodies).

@@ -1,0 +1,206 @@
+:- module(scene_kb,
+    [ load_scene/2,            % +Scene, +RdfXml
+      unload_scene/1,          % +Scene
+      scene_loaded/2,          % ?Scene, ?Generation
+      workspace/5,             % ?Scene, -XMin, -YMin, -XMax, -YMax
+      robot_radius/2,          % ?Scene, -Radius
+      robot_max_force/2,       % ?Scene, -Newtons
+      robot_start/4,           % ?Scene, -X, -Y, -Yaw
+      gravity/2,               % ?Scene, -G
+      body/3,                  % ?Scene, ?Body, ?Kind
+      body_size/4,             % ?Scene, ?Body, -SizeX, -SizeY
+      body_scene_pose/5,       % ?Scene, ?Body, -X, -Y, -Yaw
+      body_mass/3,             % ?Scene, ?Body, -Mass
+      body_friction/3,         % ?Scene, ?Body, -Mu
+      body_push_axis/3,        % ?Scene, ?Body, ?Axis
+      region/2                 % ?Scene, ?Region
+    ]).
+/** <module> Scene access: the only module that reads the semweb store
+
+A scene (RDF/XML written by OntologyFormulation) is loaded into its own named graph, the
+project ontology (ontologies/ontoplan.owl) once into the graph `ontoplan`. On load, the scene's
+individuals are read once into facts indexed by the scene's graph name, because the planner asks
+for the same numbers thousands of times per second and must not pay RDF lookups for each.
+
+Bodies, regions and the robot are individuals `<scene-iri>#<name>`; their names are the IRI
+fragments. Kinds: `fixed` (op:FixedBody) or `movable` (op:MovableBody).
+*/
+
+:- use_module(library(semweb/rdf11)).
+:- use_module(library(apply)).
+:- use_module(library(lists)).
+:- use_module(library(pairs)).
+
+:- rdf_register_prefix(op, 'http://www.ontoplan.org/ontology/ontoplan.owl#').
+
+:- rdf_meta
+    individual_of(+, r, r),
+    listed(+, r, r, -).
+
+:- dynamic
+    workspace/5, robot_radius/2, robot_max_force/2, robot_start/4, gravity/2,
+    body/3, body_size/4, body_scene_pose/5, body_mass/3, body_friction/3, body_push_axis/3,
+    region/2, scene_loaded/2.
+
+:- prolog_load_context(directory, Dir),
+   directory_file_path(Dir, '../ontologies/ontoplan.owl', File),
+   asserta(ontology_file(File)).
+
+%! load_scene(+Scene:atom, +RdfXml:string) is det.
+%
+%  Load the RDF/XML text of a formulated scene into graph Scene, replacing what was there, and
+%  read its individuals. Throws ontoplan(bad_scene(Message)) when the graph is not a scene of the
+%  project's ontology; nothing of an earlier scene of that name survives a failed load.
+load_scene(Scene, RdfXml) :-
+    ensure_ontology,
+    unload_scene(Scene),
+    atomic_list_concat(['http://www.ontoplan.org/scenes/', Scene, '.owl'], Base),
+    setup_call_cleanup(
+        open_string(RdfXml, In),
+        catch(rdf_load(In, [graph(Scene), format(xml), base_uri(Base), silent(true)]),
+              E, (unload_scene(Scene), bad_scene("not RDF/XML: ~p", [E]))),
+        close(In)),
+    catch(read_scene(Scene), Error, (unload_scene(Scene), throw(Error))),
+    flag(scene_generation, Generation, Generation + 1),
+    assertz(scene_loaded(Scene, Generation)).
+
+%! scene_loaded(?Scene, ?Generation) is nondet.
+%
+%  Scene is loaded; Generation changes with every load, so that what other modules derive from a
+%  scene can be kept until the scene is loaded again.
+
+%! unload_scene(+Scene:atom) is det.
+%
+%  Remove the scene's graph and everything read from it (no-op for an unknown scene).
+unload_scene(Scene) :-
+    ( rdf_graph(Scene) -> rdf_unload_graph(Scene) ; true ),
+    forall(member(P/N, [workspace/5, robot_radius/2, robot_max_force/2, robot_start/4, gravity/2,
+                        body/3, body_size/4, body_scene_pose/5, body_mass/3, body_friction/3,
+                        body_push_axis/3, region/2, scene_loaded/2]),
+           ( functor(Head, P, N), arg(1, Head, Scene), retractall(Head) )).
+
+ensure_ontology :-
+    rdf_graph(ontoplan), !.
+ensure_ontology :-
+    ontology_file(File),
+    exists_file(File), !,
+    rdf_load(File, [graph(ontoplan), silent(true)]).
+ensure_ontology.
+
+bad_scene(Format, Args) :-
+    format(string(Message), Format, Args),
+    throw(ontoplan(bad_scene(Message))).
+
+%  read_scene(+Scene) is det.
+%  Read the scene's individuals into facts; the graph must hold exactly one op:Scene.
+read_scene(G) :-
+    findall(S, rdf(S, rdf:type, op:'Scene', G), Scenes),
+    (   Scenes = [S] -> true
+    ;   Scenes = [] -> bad_scene("no individual of op:Scene", [])
+    ;   bad_scene("more than one individual of op:Scene", [])
+    ),
+    read_workspace(G, S),
+    read_robot(G, S),
+    optional_number(G, S, gravity, 9.81, Gravity),
+    assertz(gravity(G, Gravity)),
+    listed(G, S, op:hasBody, Bodies),
+    maplist(read_body(G), Bodies),
+    listed(G, S, op:hasRegion, Regions),
+    forall(member(R, Regions), ( fragment(R, Name), assertz(region(G, Name)) )).
+
+%  listed(+Graph, +Scene, +Property, -Individuals): the individuals the scene links by Property,
+%  in the order of their op:listIndex (those without one last, by name), as formulation wrote
+%  them; answers list bodies and regions in this order.
+listed(G, S, P, Individuals) :-
+    findall(key(NoIndex, Index, Name)-I,
+            ( rdf(S, P, I, G),
+              fragment(I, Name),
+              (   rdf(I, op:listIndex, Index0^^_, G), integer(Index0)
+              ->  NoIndex = 0, Index = Index0
+              ;   NoIndex = 1, Index = 0
+              ) ),
+            Keyed),
+    keysort(Keyed, Sorted),
+    pairs_values(Sorted, Individuals).
+
+read_workspace(G, S) :-
+    (   rdf(S, op:hasWorkspace, W, G) -> true
+    ;   bad_scene("the scene has no op:hasWorkspace", [])
+    ),
+    maplist(number_value(G, W), [xMin, yMin, xMax, yMax], [X0, Y0, X1, Y1]),
+    assertz(workspace(G, X0, Y0, X1, Y1)).
+
+read_robot(G, S) :-
+    (   rdf(S, op:hasRobot, R, G) -> true
+    ;   bad_scene("the scene has no op:hasRobot", [])
+    ),
+    maplist(number_value(G, R), [radius, maxForce, startX, startY],
+            [Radius, MaxForce, X, Y]),
+    optional_number(G, R, startYaw, 0.0, Yaw),
+    assertz(robot_radius(G, Radius)),
+    assertz(robot_max_force(G, MaxForce)),
+    assertz(robot_start(G, X, Y, Yaw)).
+
+read_body(G, B) :-
+    fragment(B, Name),
+    (   individual_of(G, B, op:'FixedBody') -> Kind = fixed
+    ;   individual_of(G, B, op:'MovableBody') -> Kind = movable
+    ;   bad_scene("body ~w is neither op:FixedBody nor op:MovableBody", [Name])
+    ),
+    maplist(number_value(G, B), [centerX, centerY, sizeX, sizeY], [X, Y, SX, SY]),
+    optional_number(G, B, yaw, 0.0, Yaw),
+    assertz(body(G, Name, Kind)),
+    assertz(body_size(G, Name, SX, SY)),
+    assertz(body_scene_pose(G, Name, X, Y, Yaw)),
+    (   Kind == movable
+    ->  number_value(G, B, mass, Mass),
+        number_value(G, B, frictionCoefficient, Mu),
+        assertz(body_mass(G, Name, Mass)),
+        assertz(body_friction(G, Name, Mu)),
+        read_push_axes(G, B, Name)
+    ;   true
+    ).
+
+%  individual_of(+Graph, +I, +Class): I is asserted in Graph to be of Class or of a subclass
+%  (the class hierarchy comes from the ontology graph). Only Graph's own type triples count: two
+%  versions of one scene share IRIs.
+individual_of(G, I, Class) :-
+    rdf(I, rdf:type, C, G),
+    rdf_reachable(C, rdfs:subClassOf, Class), !.
+
+%  A movable body without op:allowsPushAxis may be pushed along both axes (the contract's default).
+read_push_axes(G, B, Name) :-
+    findall(Axis, ( rdf(B, op:allowsPushAxis, A, G), push_axis(A, Axis) ), Found),
+    (   Found == [] -> Axes = [x, y] ; sort(Found, Axes) ),
+    forall(member(Axis, Axes), assertz(body_push_axis(G, Name, Axis))).
+
+push_axis(A, x) :- rdf_equal(A, op:'AxisX').
+push_axis(A, y) :- rdf_equal(A, op:'AxisY').
+
+%  number_value(+Graph, +Subject, +Property, -Value): the number of the op: property (named by
+%  its local name) of Subject in Graph.
+number_value(G, S, Local, Value) :-
+    rdf_global_id(op:Local, P),
+    (   rdf(S, P, Literal, G), literal_number(Literal, V)
+    ->  Value = V
+    ;   fragment(S, Name),
+        bad_scene("~w has no numeric op:~w", [Name, Local])
+    ).
+
+optional_number(G, S, Local, Default, Value) :-
+    rdf_global_id(op:Local, P),
+    (   rdf(S, P, _, G) -> number_value(G, S, Local, Value) ; Value = Default ).
+
+literal_number(V^^_, N) :- number(V), !, N is float(V).
+literal_number(V^^_, N) :- atomic(V), catch(atom_number(V, N0), _, fail), N is float(N0).
+
+%  fragment(+IRI, -Name): an individual's name: the part of its IRI after the last '#', without
+%  the suffix `.body` or `.region` that formulation adds where names would collide.
+fragment(IRI, Name) :-
+    atomic_list_concat(Parts, '#', IRI),
+    last(Parts, Fragment),
+    (   member(Suffix, ['.body', '.region']),
+        atom_concat(Name0, Suffix, Fragment)
+    ->  Name = Name0
+    ;   Name = Fragment
+    ).
