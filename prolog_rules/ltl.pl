@@ -45,7 +45,7 @@ nnf(iff(A, B), Polarity, NNF) :- !,
     nnf(or(and(A, B), and(not(A), not(B))), Polarity, NNF).
 nnf(F, Polarity, NNF) :-
     F =.. [Op|Args],
-    dual(Op, Polarity, NNFOp),
+    dual(Op, Polarity, NNFOp), !,
     maplist([A, N]>>nnf(A, Polarity, N), Args, NNFArgs),
     NNF =.. [NNFOp|NNFArgs].
 
@@ -150,7 +150,7 @@ operand_polarity(_, _, P, P).
 % The paper's Algorithm 2 (Evaluate, after F has computed the nonvalid propositions): simplify
 % NNF for each nonvalid proposition in turn (Algorithm 1); Psi is `null` as soon as one makes the
 % formula infeasible. With no nonvalid proposition Psi is NNF unchanged.
-simplify(F, [], F).
+simplify(F, [], F) :- !.
 simplify(F, [P|Ps], Psi) :-
     simplify_proposition(P, F, F1),
     (   F1 == null

@@ -1,0 +1,311 @@
+"""The deterministic automaton of a co-safe formula over the alphabet "in region p_i, or in none".
+
+`build_automaton(ast, letters)` reads the formula's negation normal form (`kb.ltl.normalize`) and
+builds, by formula progression, a DFA whose states are formulas: the obligation left for the rest
+of the trace. Reading letter a in state f goes to prog(f, a), where prog(F g, a) =
+prog(g, a) | F g, prog(g U h, a) = prog(h, a) | (prog(g, a) & g U h), prog(G g, a) =
+prog(g, a) & G g, and prog(X g, a) = g, "and a next letter exists" when g alone would accept the
+empty rest. The state reached by a trace accepts when the empty rest satisfies its formula (the
+strong finite-trace semantics of ARCHITECTURE.md: X, F and U unfulfilled at the end are false,
+G holds). States are hash-consed and kept simplified (and/or flattened, sorted, deduplicated,
+true/false absorbed), so progression reaches finitely many of them; the automaton is then
+minimised by partition refinement (Moore) and the rejecting sink is dropped: a missing
+transition means rejection.
+
+Traces collapse consecutive repeats (X is "the next region entered"). For formulas without X the
+language is stutter-invariant, so the minimal automaton already loops on a repeated letter; with
+X, each state also remembers the last letter and a repeat of it leaves the state unchanged. The
+planner can therefore step the automaton on every move, whether or not the region changed.
+
+Why progression and not Spot or ltl2dfa: OMPL's Python wheel ships no LTL planner nor automaton
+construction, Spot is not on PyPI, and ltlf2dfa (through MONA) takes about 3 s for a
+10-proposition sequence, where progression takes milliseconds (bench/bench_automaton.py).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+
+TRUE, FALSE = 0, 1
+
+
+class _Formulas:
+    """Hash-consed formula nodes (ints) with memoised progression and end values.
+
+    Nodes: ("true",), ("false",), ("prop", p), ("nprop", p), ("and", ids), ("or", ids),
+    ("next", f), ("eventually", f), ("always", f), ("until", f, g), ("release", f, g)."""
+
+    def __init__(self):
+        self.nodes: list[tuple] = [("true",), ("false",)]
+        self.ids: dict[tuple, int] = {node: i for i, node in enumerate(self.nodes)}
+        self._progress: dict[tuple[int, str], int] = {}
+        self._end: dict[int, bool] = {}
+        self.alive = self.make(("eventually", TRUE))  # "a next letter exists"
+
+    def make(self, node: tuple) -> int:
+        found = self.ids.get(node)
+        if found is None:
+            found = self.ids[node] = len(self.nodes)
+            self.nodes.append(node)
+        return found
+
+    def junction(self, op: str, operands) -> int:
+        """The simplified n-ary `and`/`or` of `operands`."""
+        unit, zero = (TRUE, FALSE) if op == "and" else (FALSE, TRUE)
+        flat: set[int] = set()
+        for f in operands:
+            if f == zero:
+                return zero
+            node = self.nodes[f]
+            if node[0] == op:
+                flat.update(node[1])
+            elif f != unit:
+                flat.add(f)
+        if not flat:
+            return unit
+        if len(flat) == 1:
+            return next(iter(flat))
+        return self.make((op, tuple(sorted(flat))))
+
+    def from_ast(self, ast: tuple) -> int:
+        op = ast[0]
+        if op == "true":
+            return TRUE
+        if op == "false":
+            return FALSE
+        if op == "prop":
+            return self.make(("prop", ast[1]))
+        if op == "not":
+            if ast[1][0] != "prop":
+                raise ValueError("build_automaton expects negation normal form (kb.ltl.normalize)")
+            return self.make(("nprop", ast[1][1]))
+        if op in ("and", "or"):
+            return self.junction(op, (self.from_ast(ast[1]), self.from_ast(ast[2])))
+        if op in ("next", "eventually", "always"):
+            return self.make((op, self.from_ast(ast[1])))
+        if op in ("until", "release"):
+            return self.make((op, self.from_ast(ast[1]), self.from_ast(ast[2])))
+        raise ValueError(f"build_automaton expects negation normal form, found {op!r}")
+
+    def end(self, f: int) -> bool:
+        """Whether the empty rest of a trace satisfies f."""
+        value = self._end.get(f)
+        if value is None:
+            node = self.nodes[f]
+            op = node[0]
+            if op == "and":
+                value = all(self.end(g) for g in node[1])
+            elif op == "or":
+                value = any(self.end(g) for g in node[1])
+            else:
+                value = op in ("true", "always", "release")
+            self._end[f] = value
+        return value
+
+    def progress(self, f: int, letter: str) -> int:
+        """The obligation left after reading `letter` in f."""
+        key = (f, letter)
+        value = self._progress.get(key)
+        if value is None:
+            value = self._progress[key] = self._progress_node(f, self.nodes[f], letter)
+        return value
+
+    def _progress_node(self, f: int, node: tuple, letter: str) -> int:
+        op = node[0]
+        if op in ("true", "false"):
+            return f
+        if op == "prop":
+            return TRUE if letter == node[1] else FALSE
+        if op == "nprop":
+            return FALSE if letter == node[1] else TRUE
+        if op in ("and", "or"):
+            return self.junction(op, (self.progress(g, letter) for g in node[1]))
+        if op == "next":
+            rest = node[1]
+            return self.junction("and", (rest, self.alive)) if self.end(rest) else rest
+        if op == "eventually":
+            return self.junction("or", (self.progress(node[1], letter), f))
+        if op == "always":
+            return self.junction("and", (self.progress(node[1], letter), f))
+        if op == "until":
+            hold = self.junction("and", (self.progress(node[1], letter), f))
+            return self.junction("or", (self.progress(node[2], letter), hold))
+        if op == "release":
+            hold = self.junction("or", (self.progress(node[1], letter), f))
+            return self.junction("and", (self.progress(node[2], letter), hold))
+        raise AssertionError(op)
+
+
+@dataclass
+class Automaton:
+    """A minimal DFA; states are 0..num_states-1, `initial` is 0 (the state before the first
+    letter). `distance[s]` is the least number of letters from s to an accepting state (None
+    only for the initial state of an unsatisfiable formula)."""
+
+    initial: int
+    accepting: frozenset
+    letters: tuple
+    num_states: int
+    transitions: list  # (from, letter, to), sorted
+    distance: list
+    _rows: list = field(repr=False, default_factory=list)
+
+    def step(self, state: int, letter: str) -> int | None:
+        """The state after reading `letter` in `state`; None means the trace is rejected."""
+        target = self._rows[state].get(letter)
+        if target is None and letter not in self.letters:
+            raise ValueError(f"{letter!r} is not a letter of this automaton: {self.letters}")
+        return target
+
+    def run(self, trace) -> int | None:
+        """The state after reading every letter of `trace` from the initial state, or None."""
+        state = self.initial
+        for letter in trace:
+            state = self.step(state, letter)
+            if state is None:
+                return None
+        return state
+
+    def accepts(self, trace) -> bool:
+        return self.run(trace) in self.accepting
+
+    def to_json(self) -> dict:
+        """Contract section 3: states, initial, accepting, transitions; plus letters, distance."""
+        return {"states": self.num_states, "initial": self.initial,
+                "accepting": sorted(self.accepting),
+                "transitions": [list(t) for t in self.transitions],
+                "letters": list(self.letters), "distance": list(self.distance)}
+
+    def to_dot(self) -> str:
+        """Graphviz text: accepting states double-circled, letters of parallel edges merged,
+        "" (in no region) written as ∅."""
+        lines = ["digraph automaton {", "  rankdir=LR;", '  start [shape=point];']
+        for s in range(self.num_states):
+            shape = "doublecircle" if s in self.accepting else "circle"
+            lines.append(f'  {s} [shape={shape}];')
+        lines.append(f"  start -> {self.initial};")
+        edges: dict[tuple[int, int], list[str]] = {}
+        for source, letter, target in self.transitions:
+            edges.setdefault((source, target), []).append(letter or "∅")
+        for (source, target), labels in edges.items():
+            lines.append(f'  {source} -> {target} [label="{", ".join(labels)}"];')
+        lines.append("}")
+        return "\n".join(lines) + "\n"
+
+
+def _alphabet(ast, letters) -> tuple:
+    from kb.ltl import propositions
+
+    return tuple(sorted(set(letters) | propositions(ast) | {""}))
+
+
+def _explore(formulas: _Formulas, root: int, letters: tuple, remember_last: bool):
+    """The complete DFA reachable from the initial state: (delta rows, accepting flags).
+    State keys are (formula, last letter or None); key None is the initial state."""
+    keys: list = [None]
+    index = {None: 0}
+    rows: list[list[int]] = []
+    queue = deque([None])
+    while queue:
+        key = queue.popleft()
+        row = []
+        for letter in letters:
+            if key is not None and remember_last and key[1] == letter:
+                row.append(index[key])
+                continue
+            f = formulas.progress(root if key is None else key[0], letter)
+            target = (f, letter if remember_last and f != FALSE else None)
+            if target not in index:
+                index[target] = len(keys)
+                keys.append(target)
+                queue.append(target)
+            row.append(index[target])
+        rows.append(row)
+    accepting = [key is not None and formulas.end(key[0]) for key in keys]
+    return rows, accepting
+
+
+def _minimise(rows: list[list[int]], accepting: list[bool]) -> list[int]:
+    """Moore's partition refinement: the block of every state of the complete DFA."""
+    block = [1 if a else 0 for a in accepting]
+    count = len(set(block))
+    while True:
+        signatures: dict[tuple, int] = {}
+        refined = [signatures.setdefault((block[s], *(block[t] for t in row)), len(signatures))
+                   for s, row in enumerate(rows)]
+        if len(signatures) == count:
+            return refined
+        block, count = refined, len(signatures)
+
+
+def build_automaton(ast: tuple, letters=()) -> "Automaton":
+    """The minimal DFA of the NNF formula `ast` over `letters` (region names; the formula's own
+    propositions and "" are always added), numbered breadth-first from the initial state 0."""
+    alphabet = _alphabet(ast, letters)
+    formulas = _Formulas()
+    root = formulas.from_ast(ast)
+    remember_last = any(node[0] == "next" for node in formulas.nodes)
+    rows, accepting = _explore(formulas, root, alphabet, remember_last)
+    block = _minimise(rows, accepting)
+
+    blocks = max(block) + 1
+    block_rows = [None] * blocks
+    block_accepting = [False] * blocks
+    for s, row in enumerate(rows):
+        block_rows[block[s]] = [block[t] for t in row]
+        block_accepting[block[s]] = accepting[s]
+    live = _reaching(block_rows, block_accepting)
+
+    number = {block[0]: 0}
+    order = [block[0]]
+    for b in order:  # breadth-first over live blocks, letters in alphabet order
+        for t in block_rows[b]:
+            if t in live and t not in number:
+                number[t] = len(order)
+                order.append(t)
+    transitions = [(number[b], letter, number[t])
+                   for b in order for letter, t in zip(alphabet, block_rows[b]) if t in live]
+    state_rows = [dict() for _ in order]
+    for source, letter, target in transitions:
+        state_rows[source][letter] = target
+    accepting_states = frozenset(number[b] for b in order if block_accepting[b])
+    return Automaton(initial=0, accepting=accepting_states, letters=alphabet,
+                     num_states=len(order), transitions=transitions,
+                     distance=_distances(len(order), transitions, accepting_states),
+                     _rows=state_rows)
+
+
+def _reaching(rows: list[list[int]], accepting: list[bool]) -> set[int]:
+    """The states from which an accepting state is reachable."""
+    incoming: dict[int, set[int]] = {}
+    for s, row in enumerate(rows):
+        for t in row:
+            incoming.setdefault(t, set()).add(s)
+    live = {s for s, a in enumerate(accepting) if a}
+    frontier = list(live)
+    while frontier:
+        t = frontier.pop()
+        for s in incoming.get(t, ()):
+            if s not in live:
+                live.add(s)
+                frontier.append(s)
+    return live
+
+
+def _distances(n: int, transitions, accepting) -> list:
+    """Breadth-first distance to acceptance over reversed transitions."""
+    incoming: list[list[int]] = [[] for _ in range(n)]
+    for source, _, target in transitions:
+        incoming[target].append(source)
+    distance: list = [None] * n
+    queue = deque(sorted(accepting))
+    for s in queue:
+        distance[s] = 0
+    while queue:
+        t = queue.popleft()
+        for s in incoming[t]:
+            if distance[s] is None:
+                distance[s] = distance[t] + 1
+                queue.append(s)
+    return distance
