@@ -313,6 +313,19 @@ def ltl_engine():
     return engine
 
 
+def satisfies(trace, ast: tuple) -> bool:
+    """Whether `trace` (region names, "" for none) satisfies the formula `ast` under the
+    finite-trace semantics (Prolog `ltl:satisfies/2`; consecutive repeats collapse)."""
+    return ltl_engine().once("ltl", "satisfies", list(trace), to_term(ast)) is not None
+
+
+def simplify(ast: tuple, nonvalid) -> tuple | None:
+    """The paper's simplification (Prolog `ltl:simplify/3`) of the NNF `ast` for the nonvalid
+    propositions; None when the formula is infeasible."""
+    (psi,) = ltl_engine().once("ltl", "simplify", to_term(ast), sorted(nonvalid), Var())
+    return None if psi == "null" else from_term(psi)
+
+
 def _nodes(ast, path=()):
     yield path, ast
     if ast[0] in UNARY or ast[0] in BINARY:

@@ -1,0 +1,49 @@
+"""`ontoplan check-trace --formula F --trace ",p1,,p2"`: does the trace satisfy the formula?
+
+The trace is comma-separated region names, an empty item meaning "in no region"; consecutive
+repeats collapse. Evaluated by the Prolog rule base (`ltl:satisfies/2`) under the finite-trace
+semantics of contract section 2. JSON: `{"satisfied": bool, "formula": φ in NNF, "trace":
+[collapsed letters]}`.
+"""
+
+from __future__ import annotations
+
+from kb.errors import BadInput
+
+
+def register(sub):
+    cmd = sub.add_parser("check-trace", help="check a region trace against a formula",
+                         description=__doc__)
+    cmd.add_argument("--formula", required=True, metavar="F", help="the LTL formula")
+    cmd.add_argument("--trace", required=True, metavar="TRACE",
+                     help='comma-separated regions, "" (an empty item) for no region')
+    cmd.set_defaults(run=run)
+    return cmd
+
+
+def parse_trace(text: str) -> list[str]:
+    """The letters of --trace, each "" or a proposition name."""
+    from kb.ltl import is_proposition
+
+    letters = [item.strip() for item in text.split(",")]
+    for i, letter in enumerate(letters):
+        if letter and not is_proposition(letter):
+            raise BadInput(f"{letter!r} is not a region name ([a-z_][a-z0-9_]*) nor empty",
+                           f"--trace item {i + 1}")
+    return letters
+
+
+def run(args):
+    from kb import ltl
+
+    letters = parse_trace(args.trace)
+    nnf = ltl.normalize(args.formula)
+    satisfied = ltl.satisfies(letters, nnf)
+    collapsed = [letter for i, letter in enumerate(letters) if i == 0 or letters[i - 1] != letter]
+    return {"satisfied": satisfied, "formula": ltl.to_text(nnf), "trace": collapsed}, 0
+
+
+def render(result) -> str:
+    verdict = "satisfies" if result["satisfied"] else "does not satisfy"
+    shown = ", ".join(letter or "∅" for letter in result["trace"])
+    return f"the trace [{shown}] {verdict} {result['formula']}"
