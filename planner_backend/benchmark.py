@@ -143,7 +143,7 @@ def _failed_record(spec: RunSpec, wall: float, error: str) -> dict:
     return {**_base_record(spec), "solved": False, "status": "Crash", "time": wall,
             "wall_time": wall, "tree_size": None, "iterations": None, "kb_queries": None,
             "pushes": None, "path_length": None, "certified": False, "memory": None,
-            "progress": [], "error": error}
+            "progress": [], "reason": "crash", "error": error}
 
 
 def _plan_record(spec: RunSpec, outcome: dict, wall: float) -> dict:
@@ -157,7 +157,7 @@ def _plan_record(spec: RunSpec, outcome: dict, wall: float) -> dict:
             "pushes": plan.get("pushes") if solved else None,
             "path_length": plan.get("path_length") if solved else None,
             "certified": bool(plan.get("certified")), "memory": outcome.get("memory"),
-            "progress": outcome.get("progress", []), "error": None}
+            "progress": outcome.get("progress", []), "reason": plan.get("reason"), "error": None}
 
 
 def child_main(result_path: str) -> int:
@@ -256,9 +256,9 @@ class ProgressDisplay:
             last_line = record["error"].strip().splitlines()[-1:] or [""]
             outcome = f"crashed: {last_line[0][:100]}"
         elif record["solved"]:
-            outcome = f"solved in {record['time']:.1f} s"
+            outcome = f"solved in {record['time']:.3g} s"
         else:
-            outcome = f"{record['status'].lower()} after {record['time']:.1f} s"
+            outcome = f"{record['status'].lower()} after {record['time']:.3g} s"
         print(f"bench [{self.done}/{self.total}] {_clock(elapsed)} elapsed, ETA {_clock(eta)} | "
               f"{record['scene']} {record['config']} run {record['run']}: {outcome}",
               file=self.stream, flush=True)
@@ -422,7 +422,7 @@ def plot(records: list[dict], scenes: list[str], configs: list[str], time_limit:
             box_data.append(times)
             labels.append(f"{config}\n{len(times)}/{len(mine)} solved")
         success_ax.set(title=f"{scene}: success rate over time", xlabel="planning time (s)",
-                       ylabel="runs solved", xlim=(0, time_limit), ylim=(-0.02, 1.02))
+                       ylabel="fraction of runs solved", xlim=(0, time_limit), ylim=(-0.02, 1.02))
         success_ax.legend(loc="lower right")
         time_ax.boxplot(box_data, showmeans=True)
         time_ax.set_xticks(range(1, len(labels) + 1), labels)

@@ -10,7 +10,6 @@ from kb.errors import BadInput
 from ontoplan.cli import main as cli_main
 from planner_backend.benchmark import (PLANNER_STATUS, RunSpec, build_database, execute_run,
                                        format_log, run_campaign, run_specs, summarize)
-from planner_backend.scenegen import rooms_scene
 
 #: A robot next to its one region in an open room: every configuration solves it in a moment.
 TINY = {
@@ -32,7 +31,7 @@ def record(config, run, *, solved, time, status=None, progress=(), **extra):
             "wall_time": time + 1.5, "tree_size": 40 * (run + 1), "iterations": 100,
             "kb_queries": 7, "pushes": 1 if solved else None,
             "path_length": 2.5 if solved else None, "certified": solved, "memory": 180.0,
-            "progress": list(progress), "error": None}
+            "progress": list(progress), "reason": None if solved else "timeout", "error": None}
     return {**base, **extra}
 
 
@@ -121,3 +120,46 @@ def test_cli_refuses_a_bad_configuration_with_exit_3(tmp_path, capsys):
     assert code == 3
     assert json.loads(capsys.readouterr().out)["error"]["where"] == "--configs"
     assert not out.exists()
+
+
+def test_small_campaign_through_the_cli(tmp_path, capsys):
+    scene = tmp_path / "tiny.json"
+    scene.write_text(json.dumps(TINY))
+    out = tmp_path / "out"
+    code = cli_main(["bench", str(scene), "--runs", "2", "--time-limit", "5", "--workers", "2",
+                     "--configs", "knowledge,no-knowledge", "--out", str(out), "--json"])
+    summary = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert {r["config"]: (r["runs"], r["solved"]) for r in summary["results"]} == \
+        {"knowledge": (2, 2), "no-knowledge": (2, 2)}
+    assert summary["log"] == str(out / "tiny.log") and (out / "benchmark.png").stat().st_size > 0
+    records = json.loads((out / "runs.json").read_text())
+    assert sorted((r["config"], r["seed"]) for r in records) == \
+        [("knowledge", 1), ("knowledge", 2), ("no-knowledge", 1), ("no-knowledge", 2)]
+    # the database that OMPL's parser built holds exactly these runs
+    rows = query(summary["db"], "SELECT p.name, r.seed, r.solved, r.time, r.graph_states, r.certified "
+                                "FROM runs r JOIN plannerConfigs p ON r.plannerid = p.id")
+    assert sorted(rows) == sorted((r["config"], r["seed"], int(r["solved"]), r["time"],
+                                   r["tree_size"], int(r["certified"])) for r in records)
+    assert all(r["certified"] for r in records)
+
+
+def test_a_crashing_run_is_recorded_unsolved_and_the_others_go_on():
+    # 64 MB of address space: the run's process dies while importing the planner
+    crashing = RunSpec(TINY, "knowledge", 0, 1, time_limit=5.0, memory_limit_mb=64)
+    normal = RunSpec(TINY, "knowledge", 1, 2, time_limit=5.0)
+    crashed, solved = run_specs([crashing, normal], workers=2)
+    assert crashed["solved"] is False and crashed["status"] == "Crash"
+    assert "exit status" in crashed["error"] and crashed["tree_size"] is None
+    assert solved["solved"] is True and solved["error"] is None
+
+
+def test_dask_local_cluster_runs_a_campaign(tmp_path):
+    scenes = [TINY, {**TINY, "name": "tiny-2"}]
+    summary = run_campaign(scenes, configs=["knowledge"], runs=2, time_limit=2.0, out_dir=tmp_path,
+                           workers=2, scheduler="local", progress_stream=None)
+    assert summary["engine"] == "dask (LocalCluster)"
+    assert [(r["scene"], r["runs"], r["solved"], r["crashed"]) for r in summary["results"]] == \
+        [("tiny", 2, 2, 0), ("tiny-2", 2, 2, 0)]
+    assert query(summary["db"], "SELECT e.name, count(*) FROM runs r JOIN experiments e "
+                                "ON r.experimentid = e.id GROUP BY e.name") == [("tiny", 2), ("tiny-2", 2)]

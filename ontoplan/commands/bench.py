@@ -54,7 +54,7 @@ def run(args):
     return summary, 0
 
 
-def _cell(value, fmt="{:.1f}"):
+def _cell(value, fmt="{:.3g}"):
     return "-" if value is None else fmt.format(value)
 
 
