@@ -46,9 +46,12 @@ set_region_access(Scene, Facts) :-
 %  Region is not accessible to the robot, for Reason (the first that applies), explained by
 %  Detail. A region without facts counts as accessible: Python sets them for every region on load.
 nonvalid(Scene, Region, Reason, Detail) :-
-    region_access_(Scene, Region, Inside, PointFixed, PointAll, DiscFixed, DiscAll),
+    (   nonvar(Region)
+    ->  once(region_access_(Scene, Region, Inside, PointFixed, PointAll, DiscFixed, DiscAll))
+    ;   region_access_(Scene, Region, Inside, PointFixed, PointAll, DiscFixed, DiscAll)
+    ),
     reason(Inside, PointFixed, PointAll, DiscFixed, DiscAll, Reason),
-    detail(Scene, Region, Reason, Detail).
+    detail(Reason, Scene, Region, Detail).
 
 reason(false, _, _, _, _, 'outside-workspace') :- !.
 reason(_, false, _, _, _, enclosed) :- !.
@@ -63,18 +66,18 @@ nonvalid_propositions(Scene, Nonvalid) :-
             ( region(Scene, R), nonvalid(Scene, R, Reason, Detail) ),
             Nonvalid).
 
-detail(_, Region, 'outside-workspace', Detail) :-
+detail('outside-workspace', _, Region, Detail) :-
     format(string(Detail), "region ~w lies outside the workspace", [Region]).
-detail(_, Region, enclosed, Detail) :-
+detail(enclosed, _, Region, Detail) :-
     format(string(Detail), "fixed bodies close region ~w off from the robot's start", [Region]).
-detail(Scene, Region, 'blocked-by-immovable', Detail) :-
+detail('blocked-by-immovable', Scene, Region, Detail) :-
     findall(B, body_kind(Scene, B, immovable), Bodies),
     robot_max_force(Scene, Max),
     atomic_list_concat(Bodies, ', ', Names),
     format(string(Detail),
            "the way to region ~w is closed by bodies too heavy to push with ~w N (~w)",
            [Region, Max, Names]).
-detail(Scene, Region, 'too-narrow', Detail) :-
+detail('too-narrow', Scene, Region, Detail) :-
     robot_radius(Scene, R),
     Width is 2 * R,
     format(string(Detail), "every way to region ~w is narrower than the robot (~w m)",

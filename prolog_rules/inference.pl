@@ -86,7 +86,7 @@ contact_violation(Scene, _, _, _, Body, violation(Body, 'unknown-body', D)) :-
 contact_violation(Scene, Footprints, X, Y, Body, Violation) :-
     classify(Scene, Footprints, Body, Class, knowledge(Immovable, Directions, MRegions)),
     (   Class == 'FixedBody'
-    ->  fixed_detail(Scene, Body, Immovable, D),
+    ->  fixed_detail(Immovable, Scene, Body, D),
         Violation = violation(Body, 'fixed-body', D)
     ;   \+ ( member(mregion(_, Corners, true, _, _), MRegions),
              point_in_rectangle(X, Y, Corners) )
@@ -96,9 +96,9 @@ contact_violation(Scene, Footprints, X, Y, Body, Violation) :-
         Violation = violation(Body, 'not-in-active-mregion', D)
     ).
 
-fixed_detail(_, Body, false, D) :-
+fixed_detail(false, _, Body, D) :-
     format(string(D), "~w is a fixed body", [Body]).
-fixed_detail(Scene, Body, true, D) :-
+fixed_detail(true, Scene, Body, D) :-
     friction_force(Scene, Body, F),
     robot_max_force(Scene, Max),
     format(string(D), "~w is immovable for this robot: its friction force ~2f N exceeds ~w N",

@@ -108,11 +108,27 @@ mregion_status(Scene, _, Body, D, _, _, 'axis-not-allowed', none) :-
 mregion_status(Scene, _, _, _, _, BBox, 'outside-workspace', none) :-
     \+ bbox_inside_workspace(Scene, BBox), !.
 mregion_status(_, Footprints, Body, _, Corners, BBox, occupied, By) :-
-    member(fp(By, _, Other, OtherBBox), Footprints),
-    By \== Body,
-    bboxes_overlap(BBox, OtherBBox),
-    rectangles_overlap(Corners, Other), !.
+    findall(Other-OtherBBox,
+            ( member(fp(Other, _, OtherCorners, OtherBBox), Footprints),
+              Other \== Body,
+              bboxes_overlap(BBox, OtherBBox),
+              rectangles_overlap(Corners, OtherCorners) ),
+            Occupants),
+    Occupants \== [], !,
+    main_occupant(BBox, Occupants, By).
 mregion_status(_, _, _, _, _, _, none, none).
+
+%  main_occupant(+BBox, +Occupants, -By): of the bodies that overlap the mRegion, the one whose
+%  bounding box covers most of the mRegion's (exact for bodies aligned with it, which is what
+%  walls and doors are; the first of them on a tie): the one an answer names. Whether the
+%  mRegion is occupied at all is decided exactly, by rectangles_overlap/2.
+main_occupant(_, [By-_], By) :- !.
+main_occupant(BBox, Occupants, By) :-
+    foldl(larger_overlap(BBox), Occupants, (-1.0)-none, _-By).
+
+larger_overlap(bbox(X0, Y0, X1, Y1), Other-bbox(OX0, OY0, OX1, OY1), Best-Found, Result) :-
+    Area is max(0.0, min(X1, OX1) - max(X0, OX0)) * max(0.0, min(Y1, OY1) - max(Y0, OY0)),
+    ( Area > Best -> Result = Area-Other ; Result = Best-Found ).
 
 %! mregion_polygon(+Pose, +Size, +Radius, +Direction, -Corners, -Face) is det.
 %

@@ -1,0 +1,220 @@
+"""`LocalKnowledgeBase`: the KnowledgeBase of planner_backend/system.py in this process.
+
+Every answer is one query to the rule base (prolog_rules/), made through the process's one
+engine with the values passed as terms; the typed results are turned into the JSON of
+ARCHITECTURE.md ("Knowledge answers"). Loading formulates the scene as OWL
+(kb.formulation), loads it into its own graph of the semweb store, and hands the rules the
+geometric facts of its regions (kb.geometry). Scene ids are the scene's name plus a short hash
+of its content, so loading the same scene again is free and an edited scene gets a new id.
+
+    kb = LocalKnowledgeBase()
+    sid = kb.load(load_scene("scenes/scenario-a.yaml"))
+    kb.evaluate(sid)["simplified"]            # 'F (p1 & F (p2 & F p4))'
+    kb.inference(sid, {"robot": [5, 5, 0], "bodies": {"box-1": [1.5, 2.5, 0]}})
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import threading
+from typing import Sequence
+
+from kb import ltl
+from kb.engine import Compound, PrologError, PString, Var, get_engine
+from kb.errors import BadInput, OntologyError
+from kb.formulation import scene_to_owl
+from kb.geometry import region_access
+from kb.scene import Scene
+
+#: Scenes loaded into this process's rule base, by id; shared by every instance, as the engine is.
+_SCENES: dict[str, Scene] = {}
+_LOAD_LOCK = threading.Lock()
+
+
+def scene_id_of(scene: Scene) -> str:
+    """`<name>-<10 hex digits of the SHA-256 of the scene's contract document>`."""
+    doc = json.dumps(scene.to_dict(), sort_keys=True, separators=(",", ":"))
+    return f"{scene.name}-{hashlib.sha256(doc.encode()).hexdigest()[:10]}"
+
+
+class LocalKnowledgeBase:
+    """The knowledge base in this process. `query_count` counts the rule-base queries made."""
+
+    def __init__(self):
+        self._engine = get_engine()
+        self.query_count = 0
+
+    # --- the KnowledgeBase protocol -----------------------------------------------------------
+
+    def load(self, scene: Scene) -> str:
+        """OntologyFormulation of `scene` into the rule base; returns its scene id."""
+        if not isinstance(scene, Scene):
+            raise BadInput(f"expected a scene, got {type(scene).__name__}", "scene")
+        scene_id = scene_id_of(scene)
+        with _LOAD_LOCK:
+            if scene_id in _SCENES:
+                return scene_id
+            self._ask("scene_kb", "load_scene", scene_id, PString(scene_to_owl(scene)))
+            immovable = [name for (name,) in self._ask_all("classification", "body_kind",
+                                                           scene_id, Var(), "immovable")]
+            facts = [fact.to_term() for fact in region_access(scene, immovable)]
+            self._ask("accessibility", "set_region_access", scene_id, facts)
+            _SCENES[scene_id] = scene
+        return scene_id
+
+    def evaluate(self, scene_id: str, formula: str | None = None) -> dict:
+        """Algorithm 2 on `formula` (default: the scene's own), as `ontoplan evaluate --json`
+        prints it. An unknown proposition or a formula that is not co-safe raises FormulaError."""
+        scene = self.scene(scene_id)
+        text = formula if formula is not None else scene.formula
+        nnf = None if text is None else ltl.normalize(text, scene.proposition_names)
+        term = "none" if nnf is None else ltl.to_term(nnf)
+        psi, nonvalid, bodies = self._ask("inference", "evaluate", scene_id, term, Var())[0].args
+        feasible = psi not in ("null", "false")
+        return {
+            "formula": None if nnf is None else ltl.to_text(nnf),
+            "feasible": feasible,
+            "simplified": ltl.to_text(ltl.from_term(psi)) if feasible and psi != "none" else None,
+            "nonvalid": [{"proposition": p, "reason": reason, "detail": str(detail)}
+                         for p, reason, detail in (n.args for n in nonvalid)],
+            "bodies": _bodies_json(bodies),
+        }
+
+    def inference(self, scene_id: str, state: dict, previous: dict | None = None) -> dict:
+        """INFERENCE: the instantiated knowledge κ for `state`, with its `changes` since the
+        state `previous` when one is given."""
+        scene = self.scene(scene_id)
+        before = "none" if previous is None else _state_term(scene, previous, "previous")
+        (kappa,) = self._ask("inference", "inference", scene_id, _state_term(scene, state),
+                             before, Var())
+        bodies, changes = kappa.args
+        result = {"bodies": _bodies_json(bodies)}
+        if changes != "none":
+            result["changes"] = [
+                {"body": b, "from": c0, "to": c1, "activated": on, "deactivated": off}
+                for b, c0, c1, on, off in (c.args for c in changes)]
+        return result
+
+    def validity(self, scene_id: str, state: dict, contacts: Sequence[str]) -> dict:
+        """The knowledge part of VALIDITYCHECKER for the robot touching the bodies `contacts`."""
+        scene = self.scene(scene_id)
+        if isinstance(contacts, str) or not isinstance(contacts, (list, tuple)):
+            raise BadInput("expected a list of body names", "contacts")
+        for i, name in enumerate(contacts):
+            if not isinstance(name, str):
+                raise BadInput(f"expected a body name, got {name!r}", f"contacts[{i}]")
+        (verdict,) = self._ask("inference", "validity", scene_id, _state_term(scene, state),
+                               list(contacts), Var())
+        valid, violations = verdict.args
+        out = []
+        for body, reason, detail in (v.args for v in violations):
+            entry = {"reason": reason, "detail": str(detail)}
+            if body != "none":
+                entry = {"body": body, **entry}
+            out.append(entry)
+        return {"valid": valid == "true", "violations": out}
+
+    # --- beyond the protocol ------------------------------------------------------------------
+
+    def scene(self, scene_id: str) -> Scene:
+        """The scene loaded under `scene_id`; BadInput for an id never loaded."""
+        try:
+            return _SCENES[scene_id]
+        except (KeyError, TypeError):
+            raise BadInput(f"no scene loaded with id {scene_id!r}", "scene_id") from None
+
+    # --- the engine ---------------------------------------------------------------------------
+
+    def _ask(self, module: str, predicate: str, *args):
+        """One query; its bindings. A scene the rules refuse raises OntologyError."""
+        self.query_count += 1
+        try:
+            found = self._engine.once(module, predicate, *args)
+        except PrologError as exc:
+            raise _translated(exc) from None
+        if found is None:
+            raise RuntimeError(f"the rule {module}:{predicate} failed")
+        return found
+
+    def _ask_all(self, module: str, predicate: str, *args):
+        self.query_count += 1
+        try:
+            return self._engine.all(module, predicate, *args)
+        except PrologError as exc:
+            raise _translated(exc) from None
+
+
+def _translated(exc: PrologError) -> Exception:
+    term = exc.term
+    if isinstance(term, Compound) and term.name == "ontoplan" and term.args:
+        inner = term.args[0]
+        if isinstance(inner, Compound) and inner.name == "bad_scene":
+            return OntologyError(str(inner.args[0]))
+    return exc
+
+
+# --- JSON <-> terms ---------------------------------------------------------------------------
+
+
+def _pose(value, where: str, length=(3,)) -> tuple[float, ...]:
+    if (isinstance(value, (str, bytes, dict)) or not hasattr(value, "__len__")
+            or len(value) not in length):
+        raise BadInput(f"expected [x, y, yaw], got {value!r}", where)
+    out = []
+    for i, v in enumerate(value):
+        try:
+            f = float(v)
+        except (TypeError, ValueError):
+            raise BadInput(f"expected a number, got {v!r}", f"{where}[{i}]") from None
+        if isinstance(v, bool) or not math.isfinite(f):
+            raise BadInput(f"expected a finite number, got {v!r}", f"{where}[{i}]")
+        out.append(f)
+    return (*out, 0.0) if len(out) == 2 else tuple(out)
+
+
+def _state_term(scene: Scene, state, where: str = "state") -> Compound:
+    """`state(robot(X, Y, Yaw), [pose(Body, X, Y, Yaw), ...])` of a JSON state. Poses of fixed
+    bodies are dropped: fixed bodies stand where the scene put them."""
+    if not isinstance(state, dict):
+        raise BadInput("expected {\"robot\": [x, y, yaw], \"bodies\": {...}}", where)
+    if "robot" not in state:
+        raise BadInput("missing field", f"{where}.robot")
+    extra = sorted(set(state) - {"robot", "bodies"})
+    if extra:
+        raise BadInput("unknown field (allowed: bodies, robot)", f"{where}.{extra[0]}")
+    robot = _pose(state["robot"], f"{where}.robot", (2, 3))
+    bodies = state.get("bodies") or {}
+    if not isinstance(bodies, dict):
+        raise BadInput("expected a mapping from body names to [x, y, yaw]", f"{where}.bodies")
+    movable = {b.name: b.movable for b in scene.bodies}
+    poses = []
+    for name, pose in bodies.items():
+        if name not in movable:
+            raise BadInput(f"the scene has no body named {name!r}", f"{where}.bodies")
+        values = _pose(pose, f"{where}.bodies.{name}")
+        if movable[name]:
+            poses.append(Compound("pose", name, *values))
+    return Compound("state", Compound("robot", *robot), poses)
+
+
+def _bodies_json(bodies) -> dict:
+    out = {}
+    for name, cls, immovable, directions, mregions in (b.args for b in bodies):
+        entry = {"class": cls, "push_directions": directions,
+                 "mregions": [_mregion_json(m) for m in mregions]}
+        if immovable == "true":
+            entry["immovable"] = True
+        out[name] = entry
+    return out
+
+
+def _mregion_json(term: Compound) -> dict:
+    direction, polygon, active, reason, by = term.args
+    entry = {"direction": direction, "polygon": polygon, "active": active == "true"}
+    if reason != "none":
+        entry["reason"] = reason
+    if by != "none":
+        entry["by"] = by
+    return entry

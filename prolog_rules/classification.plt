@@ -1,0 +1,46 @@
+:- begin_tests(classification, [setup(load_fixture(classes, cl)), cleanup(unload_scene(cl))]).
+
+%  The scene's initial state, or one with the given poses.
+footprints_with(Poses, Footprints) :-
+    footprints(cl, state(robot(0.5, 0.5, 0.0), Poses), Footprints).
+
+class_of(Body, Poses, Class, Knowledge) :-
+    footprints_with(Poses, Footprints),
+    classify(cl, Footprints, Body, Class, Knowledge).
+
+test(kinds, [true(Kinds == [cart-movable, 'edge-box'-movable, 'free-box'-movable,
+                            'heavy-box'-immovable, wall-fixed, 'wall-box'-movable])]) :-
+    findall(B-K, body_kind(cl, B, K), Kinds).
+
+test(friction_force, [true(abs(F - 49.05) < 1.0e-9)]) :-
+    friction_force(cl, 'heavy-box', F).
+
+test(fixed_body) :-
+    class_of(wall, [], 'FixedBody', knowledge(false, [], [])).
+
+test(too_heavy_is_fixed_for_this_robot) :-
+    class_of('heavy-box', [], 'FixedBody', knowledge(true, [], [])).
+
+test(free_in_open_floor) :-
+    class_of('free-box', [], 'FreelyMovableBody', knowledge(false, ['+x', '-x', '+y', '-y'], MRs)),
+    length(MRs, 4).
+
+test(against_a_wall) :-
+    class_of('wall-box', [], 'ConstraintOrientedMovableBody', knowledge(false, ['-x', '+y', '-y'], _)).
+
+test(freed_when_pushed_off_the_wall) :-
+    class_of('wall-box', [pose('wall-box', 3.0, 2.0, 0.0)], 'FreelyMovableBody', _).
+
+test(car_like_body_always_constraint_oriented) :-
+    class_of(cart, [], 'ConstraintOrientedMovableBody', knowledge(false, ['+x', '-x'], _)).
+
+test(near_the_border) :-
+    class_of('edge-box', [], 'ConstraintOrientedMovableBody', knowledge(false, ['+x', '+y', '-y'], _)).
+
+test(rotated_quarter_turn_against_the_wall) :-
+    % turned by 90 degrees, the body's +y face now touches the wall: -y pushes are lost
+    Yaw is pi / 2,
+    class_of('wall-box', [pose('wall-box', 2.3, 2.0, Yaw)], 'ConstraintOrientedMovableBody',
+             knowledge(false, ['+x', '-x', '+y'], _)).
+
+:- end_tests(classification).

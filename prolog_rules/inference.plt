@@ -1,0 +1,89 @@
+:- begin_tests(inference, [setup(load_fixture(classes, in)), cleanup(unload_scene(in))]).
+
+state(Robot, Poses, state(Robot, Poses)).
+
+test(kappa_lists_every_body_in_order,
+     [true(Classes == [cart-'ConstraintOrientedMovableBody', 'edge-box'-'ConstraintOrientedMovableBody',
+                       'free-box'-'FreelyMovableBody', 'heavy-box'-'FixedBody', wall-'FixedBody',
+                       'wall-box'-'ConstraintOrientedMovableBody'])]) :-
+    initial_state(in, State),
+    kappa(in, State, Bodies),
+    findall(B-C, member(body(B, C, _, _, _), Bodies), Classes).
+
+test(no_previous_no_changes) :-
+    initial_state(in, State),
+    inference(in, State, none, kappa(_, none)).
+
+test(changes_when_pushed_off_the_wall,
+     [true(Changes == [change('wall-box', 'ConstraintOrientedMovableBody', 'FreelyMovableBody',
+                              ['+x'], [])])]) :-
+    initial_state(in, Before),
+    state(robot(2.9, 2.0, 0.0), [pose('wall-box', 3.0, 2.0, 0.0)], After),
+    inference(in, After, Before, kappa(_, Changes)).
+
+test(changes_when_a_body_comes_close,
+     [true(Changes == [change(cart, 'ConstraintOrientedMovableBody', 'ConstraintOrientedMovableBody',
+                              [], ['+x']),
+                       change('free-box', 'FreelyMovableBody', 'ConstraintOrientedMovableBody',
+                              [], ['-x'])])]) :-
+    % the cart, pushed up beside the free box, fills the mRegion beside the box's +x face, and
+    % the box fills the one beside the cart's -x face
+    initial_state(in, Before),
+    state(robot(4.5, 0.3, 0.0), [pose(cart, 5.2, 2.3, 0.0)], After),
+    inference(in, After, Before, kappa(_, Changes)).
+
+test(unchanged_state_no_changes) :-
+    initial_state(in, State),
+    inference(in, State, State, kappa(_, [])).
+
+test(push_from_an_active_mregion) :-
+    % robot touching the free box's -x face, centred on it: in the +x mRegion
+    state(robot(4.1, 2.0, 0.0), [], S),
+    validity(in, S, ['free-box'], validity(true, [])).
+
+test(push_from_a_corner_refused) :-
+    state(robot(4.15, 2.35, 0.0), [], S),
+    validity(in, S, ['free-box'], validity(false, [violation('free-box', 'not-in-active-mregion', _)])).
+
+test(push_from_a_side_not_allowed_refused) :-
+    % beside the cart's +y face, in its -y mRegion, which its push axes do not allow
+    state(robot(4.5, 1.2, 0.0), [], S),
+    validity(in, S, [cart], validity(false, [violation(cart, 'not-in-active-mregion', _)])).
+
+test(fixed_and_immovable_contacts,
+     [true(Reasons == ['heavy-box'-'fixed-body', wall-'fixed-body'])]) :-
+    state(robot(1.0, 2.0, 0.0), [], S),
+    validity(in, S, [wall, 'heavy-box'], validity(false, Violations)),
+    findall(B-R, member(violation(B, R, _), Violations), Reasons),
+    memberchk(violation('heavy-box', _, Detail), Violations),
+    once(sub_string(Detail, _, _, _, "immovable")).
+
+test(unknown_body) :-
+    state(robot(1.0, 1.0, 0.0), [], S),
+    validity(in, S, [ghost], validity(false, [violation(ghost, 'unknown-body', _)])).
+
+test(outside_workspace) :-
+    state(robot(-0.5, 1.0, 0.0), [], S),
+    validity(in, S, [], validity(false, [violation(none, 'outside-workspace', _)])).
+
+test(no_contacts_inside_is_valid) :-
+    state(robot(1.0, 1.0, 0.0), [], S),
+    validity(in, S, [], validity(true, [])).
+
+test(evaluate_simplifies_away_a_nonvalid_disjunct,
+     [true(Psi-Props == eventually(prop(p2))-[p1])]) :-
+    set_region_access(in, [access(p1, true, false, false, false, false),
+                           access(p2, true, true, true, true, true)]),
+    evaluate(in, or(eventually(prop(p1)), eventually(prop(p2))), evaluation(Psi, Nonvalid, Bodies)),
+    findall(P, member(nonvalid(P, _, _), Nonvalid), Props),
+    length(Bodies, 6).
+
+test(evaluate_infeasible) :-
+    set_region_access(in, [access(p1, true, false, false, false, false)]),
+    evaluate(in, and(eventually(prop(p1)), eventually(prop(p2))), evaluation(null, _, _)).
+
+test(evaluate_without_formula) :-
+    set_region_access(in, []),
+    evaluate(in, none, evaluation(none, [], _)).
+
+:- end_tests(inference).

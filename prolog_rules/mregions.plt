@@ -1,0 +1,76 @@
+:- begin_tests(mregions, [setup(load_fixture(classes, mr)), cleanup(unload_scene(mr))]).
+
+close_to(Expected, Actual) :-
+    maplist([[EX, EY], [AX, AY]]>>(abs(EX-AX) < 1.0e-9, abs(EY-AY) < 1.0e-9), Expected, Actual).
+
+mregions_of(Body, Poses, MRegions) :-
+    footprints(mr, state(robot(0.5, 0.5, 0.0), Poses), Footprints),
+    body_mregions(mr, Footprints, Body, MRegions).
+
+status(Body, Poses, Direction, Active, Reason, By) :-
+    mregions_of(Body, Poses, MRegions),
+    memberchk(mregion(Direction, _, Active, Reason, By), MRegions).
+
+test(directions, [true(Ds == ['+x', '-x', '+y', '-y'])]) :-
+    findall(D, push_direction(D), Ds).
+
+test(polygon_beside_the_opposite_face) :-
+    mregion_polygon(pose(0.0, 0.0, 0.0), size(1.0, 0.5), 0.2, '+x', Corners, Face),
+    Face == '-x',
+    close_to([[-0.9, -0.25], [-0.5, -0.25], [-0.5, 0.25], [-0.9, 0.25]], Corners).
+
+test(polygon_for_minus_y) :-
+    mregion_polygon(pose(1.0, 2.0, 0.0), size(1.0, 0.5), 0.2, '-y', Corners, '+y'),
+    close_to([[0.5, 2.25], [1.5, 2.25], [1.5, 2.65], [0.5, 2.65]], Corners).
+
+test(polygon_turns_with_the_body) :-
+    % a quarter turn maps the body's -x face to the world's -y side
+    Yaw is pi / 2,
+    mregion_polygon(pose(0.0, 0.0, Yaw), size(1.0, 0.5), 0.2, '+x', Corners, '-x'),
+    close_to([[0.25, -0.9], [0.25, -0.5], [-0.25, -0.5], [-0.25, -0.9]], Corners).
+
+test(touching_is_not_overlapping) :-
+    \+ rectangles_overlap([[0, 0], [1, 0], [1, 1], [0, 1]], [[1, 0], [2, 0], [2, 1], [1, 1]]).
+
+test(overlap) :-
+    rectangles_overlap([[0, 0], [1, 0], [1, 1], [0, 1]], [[0.9, 0.9], [2, 0.9], [2, 2], [0.9, 2]]).
+
+test(separating_axis_of_a_turned_rectangle) :-
+    % a diamond whose bounding box overlaps the unit square's corner region but which does not
+    D = [[1.6, 0.8], [2.4, 1.6], [1.6, 2.4], [0.8, 1.6]],
+    \+ rectangles_overlap([[0, 0], [1, 0], [1, 1], [0, 1]], D),
+    rectangles_overlap([[0, 0], [1.3, 0], [1.3, 1.3], [0, 1.3]], D).
+
+test(all_active_in_open_floor) :-
+    mregions_of('free-box', [], MRegions),
+    forall(member(M, MRegions), M = mregion(_, _, true, none, none)).
+
+test(occupied_by_a_wall) :-
+    status('wall-box', [], '+x', false, occupied, wall).
+
+test(axis_not_allowed) :-
+    status(cart, [], '+y', false, 'axis-not-allowed', none),
+    status(cart, [], '-y', false, 'axis-not-allowed', none),
+    status(cart, [], '+x', true, none, none).
+
+test(outside_workspace) :-
+    status('edge-box', [], '-x', false, 'outside-workspace', none).
+
+test(occupied_by_a_movable_body_of_the_state) :-
+    status('free-box', [pose(cart, 4.5, 2.6, 0.0)], '-y', false, occupied, cart),
+    status('free-box', [pose(cart, 4.5, 2.6, 0.0)], '+y', true, none, none).
+
+test(axis_reason_before_the_others) :-
+    % the cart's -y mRegion, pushed out of the workspace, is still reported as not allowed
+    status(cart, [pose(cart, 4.5, 3.9, 0.0)], '-y', false, 'axis-not-allowed', none).
+
+test(point_in_rectangle) :-
+    R = [[0, 0], [2, 0], [2, 1], [0, 1]],
+    point_in_rectangle(1, 0.5, R),
+    point_in_rectangle(2, 1, R),
+    \+ point_in_rectangle(2.1, 0.5, R).
+
+test(fixed_bodies_stay_where_the_scene_put_them) :-
+    status('wall-box', [pose(wall, 0.5, 0.5, 0.0)], '+x', false, occupied, wall).
+
+:- end_tests(mregions).

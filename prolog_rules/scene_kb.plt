@@ -1,0 +1,105 @@
+:- begin_tests(scene_kb).
+
+:- use_module(library(semweb/rdf11)).
+
+test(workspace_and_robot, [setup(load_fixture(classes, kb_c)), cleanup(unload_scene(kb_c))]) :-
+    workspace(kb_c, 0.0, 0.0, 6.0, 4.0),
+    robot_radius(kb_c, 0.2),
+    robot_max_force(kb_c, 10.0),
+    robot_start(kb_c, 0.5, 0.5, 0.0).
+
+test(gravity_defaults_to_earth, [setup(load_fixture(classes, kb_c)), cleanup(unload_scene(kb_c))]) :-
+    gravity(kb_c, 9.81).
+
+test(gravity_read, [setup(load_fixture(regions, kb_r)), cleanup(unload_scene(kb_r))]) :-
+    gravity(kb_r, 10.0).
+
+test(bodies_without_list_index_by_name,
+     [setup(load_fixture(classes, kb_c)), cleanup(unload_scene(kb_c)),
+      true(Bodies == [cart-movable, 'edge-box'-movable, 'free-box'-movable, 'heavy-box'-movable,
+                      wall-fixed, 'wall-box'-movable])]) :-
+    findall(B-K, body(kb_c, B, K), Bodies).
+
+test(body_numbers, [setup(load_fixture(classes, kb_c)), cleanup(unload_scene(kb_c))]) :-
+    body_size(kb_c, cart, 0.6, 0.4),
+    body_scene_pose(kb_c, cart, 4.5, 0.8, 0.0),
+    body_scene_pose(kb_c, 'heavy-box', 1.0, 3.0, 0.0),   % no op:yaw: 0
+    body_mass(kb_c, 'heavy-box', 10.0),
+    body_friction(kb_c, 'heavy-box', 0.5),
+    \+ body_mass(kb_c, wall, _).
+
+test(push_axes, [setup(load_fixture(classes, kb_c)), cleanup(unload_scene(kb_c))]) :-
+    findall(A, body_push_axis(kb_c, cart, A), [x]),
+    findall(A, body_push_axis(kb_c, 'free-box', A), [x, y]),     % none asserted: both
+    findall(A, body_push_axis(kb_c, 'wall-box', A), [x, y]).
+
+test(regions, [setup(load_fixture(classes, kb_c)), cleanup(unload_scene(kb_c)),
+               true(Regions == [p1, p2])]) :-
+    findall(R, region(kb_c, R), Regions).
+
+test(list_index_orders_and_suffix_is_dropped, [cleanup(unload_scene(kb_i)),
+                                               true(Bodies == [zeta, alpha])]) :-
+    scene_text([ '<op:Scene rdf:about="#scene"><op:hasWorkspace rdf:resource="#workspace"/>',
+                 '<op:hasRobot rdf:resource="#robot"/><op:hasBody rdf:resource="#alpha"/>',
+                 '<op:hasBody rdf:resource="#zeta.body"/></op:Scene>',
+                 '<op:FixedBody rdf:about="#alpha">', numbers([centerX, centerY, sizeX, sizeY]),
+                 '<op:listIndex rdf:datatype="http://www.w3.org/2001/XMLSchema#integer">1</op:listIndex></op:FixedBody>',
+                 '<op:FixedBody rdf:about="#zeta.body">', numbers([centerX, centerY, sizeX, sizeY]),
+                 '<op:listIndex rdf:datatype="http://www.w3.org/2001/XMLSchema#integer">0</op:listIndex></op:FixedBody>'
+               ], Text),
+    load_scene(kb_i, Text),
+    findall(B, body(kb_i, B, _), Bodies).
+
+test(reload_replaces, [setup(load_fixture(classes, kb_c)), cleanup(unload_scene(kb_c))]) :-
+    scene_loaded(kb_c, G0),
+    load_fixture(regions, kb_c),
+    scene_loaded(kb_c, G1),
+    G1 \== G0,
+    findall(B, body(kb_c, B, _), [crate]),
+    \+ rdf(_, _, 'http://www.ontoplan.org/scenes/classes.owl#wall', kb_c).
+
+test(unload_forgets, [setup(load_fixture(classes, kb_c))]) :-
+    unload_scene(kb_c),
+    \+ scene_loaded(kb_c, _),
+    \+ body(kb_c, _, _),
+    \+ rdf_graph(kb_c).
+
+test(not_rdf, [throws(ontoplan(bad_scene(_)))]) :-
+    load_scene(kb_bad, "this is not RDF/XML").
+
+test(failed_load_leaves_nothing, [setup(load_fixture(classes, kb_bad))]) :-
+    catch(load_scene(kb_bad, "<rdf:RDF xmlns:rdf=\"http://www.w3.org/1999/02/22-rdf-syntax-ns#\"/>"),
+          ontoplan(bad_scene(Message)), true),
+    once(sub_string(Message, _, _, _, "op:Scene")),
+    \+ scene_loaded(kb_bad, _),
+    \+ body(kb_bad, _, _),
+    \+ rdf_graph(kb_bad).
+
+test(missing_number_named, [cleanup(unload_scene(kb_m))]) :-
+    scene_text([ '<op:Scene rdf:about="#scene"><op:hasWorkspace rdf:resource="#workspace"/>',
+                 '<op:hasRobot rdf:resource="#robot"/><op:hasBody rdf:resource="#box"/></op:Scene>',
+                 '<op:MovableBody rdf:about="#box">', numbers([centerX, centerY, sizeX, sizeY, mass]),
+                 '</op:MovableBody>' ], Text),
+    catch(load_scene(kb_m, Text), ontoplan(bad_scene(Message)), true),
+    Message == "box has no numeric op:frictionCoefficient".
+
+%  scene_text(+Parts, -Text): a scene document with a workspace and a robot, plus Parts
+%  (atoms, or numbers(Properties): each property with the value 1.0).
+scene_text(Parts, Text) :-
+    maplist(part_text, Parts, Texts),
+    numbers_text([xMin, yMin], "0.0", W0), numbers_text([xMax, yMax], "5.0", W1),
+    numbers_text([radius, maxForce, startX, startY], "1.0", R),
+    atomic_list_concat(Texts, Body),
+    format(string(Text),
+           '<rdf:RDF xml:base="http://www.ontoplan.org/scenes/t.owl" xmlns:op="http://www.ontoplan.org/ontology/ontoplan.owl#" xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax-ns#">~w<op:Workspace rdf:about="#workspace">~w~w</op:Workspace><op:SphereRobot rdf:about="#robot">~w</op:SphereRobot></rdf:RDF>',
+           [Body, W0, W1, R]).
+
+part_text(numbers(Properties), Text) :- !, numbers_text(Properties, "1.0", Text).
+part_text(Atom, Atom).
+
+numbers_text(Properties, Value, Text) :-
+    maplist([P, T]>>format(atom(T), '<op:~w rdf:datatype="http://www.w3.org/2001/XMLSchema#double">~w</op:~w>', [P, Value, P]),
+            Properties, Texts),
+    atomic_list_concat(Texts, Text).
+
+:- end_tests(scene_kb).
