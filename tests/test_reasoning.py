@@ -1,0 +1,288 @@
+"""The reasoning through LocalKnowledgeBase: Evaluate, INFERENCE and validity on the paper's
+scenarios and on small scenes built for one reason each; bad input and input that looks like code."""
+
+import pytest
+
+from kb.errors import BadInput, FormulaError
+from kb.local import LocalKnowledgeBase, scene_id_of
+from kb.paths import SCENES
+from kb.scene import load_scene, scene_from_dict
+
+
+@pytest.fixture(scope="module")
+def kb():
+    return LocalKnowledgeBase()
+
+
+@pytest.fixture(scope="module")
+def scenario_a(kb):
+    return kb.load(load_scene(SCENES / "scenario-a.yaml"))
+
+
+@pytest.fixture(scope="module")
+def scenario_b(kb):
+    return kb.load(load_scene(SCENES / "scenario-b.yaml"))
+
+
+def box(name, center, size, movable=True, mass=1.0, **extra):
+    body = {"name": name, "movable": movable, "box": {"center": list(center), "size": list(size)}}
+    if movable:
+        body.update(mass=mass, friction=0.5, **extra)
+    return body
+
+
+def room_scene(name, bodies, regions=None):
+    """A 6 m x 4 m workspace split by a wall at x = 3 (y from 0 to 4), with the robot (0.4 m
+    across) on the left and the region p1 on the right; `bodies` add doors and boxes."""
+    return scene_from_dict({
+        "name": name,
+        "workspace": [0, 0, 6, 4],
+        "robot": {"model": "sphere", "radius": 0.2, "start": [1, 2, 0], "max_force": 10, "max_speed": 1},
+        "bodies": bodies,
+        "regions": regions or [{"name": "p1", "polygon": [[4.5, 1.5], [5.5, 1.5], [5.5, 2.5], [4.5, 2.5]]}],
+    })
+
+
+def door(width):
+    """The wall at x = 3 with a door of `width` centred at y = 2."""
+    half = width / 2
+    low, high = 2 - half, 2 + half
+    return [box("wall-low", (3, low / 2), (0.2, low), movable=False),
+            box("wall-high", (3, (high + 4) / 2), (0.2, 4 - high), movable=False)]
+
+
+def nonvalid(kb, scene):
+    result = kb.evaluate(kb.load(scene), "F p1")
+    return {n["proposition"]: n["reason"] for n in result["nonvalid"]}, result
+
+
+# --- Evaluate ---------------------------------------------------------------------------------
+
+
+def test_scenario_a_simplifies_as_the_paper(kb, scenario_a):
+    result = kb.evaluate(scenario_a)
+    assert result["formula"] == "F (p1 & F (p2 & F (p3 | p4)))"
+    assert result["feasible"] is True
+    assert result["simplified"] == "F (p1 & F (p2 & F p4))"
+    assert [(n["proposition"], n["reason"]) for n in result["nonvalid"]] == [("p3", "enclosed")]
+    assert "p3" in result["nonvalid"][0]["detail"]
+
+
+def test_scenario_a_bodies_as_the_paper(kb, scenario_a):
+    bodies = kb.evaluate(scenario_a)["bodies"]
+    for name in ("box-1", "box-2", "box-3"):  # in their doors, the jambs fill the x-side mRegions
+        assert bodies[name]["class"] == "ConstraintOrientedMovableBody", name
+        assert bodies[name]["push_directions"] == ["+y", "-y"], name
+        lost = {m["direction"]: m for m in bodies[name]["mregions"] if not m["active"]}
+        assert set(lost) == {"+x", "-x"} and all(m["reason"] == "occupied" for m in lost.values())
+    assert bodies["box-1"]["mregions"][0]["by"] == "r1-channel-left"
+    assert bodies["r3-side"] == {"class": "FixedBody", "push_directions": [], "mregions": []}
+    assert len(bodies) == 16
+
+
+def test_paper_examples_of_simplification(kb, scenario_a):
+    assert kb.evaluate(scenario_a, "F p1 | (F p2 & F p3)")["simplified"] == "F p1"
+    infeasible = kb.evaluate(scenario_a, "F p3 & F p1")
+    assert infeasible["feasible"] is False and infeasible["simplified"] is None
+    assert kb.evaluate(scenario_a, "F p1 & G !p3")["simplified"] == "F p1"
+
+
+def test_formula_is_normalised(kb, scenario_a):
+    result = kb.evaluate(scenario_a, "!(p3 | !F p1)")
+    assert result["formula"] == "!p3 & F p1"
+    assert result["simplified"] == "F p1"
+
+
+def test_scenario_b_is_all_free(kb, scenario_b):
+    result = kb.evaluate(scenario_b)
+    assert result["nonvalid"] == [] and result["simplified"] == result["formula"]
+    assert {b["class"] for b in result["bodies"].values()} == {"FreelyMovableBody"}
+
+
+def test_too_narrow(kb):
+    reasons, result = nonvalid(kb, room_scene("narrow", door(0.3)))
+    assert reasons == {"p1": "too-narrow"}
+    assert result["feasible"] is False
+
+
+def test_wide_door_is_accessible(kb):
+    assert nonvalid(kb, room_scene("wide", door(0.8)))[0] == {}
+
+
+def test_light_box_in_the_door_does_not_block(kb):
+    scene = room_scene("light", door(0.8) + [box("crate", (3, 2), (0.4, 0.8))])
+    assert nonvalid(kb, scene)[0] == {}
+
+
+def test_heavy_box_in_the_door_blocks(kb):
+    scene = room_scene("heavy", door(0.8) + [box("crate", (3, 2), (0.4, 0.8), mass=100.0)])
+    reasons, result = nonvalid(kb, scene)
+    assert reasons == {"p1": "blocked-by-immovable"}
+    assert "crate" in result["nonvalid"][0]["detail"]
+    assert result["bodies"]["crate"] == {"class": "FixedBody", "push_directions": [], "mregions": [],
+                                         "immovable": True}
+
+
+def test_heavy_box_narrowing_the_door_blocks(kb):
+    # a 1.0 m door, 0.65 m of it filled by a heavy box: a point passes the 0.35 m left, the
+    # robot (0.4 m) does not, though it would pass the door without the box
+    scene = room_scene("half", door(1.0) + [box("crate", (3, 2.175), (0.2, 0.65), mass=100.0)])
+    assert nonvalid(kb, scene)[0] == {"p1": "blocked-by-immovable"}
+
+
+def test_enclosed_and_outside_workspace(kb):
+    regions = [{"name": "p1", "polygon": [[4.5, 1.5], [5.5, 1.5], [5.5, 2.5], [4.5, 2.5]]},
+               {"name": "p2", "polygon": [[7, 1], [8, 1], [8, 2], [7, 2]]}]
+    scene = room_scene("closed", [box("wall", (3, 2), (0.2, 4), movable=False)], regions)
+    result = kb.evaluate(kb.load(scene), "F p1 | F p2")
+    assert [(n["proposition"], n["reason"]) for n in result["nonvalid"]] == [
+        ("p1", "enclosed"), ("p2", "outside-workspace")]
+    assert result["feasible"] is False
+
+
+# --- INFERENCE ---------------------------------------------------------------------------------
+
+B_START = {"robot": [1.5, 2.0, 0.0], "bodies": {"box-1": [3.0, 4.0, 0.0], "box-2": [5.0, 5.0, 0.0]}}
+
+
+def test_scenario_b_push_under_box_2_and_away(kb, scenario_b):
+    # box-1 pushed 2 m along +x: below box-2, in its mRegion for +y pushes
+    under = {"robot": [4.4, 4.0, 0.0], "bodies": {"box-1": [5.0, 4.0, 0.0]}}
+    kappa = kb.inference(scenario_b, under, previous=B_START)
+    assert kappa["bodies"]["box-2"]["class"] == "ConstraintOrientedMovableBody"
+    assert kappa["bodies"]["box-1"]["class"] == "ConstraintOrientedMovableBody"
+    plus_y = kappa["bodies"]["box-2"]["mregions"][2]
+    assert plus_y["direction"] == "+y" and plus_y["reason"] == "occupied" and plus_y["by"] == "box-1"
+    assert kappa["changes"] == [
+        {"body": "box-1", "from": "FreelyMovableBody", "to": "ConstraintOrientedMovableBody",
+         "activated": [], "deactivated": ["-y"]},
+        {"body": "box-2", "from": "FreelyMovableBody", "to": "ConstraintOrientedMovableBody",
+         "activated": [], "deactivated": ["+y"]}]
+    # pushed on, 2 m further: both free again
+    away = {"robot": [6.4, 4.0, 0.0], "bodies": {"box-1": [7.0, 4.0, 0.0]}}
+    restored = kb.inference(scenario_b, away, previous=under)
+    assert [(c["body"], c["to"], c["activated"]) for c in restored["changes"]] == [
+        ("box-1", "FreelyMovableBody", ["-y"]), ("box-2", "FreelyMovableBody", ["+y"])]
+
+
+def test_inference_without_previous_has_no_changes(kb, scenario_b):
+    kappa = kb.inference(scenario_b, B_START)
+    assert "changes" not in kappa and set(kappa["bodies"]) == {"box-1", "box-2"}
+    assert kb.inference(scenario_b, B_START, previous=B_START)["changes"] == []
+
+
+def test_box_1_freed_in_the_open_room(kb, scenario_a):
+    # pushed along -y out of the channel into room 1
+    state = {"robot": [1.5, 4.3, 0.0], "bodies": {"box-1": [1.5, 2.2, 0.0]}}
+    kappa = kb.inference(scenario_a, state, previous={"robot": [1.5, 4.3, 0.0]})
+    assert kappa["bodies"]["box-1"]["push_directions"] == ["+x", "-x", "+y", "-y"]
+    assert kappa["changes"] == [{"body": "box-1", "from": "ConstraintOrientedMovableBody",
+                                 "to": "FreelyMovableBody", "activated": ["+x", "-x"],
+                                 "deactivated": []}]
+
+
+# --- validity ---------------------------------------------------------------------------------
+
+
+def test_push_from_an_active_mregion(kb, scenario_a):
+    # below box-1, touching its -y face, in the mRegion for +y pushes
+    assert kb.validity(scenario_a, {"robot": [1.5, 2.8, 0.0]}, ["box-1"]) == {"valid": True, "violations": []}
+
+
+def test_push_from_a_corner_refused(kb, scenario_a):
+    answer = kb.validity(scenario_a, {"robot": [1.06, 2.86, 0.0]}, ["box-1"])
+    assert answer["valid"] is False
+    assert [(v["body"], v["reason"]) for v in answer["violations"]] == [("box-1", "not-in-active-mregion")]
+
+
+def test_push_from_a_walled_in_side_refused(kb, scenario_a):
+    # beside box-1's -x face, in the channel: that mRegion is occupied by the channel wall
+    answer = kb.validity(scenario_a, {"robot": [1.15, 3.5, 0.0]}, ["box-1"])
+    assert answer["violations"][0]["reason"] == "not-in-active-mregion"
+    # once box-1 is in the open room the same side may push it
+    freed = {"robot": [1.05, 2.2, 0.0], "bodies": {"box-1": [1.5, 2.2, 0.0]}}
+    assert kb.validity(scenario_a, freed, ["box-1"])["valid"] is True
+
+
+def test_fixed_unknown_and_outside(kb, scenario_a):
+    answer = kb.validity(scenario_a, {"robot": [-0.1, 5.0, 0.0]}, ["r3-side", "ghost"])
+    assert answer["valid"] is False
+    assert answer["violations"] == [
+        {"body": "ghost", "reason": "unknown-body", "detail": "the scene has no body named ghost"},
+        {"body": "r3-side", "reason": "fixed-body", "detail": "r3-side is a fixed body"},
+        {"reason": "outside-workspace",
+         "detail": "the robot's reference point (-0.1000, 5.0000) is outside the workspace"}]
+
+
+# --- loading, bad input, data that looks like code ---------------------------------------------
+
+
+def test_loading_again_is_free(kb):
+    scene = load_scene(SCENES / "scenario-a.yaml")
+    first = kb.load(scene)
+    before = kb.query_count
+    assert kb.load(scene) == first == scene_id_of(scene)
+    assert kb.query_count == before
+    assert first.startswith("scenario-a-")
+
+
+def test_edited_scene_gets_its_own_id(kb, scenario_b):
+    doc = load_scene(SCENES / "scenario-b.yaml").to_dict()
+    doc["bodies"][1]["mass"] = 100.0
+    heavy = kb.load(scene_from_dict(doc))
+    assert heavy != scenario_b
+    assert kb.evaluate(heavy)["bodies"]["box-2"].get("immovable") is True
+    assert "immovable" not in kb.evaluate(scenario_b)["bodies"]["box-2"]
+
+
+def test_unknown_scene_id(kb):
+    with pytest.raises(BadInput) as err:
+        kb.evaluate("no-such-scene")
+    assert err.value.where == "scene_id"
+
+
+def test_unknown_proposition_named_with_position(kb, scenario_a):
+    with pytest.raises(FormulaError) as err:
+        kb.evaluate(scenario_a, "F p1 & F p9")
+    assert err.value.position == 9 and "p9" in str(err.value)
+
+
+@pytest.mark.parametrize("formula", ["F (p1 &", "G F p1", "p1), halt, (true"])
+def test_bad_formulas(kb, scenario_a, formula):
+    with pytest.raises(FormulaError):
+        kb.evaluate(scenario_a, formula)
+    assert kb.evaluate(scenario_a)["feasible"] is True  # the engine is still there
+
+
+@pytest.mark.parametrize("state, where", [
+    ({"bodies": {}}, "state.robot"),
+    ({"robot": [1, "x", 0]}, "state.robot[1]"),
+    ({"robot": [1, float("nan"), 0]}, "state.robot[1]"),
+    ({"robot": [1, 2, 0], "bodies": {"box-9": [1, 2, 0]}}, "state.bodies"),
+    ({"robot": [1, 2, 0], "bodies": {"box-1": [1, 2]}}, "state.bodies.box-1"),
+    ({"robot": [1, 2, 0], "speed": 3}, "state.speed"),
+    ([1, 2, 0], "state"),
+])
+def test_bad_states(kb, scenario_a, state, where):
+    with pytest.raises(BadInput) as err:
+        kb.inference(scenario_a, state)
+    assert err.value.where == where
+
+
+def test_bad_contacts(kb, scenario_a):
+    with pytest.raises(BadInput) as err:
+        kb.validity(scenario_a, {"robot": [5, 5, 0]}, "box-1")
+    assert err.value.where == "contacts"
+    with pytest.raises(BadInput) as err:
+        kb.validity(scenario_a, {"robot": [5, 5, 0]}, ["box-1", 7])
+    assert err.value.where == "contacts[1]"
+
+
+def test_names_that_look_like_code_are_data(kb, scenario_a):
+    evil = "p1), halt, (true"
+    answer = kb.validity(scenario_a, {"robot": [5, 5, 0]}, [evil, "'; halt. '"])
+    assert sorted(v["body"] for v in answer["violations"]) == sorted([evil, "'; halt. '"])
+    assert all(v["reason"] == "unknown-body" for v in answer["violations"])
+    with pytest.raises(BadInput):
+        kb.inference(scenario_a, {"robot": [5, 5, 0], "bodies": {evil: [1, 1, 0]}})
+    assert kb.evaluate(scenario_a)["simplified"] == "F (p1 & F (p2 & F p4))"
