@@ -14,8 +14,9 @@ Design (why it looks like this):
   at the height that puts them on the floor. They cannot fly, tip or sink, and gravity is
   carried by the joints. (Free bodies standing on a pybullet floor were tried first: sliding
   boxes sank centimetres into the floor and, with roll and pitch locked by inertia, spun.)
-- Floor friction: the bodies do not touch the floor (that collision is filtered out), so the
-  floor's Coulomb friction is applied on the joints, as velocity motors with target 0 whose
+  Fixed bodies are plain static rigid bodies (maximal coordinates): cheaper to step.
+- Floor friction: there is no floor body (nothing would rest on it), so the floor's Coulomb
+  friction is applied on the joints, as velocity motors with target 0 whose
   force bound is the friction: μ·m·g opposite to the sliding direction (split over x and y by
   the current velocity; μ·m·g per axis at rest), and about z the torque μ·m·g·c, with c the
   mean distance of the footprint from its centre (uniform pressure). This is the planar
@@ -45,7 +46,9 @@ BODY_FIELDS = 6
 WALL_THICKNESS = 0.5
 WALL_HEIGHT = 1.0
 FAR_AWAY = 1e4  # where `restore` parks dynamic bodies to drop cached contacts
-CARRIER_MASS = 1e-6  # the shapeless intermediate links of a planar joint chain
+CARRIER_MASS = 1e-6
+REST_SPEED = 1e-9  # m/s (and rad/s): a box slower than this is at rest
+WAKE_MARGIN = 0.1  # m: more than anything moves in one physics step  # the shapeless intermediate links of a planar joint chain
 _FLAT = (0.0, 0.0, 0.0, 1.0)
 
 
@@ -60,7 +63,7 @@ class Contacts:
 class PhysicsWorld:
     """A scene in its own pybullet client. `close()` frees it (also on garbage collection)."""
 
-    def __init__(self, scene: Scene, *, time_step: float = 1.0 / 60.0, solver_iterations: int = 20,
+    def __init__(self, scene: Scene, *, time_step: float = 1.0 / 30.0, solver_iterations: int = 20,
                  gravity: float = 9.81):
         if scene.robot.model != "sphere":
             raise ValueError("PhysicsWorld simulates the sphere robot only")
@@ -74,8 +77,6 @@ class PhysicsWorld:
         pb.setPhysicsEngineParameter(fixedTimeStep=time_step, numSolverIterations=solver_iterations,
                                      numSubSteps=0, deterministicOverlappingPairs=1, physicsClientId=c)
         pb.setGravity(0, 0, -gravity, physicsClientId=c)
-        self.floor = pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c),
-                                        physicsClientId=c)
         self.fixed_ids = {self._static_box((*b.box.center, b.box.height / 2), b.box.yaw,
                                            (*b.box.size, b.box.height)): b.name
                           for b in scene.bodies if not b.movable}
@@ -86,6 +87,9 @@ class PhysicsWorld:
                                 b.friction * b.mass * gravity * mean_radius(b.box.size))
                                for b in scene.movable_bodies)
         self.robot = self._robot(scene.robot)
+        #: how close (centre to centre) something must come to touch a box, beyond its own reach
+        self._reach = tuple(math.hypot(*b.box.size) / 2 + WAKE_MARGIN / 2 for b in scene.movable_bodies)
+        self._robot_reach = scene.robot.radius + WAKE_MARGIN / 2
         self._robot_mass = scene.robot.mass + 2 * CARRIER_MASS
         self._obstacles = frozenset(self.fixed_ids) | frozenset(self.wall_ids)
         self._movable_set = frozenset(self.movable_ids)
@@ -128,7 +132,6 @@ class PhysicsWorld:
         for link in range(-1, n):
             pb.changeDynamics(body, link, restitution=0.0, linearDamping=0.0, angularDamping=0.0,
                               jointDamping=0.0, physicsClientId=c)
-            pb.setCollisionFilterPair(body, self.floor, link, -1, 0, physicsClientId=c)
         return body
 
     def _movable_box(self, body) -> int:
@@ -168,30 +171,86 @@ class PhysicsWorld:
     # --- snapshot and restore -------------------------------------------------------------
 
     def _set_joints(self, uid: int, positions, velocities):
-        for joint, (q, v) in enumerate(zip(positions, velocities)):
-            pb.resetJointState(uid, joint, q, v, physicsClientId=self.client)
+        joints = list(range(len(positions)))
+        pb.resetJointStatesMultiDof(uid, joints, targetValues=[[q] for q in positions],
+                                    targetVelocities=[[v] for v in velocities], physicsClientId=self.client)
 
     def restore(self, snapshot: np.ndarray):
-        """Put the world into `snapshot`, with no contact remembered from before."""
-        for k, uid in enumerate((self.robot, *self.movable_ids)):
-            self._set_joints(uid, (FAR_AWAY * (k + 1), FAR_AWAY, 0.0)[:2 if uid == self.robot else 3], (0, 0, 0))
+        """Put the world into `snapshot`, with no contact remembered from before and every
+        friction motor set from the snapshot alone."""
+        self._set_joints(self.robot, (FAR_AWAY, FAR_AWAY), (0.0, 0.0))
+        for k, uid in enumerate(self.movable_ids):
+            self._set_joints(uid, (FAR_AWAY * (k + 2), FAR_AWAY, 0.0), (0.0, 0.0, 0.0))
         pb.performCollisionDetection(physicsClientId=self.client)
         s = snapshot.tolist()
         self._set_joints(self.robot, s[0:2], s[2:4])
-        self._robot_velocity = (s[2], s[3])
-        for k, uid in enumerate(self.movable_ids):
-            base = ROBOT_FIELDS + BODY_FIELDS * k
-            self._set_joints(uid, s[base:base + 3], s[base + 3:base + 6])
+        self._robot_state = s[0:4]
+        self._boxes = [s[ROBOT_FIELDS + BODY_FIELDS * k: ROBOT_FIELDS + BODY_FIELDS * (k + 1)]
+                       for k in range(len(self.movable_ids))]
+        for uid, box in zip(self.movable_ids, self._boxes):
+            self._set_joints(uid, box[:3], box[3:])
+        self._awake = [False] * len(self.movable_ids)
+        self._update_awake()
+        for k, awake in enumerate(self._awake):
+            if not awake:
+                self._motors(k, 0.0, 0.0, 0.0)
 
     def snapshot(self) -> np.ndarray:
         """The current world as one float array (see the module docstring for the layout)."""
-        c = self.client
-        (x, vx, *_), (y, vy, *_) = pb.getJointStates(self.robot, (0, 1), physicsClientId=c)
-        state = [x, y, vx, vy]
-        for uid in self.movable_ids:
-            (bx, bvx, *_), (by, bvy, *_), (yaw, wz, *_) = pb.getJointStates(uid, (0, 1, 2), physicsClientId=c)
-            state += [bx, by, yaw, bvx, bvy, wz]
+        state = list(self._robot_state)
+        for box in self._boxes:
+            state += box
         return np.array(state, dtype=np.float64)
+
+    # --- floor friction and sleeping boxes ------------------------------------------------
+    #
+    # A friction motor costs solver time in every step, so a box that is at rest and that
+    # neither the robot nor a moving box can reach within a step has its motors off and is not
+    # read: nothing can move it. Whether a box is awake is a function of the current state, and
+    # `restore` sets every motor, so this hidden state never outlives a propagation.
+
+    def _motors(self, k: int, fx: float, fy: float, torque: float):
+        pb.setJointMotorControlArray(self.movable_ids[k], (0, 1, 2), pb.VELOCITY_CONTROL,
+                                     targetVelocities=(0, 0, 0), forces=(fx, fy, torque),
+                                     physicsClientId=self.client)
+
+    def _apply_floor_friction(self):
+        """Coulomb friction on every awake box, opposite its current sliding direction."""
+        for k, awake in enumerate(self._awake):
+            if awake:
+                force, torque = self._friction[k]
+                vx, vy = self._boxes[k][3:5]
+                speed = math.hypot(vx, vy)
+                if speed > REST_SPEED:
+                    self._motors(k, force * abs(vx) / speed, force * abs(vy) / speed, torque)
+                else:
+                    self._motors(k, force, force, torque)
+
+    def _read_awake_boxes(self):
+        c = self.client
+        for k, awake in enumerate(self._awake):
+            if awake:
+                (x, vx, *_), (y, vy, *_), (yaw, wz, *_) = pb.getJointStates(self.movable_ids[k], (0, 1, 2),
+                                                                            physicsClientId=c)
+                self._boxes[k] = [x, y, yaw, vx, vy, wz]
+
+    def _update_awake(self):
+        """Wake every box that something could touch in the next step; put the others to sleep
+        (at exactly zero velocity, motors off)."""
+        rx, ry = self._robot_state[0:2]
+        boxes, reach = self._boxes, self._reach
+        moving = [abs(b[3]) + abs(b[4]) + abs(b[5]) > REST_SPEED for b in boxes]
+        for k, box in enumerate(boxes):
+            near = moving[k] or math.hypot(box[0] - rx, box[1] - ry) < reach[k] + self._robot_reach
+            if not near:
+                near = any(moving[j] and math.hypot(box[0] - other[0], box[1] - other[1]) < reach[k] + reach[j]
+                           for j, other in enumerate(boxes) if j != k)
+            if near != self._awake[k]:
+                self._awake[k] = near
+                if not near:
+                    box[3:6] = [0.0, 0.0, 0.0]
+                    self._set_joints(self.movable_ids[k], box[:3], box[3:])
+                    self._motors(k, 0.0, 0.0, 0.0)
 
     # --- stepping -------------------------------------------------------------------------
 
@@ -202,18 +261,9 @@ class PhysicsWorld:
             fx, fy = fx * self.max_force / norm, fy * self.max_force / norm
         return fx, fy
 
-    def _apply_floor_friction(self):
-        c = self.client
-        for uid, (force, torque) in zip(self.movable_ids, self._friction):
-            (_, vx, *_), (_, vy, *_) = pb.getJointStates(uid, (0, 1), physicsClientId=c)
-            speed = math.hypot(vx, vy)
-            fx, fy = (force * abs(vx) / speed, force * abs(vy) / speed) if speed > 1e-6 else (force, force)
-            pb.setJointMotorControlArray(uid, (0, 1, 2), pb.VELOCITY_CONTROL, targetVelocities=(0, 0, 0),
-                                         forces=(fx, fy, torque), physicsClientId=c)
-
     def _speed_limited(self, fx: float, fy: float) -> tuple[float, float]:
         """The force scaled down so that one free step does not take the robot past max_speed."""
-        vx, vy = self._robot_velocity
+        vx, vy = self._robot_state[2:4]
         k = self.time_step / self._robot_mass
         ax, ay = fx * k, fy * k
         a2 = ax * ax + ay * ay
@@ -242,7 +292,9 @@ class PhysicsWorld:
             vx, vy = vx * self.max_speed / speed, vy * self.max_speed / speed
             pb.resetJointState(robot, 0, x, vx, physicsClientId=c)
             pb.resetJointState(robot, 1, y, vy, physicsClientId=c)
-        self._robot_velocity = (vx, vy)
+        self._robot_state = [x, y, vx, vy]
+        self._read_awake_boxes()
+        self._update_awake()
         touched = {pt[2] for pt in pb.getContactPoints(bodyA=robot, physicsClientId=c)}
         return Contacts(fixed=not touched.isdisjoint(self._obstacles),
                         movable=frozenset(touched & self._movable_set))

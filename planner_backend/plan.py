@@ -1,0 +1,152 @@
+"""`run_plan`: Algorithm 3 from a scene to a certified, pictured plan (ARCHITECTURE.md).
+
+The one entry point shared by `ontoplan plan`, the HTTP plan jobs and the benchmarks:
+OntologyFormulation and Evaluate through the knowledge base, the automaton of ψ over every
+region letter, the triangular decomposition, the system of the robot model, the planner, then
+certification by replay against φ and, with `out_dir`, `trajectory.json`, `plan.png`, `plan.gif`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from kb import ltl
+from kb.errors import BadInput
+from kb.scene import Scene
+from planner_backend.system import KnowledgeBase
+
+PLANNERS = ("ltl", "rrt", "kpiece1", "est")
+
+
+def _check_arguments(scene: Scene, formula, planner: str, time_limit: float):
+    if planner not in PLANNERS:
+        raise BadInput(f"unknown planner {planner!r} (known: {', '.join(PLANNERS)})", "planner")
+    if not (isinstance(time_limit, (int, float)) and math.isfinite(time_limit) and time_limit > 0):
+        raise BadInput(f"must be a positive number of seconds, got {time_limit!r}", "time_limit")
+    formula = formula if formula is not None else scene.formula
+    if formula is None:
+        raise BadInput("no formula: the scene has none and none was given", "formula")
+    return formula
+
+
+def _make_system(scene: Scene, kb: KnowledgeBase, scene_id: str, knowledge: bool):
+    if scene.robot.model == "car":
+        from planner_backend.car import CarSystem
+
+        return CarSystem(scene)
+    from planner_backend.push_system import PushSystem
+
+    return PushSystem(scene, kb, scene_id, knowledge=knowledge)
+
+
+def _solve(planner: str, system, decomposition, automaton, *, seed, time_limit, progress, should_stop):
+    if planner == "ltl":
+        from planner_backend.ltl_planner import LTLPlanner
+
+        return LTLPlanner(system, decomposition, automaton, seed=seed, progress=progress,
+                          should_stop=should_stop).solve(time_limit)
+    from planner_backend.ompl_planners import solve_with_ompl
+
+    return solve_with_ompl(planner, system, decomposition, automaton, seed=seed, time_limit=time_limit,
+                           progress=progress, should_stop=should_stop)
+
+
+def _robot_and_bodies(scene: Scene, states) -> tuple[np.ndarray, np.ndarray]:
+    """Robot poses (n, 3) and movable-body poses (n, k, 3) of replayed states, for either model."""
+    if scene.robot.model == "car":
+        return np.asarray(states, dtype=float).reshape(-1, 3), np.zeros((len(states), 0, 3))
+    from planner_backend.physics import BODY_FIELDS, ROBOT_FIELDS
+
+    array = np.asarray(states, dtype=float)
+    robot = np.column_stack([array[:, 0], array[:, 1], np.zeros(len(array))])
+    bodies = array[:, ROBOT_FIELDS:].reshape(len(array), -1, BODY_FIELDS)[:, :, :3]
+    return robot, bodies
+
+
+def _pushing_steps(bodies: np.ndarray) -> np.ndarray:
+    """(n,) whether a movable body moved in the step that reached each state."""
+    from planner_backend.push_system import MOVE_TOLERANCE
+
+    moved = np.zeros(len(bodies), dtype=bool)
+    if bodies.shape[1]:
+        moved[1:] = np.abs(np.diff(bodies, axis=0)).max(axis=(1, 2)) > MOVE_TOLERANCE
+    return moved
+
+
+def _write_trajectory(path: Path, scene: Scene, result, robot, bodies, dt: float, formula, simplified):
+    doc = {
+        "scene": scene.name, "formula": formula, "simplified": simplified, "dt": dt,
+        "controls": [list(map(float, c)) for c in result.controls],
+        "steps": [int(s) for s in result.steps],
+        "durations": [float(d) for d in result.durations],
+        "robot": robot.round(6).tolist(),
+        "bodies": {b.name: bodies[:, k].round(6).tolist() for k, b in enumerate(scene.movable_bodies)},
+    }
+    path.write_text(json.dumps(doc), encoding="utf-8")
+    return path
+
+
+def run_plan(scene: Scene, *, formula: str | None = None, seed: int = 0, time_limit: float = 60.0,
+             knowledge: bool = True, planner: str = "ltl", kb: KnowledgeBase | None = None,
+             out_dir: str | Path | None = None,
+             progress: Callable[[dict], None] | None = None,
+             should_stop: Callable[[], bool] | None = None) -> dict:
+    """Plan `formula` (default: the scene's) in `scene`; the contract's `plan` JSON plus
+    `exit_code` (0 solved, 1 not solved in time, 2 infeasible), `tree_size`, `iterations`, `seed`,
+    `planner`, `knowledge`, `reason` (why unsolved). Nothing is written when `out_dir` is None."""
+    formula = _check_arguments(scene, formula, planner, time_limit)
+    if kb is None:
+        from kb.local import LocalKnowledgeBase
+
+        kb = LocalKnowledgeBase()
+    scene_id = kb.load(scene)
+    evaluation = kb.evaluate(scene_id, formula)
+    phi, psi = evaluation["formula"], evaluation["simplified"]
+    out = {"solved": False, "planning_time": 0.0, "formula": phi, "simplified": psi, "trace": [],
+           "certified": False, "pushes": 0, "path_length": 0.0, "kb_queries": 0, "trajectory": None,
+           "picture": None, "animation": None, "exit_code": 2, "tree_size": 0, "iterations": 0,
+           "seed": seed, "planner": planner, "knowledge": knowledge, "reason": "infeasible"}
+    if not evaluation["feasible"] or psi is None:
+        return out
+
+    from planner_backend.automaton import build_automaton
+    from planner_backend.certify import certify
+    from planner_backend.decomposition import TriangularDecomposition
+
+    automaton = build_automaton(ltl.normalize(psi), scene.proposition_names)
+    decomposition = TriangularDecomposition(scene)
+    system = _make_system(scene, kb, scene_id, knowledge)
+    try:
+        result = _solve(planner, system, decomposition, automaton, seed=seed, time_limit=time_limit,
+                        progress=progress, should_stop=should_stop)
+    finally:
+        if hasattr(system, "close"):
+            system.close()
+    out.update(solved=result.solved, planning_time=round(result.planning_time, 4),
+               kb_queries=result.stats.kb_queries, tree_size=result.stats.tree_size,
+               iterations=result.stats.iterations, exit_code=0 if result.solved else 1,
+               reason=result.reason)
+    if not result.solved:
+        return out
+
+    certified, trace, states = certify(scene, result.controls, result.steps, phi)
+    robot, bodies = _robot_and_bodies(scene, states)
+    pushing = _pushing_steps(bodies)
+    out.update(trace=trace, certified=certified, pushes=int(pushing.sum()),
+               path_length=round(float(np.hypot(*np.diff(robot[:, :2], axis=0).T).sum()), 4))
+    if out_dir is not None:
+        from planner_backend.render import draw, plan_title
+
+        out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        trajectory = _write_trajectory(out_dir / "trajectory.json", scene, result, robot, bodies,
+                                       system.dt, phi, psi)
+        title = plan_title(phi, psi, result.planning_time, result.solved)
+        picture, animation = draw(scene, robot[:, :2], bodies, pushing, title, out_dir, system.dt)
+        out.update(trajectory=str(trajectory), picture=str(picture), animation=str(animation))
+    return out

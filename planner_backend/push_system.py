@@ -1,0 +1,164 @@
+"""The sphere robot that pushes boxes, as the LTL planner's `System` (paper Sec. 3.2, 4.3).
+
+PROPAGATOR is `PhysicsWorld` (pure in its snapshot); this module adds VALIDITYCHECKER and
+INFERENCE around it. Per step of `dt` (several physics sub-steps):
+
+- invalid when the robot touches a fixed body or the workspace wall in any sub-step, or its
+  reference point leaves the workspace;
+- in knowledge mode, invalid when it touches a movable body from outside that body's active
+  mRegions: asked as `kb.validity` with the robot's new pose and the body poses of κ_j, the
+  knowledge the step started from (paper: VALIDITYCHECKER(E_new, κ_j));
+- INFERENCE: when a body moved in the step, κ_{j+1} is the knowledge for the new body poses,
+  rounded to `POSE_QUANTUM` and cached by them, so revisiting a configuration costs nothing and
+  a step in which nothing moved never queries. κ is thus a function of the state alone, which
+  keeps propagation pure and replayable.
+
+With `knowledge=False` this is the paper's simple physics-based planner: the knowledge base is
+never asked and contact with a movable body is allowed from anywhere.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from kb.scene import Scene
+from planner_backend.physics import BODY_FIELDS, ROBOT_FIELDS, PhysicsWorld
+from planner_backend.system import Control, KnowledgeBase, StepResult
+
+#: Rounding of body poses (m, rad) for the κ cache, and of the robot pose for validity answers.
+POSE_QUANTUM = (0.01, 0.01)
+#: A body whose pose changed less than this in a step did not move (m or rad).
+MOVE_TOLERANCE = 1e-6
+
+
+def _rounded(value: float, quantum: float) -> float:
+    return round(round(value / quantum) * quantum, 6)
+
+
+class PushSystem:
+    """`System` of a sphere-robot scene; counts knowledge-base queries and pushing steps."""
+
+    def __init__(self, scene: Scene, kb: KnowledgeBase | None, scene_id: str | None, *,
+                 knowledge: bool = True, dt: float = 0.1, min_steps: int = 1, max_steps: int = 10):
+        if knowledge and (kb is None or scene_id is None):
+            raise ValueError("knowledge mode needs a knowledge base and a loaded scene id")
+        self.scene = scene
+        self.kb = kb
+        self.scene_id = scene_id
+        self.knowledge = knowledge
+        self.world = PhysicsWorld(scene)
+        self.substeps = max(1, round(dt / self.world.time_step))
+        self.dt = self.substeps * self.world.time_step
+        self.min_steps = min_steps
+        self.max_steps = max_steps
+        self.max_force = scene.robot.max_force
+        self.workspace = scene.workspace
+        self.body_names = self.world.movable_names
+        self._name_of = dict(zip(self.world.movable_ids, self.body_names))
+        self.kb_queries = 0
+        self.pushes = 0
+        self._kappa: dict[tuple, dict] = {}
+        self._validity: dict[tuple, bool] = {}
+
+    def close(self):
+        self.world.close()
+
+    # --- System protocol ------------------------------------------------------------------
+
+    def start(self) -> np.ndarray:
+        return self.world.initial
+
+    def position(self, state) -> tuple[float, float]:
+        return float(state[0]), float(state[1])
+
+    def sample_control(self, rng: np.random.Generator, state, toward=None) -> Control:
+        """A force in the disc of radius max_force; with `toward`, aimed there (±0.35 rad) with
+        at least half the maximal force, so that the robot gets there and can push on the way."""
+        if toward is None:
+            angle = rng.uniform(-math.pi, math.pi)
+            magnitude = self.max_force * math.sqrt(rng.uniform(0.0, 1.0))
+        else:
+            angle = math.atan2(toward[1] - state[1], toward[0] - state[0]) + rng.normal(0.0, 0.35)
+            magnitude = self.max_force * rng.uniform(0.5, 1.0)
+        return (magnitude * math.cos(angle), magnitude * math.sin(angle))
+
+    def propagate(self, state, control: Control, steps: int) -> StepResult:
+        world = self.world
+        world.restore(state)
+        fx, fy = world.clamp_force(*control)
+        x0, y0, x1, y1 = self.workspace
+        key = self.body_key(state) if self.knowledge else None
+        queries_before, states, pushes, stopped = self.kb_queries, [], 0, None
+        previous = state
+        for _ in range(steps):
+            touched: set[int] = set()
+            for _ in range(self.substeps):
+                contacts = world.substep(fx, fy)
+                if contacts.fixed:
+                    stopped = "fixed-body"
+                    break
+                touched |= contacts.movable
+            if stopped:
+                break
+            new = world.snapshot()
+            if not (x0 <= new[0] <= x1 and y0 <= new[1] <= y1):
+                stopped = "outside-workspace"
+                break
+            if self.knowledge and touched and not self._contacts_valid(new, key, touched):
+                stopped = "not-in-active-mregion"
+                break
+            if self._bodies_moved(previous, new):
+                pushes += 1
+                if self.knowledge:
+                    key = self.body_key(new)
+                    self.kappa(key)
+            states.append(new)
+            previous = new
+        self.pushes += pushes
+        return StepResult(states, stopped, pushes, self.kb_queries - queries_before)
+
+    # --- knowledge ------------------------------------------------------------------------
+
+    def body_key(self, state) -> tuple:
+        """The rounded body poses of `state`: the key of its κ."""
+        qp, qa = POSE_QUANTUM
+        poses = state[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)[:, :3]
+        return tuple((_rounded(x, qp), _rounded(y, qp), _rounded(yaw, qa)) for x, y, yaw in poses.tolist())
+
+    def kb_state(self, key: tuple, robot=(None, None)) -> dict:
+        """A knowledge-base state (ARCHITECTURE.md) for body poses `key` and a robot point."""
+        rx, ry = robot
+        if rx is None:
+            rx, ry = self.scene.robot.start[:2]
+        return {"robot": [rx, ry, 0.0], "bodies": {n: list(p) for n, p in zip(self.body_names, key)}}
+
+    def kappa(self, key: tuple) -> dict:
+        """INFERENCE for body poses `key`, asked once per key."""
+        kappa = self._kappa.get(key)
+        if kappa is None:
+            kappa = self.kb.inference(self.scene_id, self.kb_state(key))
+            self.kb_queries += 1
+            self._kappa[key] = kappa
+        return kappa
+
+    def _contacts_valid(self, new, key: tuple, touched: set[int]) -> bool:
+        qp = POSE_QUANTUM[0]
+        robot = (_rounded(new[0], qp), _rounded(new[1], qp))
+        names = tuple(sorted(self._name_of[i] for i in touched))
+        memo = (key, robot, names)
+        valid = self._validity.get(memo)
+        if valid is None:
+            answer = self.kb.validity(self.scene_id, self.kb_state(key, robot), list(names))
+            self.kb_queries += 1
+            valid = self._validity[memo] = bool(answer["valid"])
+        return valid
+
+    @staticmethod
+    def _bodies_moved(before, after) -> bool:
+        if len(before) == ROBOT_FIELDS:
+            return False
+        poses_before = before[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)[:, :3]
+        poses_after = after[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)[:, :3]
+        return bool(np.abs(poses_after - poses_before).max() > MOVE_TOLERANCE)
