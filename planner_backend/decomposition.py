@@ -33,10 +33,11 @@ from shapely.geometry import box as shapely_box
 
 #: Default bound on a triangle's area, as a fraction of the workspace area.
 DEFAULT_AREA_FRACTION = 0.005
-#: Coordinates are snapped to this fraction of the workspace size before meshing, so that
-#: shapely's noding does not hand Triangle two vertices a rounding error apart.
-SNAP_FRACTION = 1e-9
 MIN_ANGLE_DEGREES = 20
+#: Geometry is snapped to a power-of-ten grid about this fraction of the workspace size, so that
+#: rounding errors (a wall at 3.1 - 0.1 against one at 3.0) give Triangle no needle-thin
+#: features; decimal scene coordinates stay where they are.
+SNAP_FRACTION = 1e-9
 
 
 class TriangularDecomposition:
@@ -56,7 +57,7 @@ class TriangularDecomposition:
             max_area = workspace.area * DEFAULT_AREA_FRACTION
         if not max_area > 0:
             raise ValueError(f"max_area must be > 0, got {max_area}")
-        snap = SNAP_FRACTION * max(xmax - xmin, ymax - ymin)
+        snap = 10.0 ** math.floor(math.log10(SNAP_FRACTION * max(xmax - xmin, ymax - ymin)))
 
         fixed = shapely.unary_union([b.box.footprint() for b in scene.bodies if not b.movable])
         fixed = shapely.set_precision(fixed.intersection(workspace), snap)

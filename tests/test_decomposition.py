@@ -1,0 +1,126 @@
+"""The triangular decomposition: it covers exactly the free workspace, keeps every region whole,
+and its point locator agrees with shapely."""
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import Point, Polygon, box
+
+from kb.scene import scene_from_dict
+from planner_backend.decomposition import TriangularDecomposition
+
+
+def tricky_scene():
+    """Fixed bodies that overlap each other, stick out of the workspace and are rotated; a
+    region half under a fixed body; a movable box (ignored by the decomposition)."""
+    return scene_from_dict({
+        "name": "tricky",
+        "workspace": [0, 0, 6, 4],
+        "robot": {"model": "sphere", "radius": 0.2, "start": [0.5, 0.5, 0], "max_force": 10, "max_speed": 1},
+        "bodies": [
+            {"name": "wall-a", "movable": False, "box": {"center": [3, 1.5], "size": [0.2, 3]}},
+            {"name": "wall-b", "movable": False, "box": {"center": [3.5, 2.9], "size": [1.2, 0.2]}},
+            {"name": "outside", "movable": False, "box": {"center": [6, 2], "size": [1, 0.5]}},
+            {"name": "tilted", "movable": False, "box": {"center": [1.5, 3], "size": [1, 0.3], "yaw": 0.7}},
+            {"name": "box-1", "movable": True, "box": {"center": [4.5, 1], "size": [0.5, 0.5]},
+             "mass": 1, "friction": 0.5},
+        ],
+        "regions": [
+            {"name": "p1", "polygon": [[0.2, 0.2], [1.0, 0.2], [1.0, 1.0], [0.2, 1.0]]},
+            {"name": "p2", "polygon": [[2.5, 3.2], [3.5, 3.2], [3.5, 3.9], [2.5, 3.9]]},
+            {"name": "half", "polygon": [[2.5, 0.5], [3.5, 0.5], [3.5, 1.5], [2.5, 1.5]]},
+            {"name": "tri", "polygon": [[4, 3.5], [5.5, 3.2], [5, 3.9]]},
+        ],
+    })
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return tricky_scene()
+
+
+@pytest.fixture(scope="module")
+def decomposition(scene):
+    return TriangularDecomposition(scene, max_area=0.05)
+
+
+def fixed_union(scene):
+    return shapely.unary_union([b.box.footprint() for b in scene.bodies if not b.movable])
+
+
+def free_space(scene):
+    return box(*scene.workspace).difference(fixed_union(scene))
+
+
+def test_areas_add_up_to_the_free_workspace(scene, decomposition):
+    assert decomposition.areas.min() > 0
+    assert decomposition.areas.max() <= 0.05 + 1e-12
+    assert decomposition.areas.sum() == pytest.approx(free_space(scene).area, rel=1e-9)
+
+
+def test_every_region_is_kept_whole_by_its_triangles(scene, decomposition):
+    free = free_space(scene)
+    for region in scene.regions:
+        labelled = [i for i, label in enumerate(decomposition.labels) if label == region.name]
+        assert labelled, region.name
+        expected = region.shape.intersection(free).area
+        assert decomposition.areas[labelled].sum() == pytest.approx(expected, rel=1e-9)
+
+
+def test_every_triangle_lies_in_one_region_or_none(scene, decomposition):
+    for i, corners in enumerate(decomposition.vertices):
+        tri = Polygon(corners)
+        for region in scene.regions:
+            overlap = tri.intersection(region.shape).area
+            if decomposition.labels[i] == region.name:
+                assert overlap == pytest.approx(tri.area, rel=1e-6)
+            else:
+                assert overlap < 1e-9 * tri.area + 1e-12
+
+
+def test_no_triangle_is_inside_a_fixed_body_and_movable_bodies_are_ignored(scene, decomposition):
+    fixed = fixed_union(scene)
+    assert not shapely.contains_xy(fixed, decomposition.centroids[:, 0], decomposition.centroids[:, 1]).any()
+    assert decomposition.locate(4.5, 1.0) >= 0  # under the movable box
+
+
+def test_adjacency_is_symmetric_and_shares_an_edge(decomposition):
+    for i, neighbours in enumerate(decomposition.neighbors):
+        for j in neighbours:
+            assert i in decomposition.neighbors[j]
+            shared = {tuple(p) for p in decomposition.vertices[i]} & {tuple(p) for p in decomposition.vertices[j]}
+            assert len(shared) == 2
+
+
+def test_locate_agrees_with_shapely(scene, decomposition):
+    rng = np.random.default_rng(7)
+    points = rng.uniform([-0.5, -0.5], [6.5, 4.5], size=(3000, 2))
+    free = free_space(scene)
+    located = decomposition.locate_many(points)
+    regions = {r.name: r.shape for r in scene.regions}
+    for (x, y), t in zip(points, located):
+        assert decomposition.locate(x, y) == t
+        p = Point(x, y)
+        if free.boundary.distance(p) < 1e-9:
+            continue  # on an edge of the free space either answer is right
+        if not free.contains(p):
+            assert t == -1
+            continue
+        assert t >= 0
+        assert Polygon(decomposition.vertices[t]).buffer(1e-9).contains(p)
+        label = decomposition.labels[t]
+        inside = [name for name, shape in regions.items() if shape.contains(p)]
+        if not any(shape.boundary.distance(p) < 1e-9 for shape in regions.values()):
+            assert [label] == inside if inside else label == ""
+        assert decomposition.letter_at(x, y) == label
+
+
+def test_a_hint_does_not_change_the_answer(decomposition):
+    x, y = decomposition.centroids[3]
+    other = (3 + 1) % len(decomposition)
+    assert decomposition.locate(x, y, hint=other) == decomposition.locate(x, y) == 3
+
+
+def test_bad_area_bound_is_refused(scene):
+    with pytest.raises(ValueError, match="max_area"):
+        TriangularDecomposition(scene, max_area=0)
