@@ -286,6 +286,21 @@ def machine_description() -> str:
     return f"{os.cpu_count()} cores, {model}, load average {load} at start"
 
 
+def code_version() -> str | None:
+    """The project's git commit, marked `+dirty` when the working tree has changes: which code
+    produced a set of numbers."""
+    from kb.paths import ROOT
+
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                              text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
+                               capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return head + ("+dirty" if dirty else "")
+
+
 def _log_value(value) -> str:
     if value is None:
         return ""
@@ -500,6 +515,7 @@ def run_campaign(scenes: list[dict], *, configs: Iterable[str] = DEFAULT_CONFIGS
     engine = (f"process pool ({workers or os.cpu_count()} workers)" if scheduler is None
               else f"dask ({'LocalCluster' if scheduler == 'local' else scheduler})")
     summary = {"machine": machine, "date": started_at.isoformat(timespec="seconds"),
+               "code": code_version(),
                "engine": engine, "runs": runs, "time_limit": time_limit, "seed": seed,
                "total_time": total_time, "results": summarize(records, names, configs),
                "log": str(logs[0]), "logs": [str(p) for p in logs], "db": str(db),

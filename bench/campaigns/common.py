@@ -10,7 +10,7 @@ from datetime import datetime
 from pathlib import Path
 
 from kb.paths import ROOT
-from planner_backend.benchmark import machine_description
+from planner_backend.benchmark import code_version, machine_description
 
 
 def campaign_parser(description: str, *, runs: int, time_limit: float, out: str) -> argparse.ArgumentParser:
@@ -30,16 +30,18 @@ def campaign_options(args) -> dict:
             "scheduler": args.scheduler, "out_dir": args.out}
 
 
-def report_header(title: str, machine: str | None = None) -> str:
-    """Title, date, machine (as a campaign's summary recorded it, or now) and the exact command
-    of this campaign, as markdown."""
+def report_header(title: str, summary: dict | None = None) -> str:
+    """Title, date, machine and the code's commit (as a campaign's summary recorded them at its
+    start, or now) and the exact command of this campaign, as markdown."""
+    summary = summary or {"machine": machine_description(), "code": code_version()}
     script = Path(sys.argv[0]).resolve()
     if script.is_relative_to(ROOT):
         script = script.relative_to(ROOT)
     command = " ".join(shlex.quote(a) for a in [".venv/bin/python", script.as_posix(), *sys.argv[1:]])
     return (f"### {title}\n\n"
             f"- date: {datetime.now().astimezone().isoformat(timespec='minutes')}\n"
-            f"- machine: {machine or machine_description()}\n"
+            f"- machine: {summary['machine']}\n"
+            f"- code: {summary['code'] or 'unknown'}\n"
             f"- command: `{command}`\n")
 
 

@@ -26,18 +26,18 @@ def report(summary: dict) -> str:
         r = by_key[(scene, config)]
         rows.append([scene, config, f"{r['solved']}/{r['runs']}", f"{r['success_rate']:.0%}",
                      f"{paper_rate:.0%}", r["time_mean"], r["time_median"], paper_mean,
-                     r["pushes_median"], r["certified"]])
+                     r["pushes_median"], r["certified"], r["crashed"]])
     ratios = []
     for scene in ("scenario-a", "scenario-b"):
         ours = [by_key[(scene, c)]["time_mean"] for c in CONFIGS]
         ratio = ours[1] / ours[0] if None not in ours and ours[0] > 0 else None
         ratios.append([scene, ratio, PAPER[(scene, "no-knowledge")][1] / PAPER[(scene, "knowledge")][1]])
-    return (report_header("The paper's table: scenarios A and B", summary["machine"])
+    return (report_header("The paper's table: scenarios A and B", summary)
             + f"- {summary['runs']} runs per cell, {summary['time_limit']:g} s limit, seeds "
               f"{summary['seed']}..{summary['seed'] + summary['runs'] - 1}, {summary['engine']}\n\n"
             + markdown_table(["scene", "config", "solved", "success", "paper success",
                               "mean time (s)", "median time (s)", "paper mean (s)",
-                              "median pushes", "certified"], rows)
+                              "median pushes", "certified", "crashed"], rows)
             + "\nMean planning time without knowledge over mean time with knowledge "
               "(solved runs only):\n\n"
             + markdown_table(["scene", "ours", "paper"], ratios))

@@ -24,11 +24,12 @@ def report(summary: dict, rooms: list[int]) -> str:
         for config in CONFIGS:
             r = results[(f"rooms-{n}", config)]
             rows.append([n, config, f"{r['solved']}/{r['runs']}", f"{r['success_rate']:.0%}",
-                         r["time_median"], r["time_mean"], r["pushes_median"], r["tree_size_median"]])
-    return (report_header(f"Scale: {', '.join(map(str, rooms))} blocked rooms", summary["machine"])
+                         r["time_median"], r["time_mean"], r["pushes_median"], r["tree_size_median"],
+                         r["crashed"]])
+    return (report_header(f"Scale: {', '.join(map(str, rooms))} blocked rooms", summary)
             + f"- {summary['runs']} runs per cell, {summary['time_limit']:g} s limit, {summary['engine']}\n\n"
             + markdown_table(["rooms", "config", "solved", "success", "median time (s)",
-                              "mean time (s)", "median pushes", "median tree size"], rows))
+                              "mean time (s)", "median pushes", "median tree size", "crashed"], rows))
 
 
 def plot(summary: dict, rooms: list[int], path: Path) -> None:
