@@ -1,0 +1,111 @@
+"""`ontoplan plan SCENE`: Algorithm 3, certified by replay (contract section 3).
+
+Exit codes: 0 solved, 1 no solution within the time limit, 2 the formula is infeasible for the
+scene, 3 bad input, 4 the knowledge service (`--kb-url`) could not be reached. Progress (elapsed
+time, tree size, the lead's regions, the automaton distance to acceptance) goes to stderr: one
+line rewritten in place on a terminal, a line per report otherwise.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import TextIO
+
+from kb.errors import BadInput
+from planner_backend.plan import PLANNERS
+
+
+def register(subparsers):
+    cmd = subparsers.add_parser("plan", help="plan a trajectory satisfying an LTL formula",
+                                description=__doc__)
+    cmd.add_argument("scene", metavar="SCENE", help="scene file (YAML, JSON or OWL)")
+    cmd.add_argument("--formula", default=None, metavar="F", help="the task (default: the scene's)")
+    cmd.add_argument("--seed", type=int, default=0, help="random seed (0)")
+    cmd.add_argument("--time-limit", type=float, default=60.0, metavar="S",
+                     help="planning time limit in seconds (60)")
+    cmd.add_argument("--no-knowledge", action="store_true",
+                     help="the simple physics-based planner: contact with movable bodies allowed "
+                          "from anywhere")
+    cmd.add_argument("--planner", default="ltl", choices=PLANNERS,
+                     help="ltl (Algorithm 3, default) or an OMPL control planner")
+    cmd.add_argument("--kb-url", default=None, metavar="URL",
+                     help="use the HTTP knowledge service at URL instead of the in-process one")
+    cmd.add_argument("--out", default=None, metavar="DIR",
+                     help="write trajectory.json, plan.png and plan.gif here (default: out/<scene>)")
+    cmd.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    cmd.set_defaults(run=run)
+    return cmd
+
+
+class ProgressLine:
+    """Planner progress on a stream: rewritten in place on a terminal, appended otherwise."""
+
+    def __init__(self, stream: TextIO = sys.stderr):
+        self.stream = stream
+        self.in_place = stream.isatty()
+        self.width = 0
+
+    def __call__(self, report: dict):
+        lead = " ".join(letter or "∅" for letter in report.get("lead", [])) or "-"
+        distance = report.get("distance")
+        text = (f"{report.get('elapsed', 0.0):6.1f} s  tree {report.get('tree_size', 0):6d}  "
+                f"distance {'-' if distance is None else distance}  lead {lead}")
+        if self.in_place:
+            self.stream.write("\r" + text.ljust(self.width))
+            self.width = max(self.width, len(text))
+        else:
+            self.stream.write(text + "\n")
+        self.stream.flush()
+
+    def close(self):
+        if self.in_place and self.width:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _knowledge_base(url: str | None):
+    if url is None:
+        return None  # run_plan builds the in-process one
+    from kb.remote import RemoteKnowledgeBase  # lazily: only this option needs the HTTP client
+
+    return RemoteKnowledgeBase(url)
+
+
+def run(args):
+    from kb.scene import load_scene
+    from planner_backend.plan import run_plan
+
+    if not args.time_limit > 0:
+        raise BadInput(f"must be > 0, got {args.time_limit}", "--time-limit")
+    scene = load_scene(args.scene)
+    out_dir = args.out if args.out is not None else f"out/{scene.name}"
+    progress = None if args.quiet else ProgressLine()
+    try:
+        result = run_plan(scene, formula=args.formula, seed=args.seed, time_limit=args.time_limit,
+                          knowledge=not args.no_knowledge, planner=args.planner,
+                          kb=_knowledge_base(args.kb_url), out_dir=out_dir, progress=progress)
+    finally:
+        if progress is not None:
+            progress.close()
+    return result, result["exit_code"]
+
+
+def render(result: dict) -> str:
+    """A short human-readable account of the plan."""
+    if result["exit_code"] == 2:
+        return f"infeasible: {result['formula']} cannot be satisfied in this scene"
+    lines = [f"formula     {result['formula']}"]
+    if result["simplified"] != result["formula"]:
+        lines.append(f"simplified  {result['simplified']}")
+    if not result["solved"]:
+        lines.append(f"no solution within the time limit ({result.get('reason')}), "
+                     f"tree {result['tree_size']} nodes")
+        return "\n".join(lines)
+    trace = " → ".join(letter or "∅" for letter in result["trace"])
+    lines += [f"solved in   {result['planning_time']:.2f} s ({result['tree_size']} tree nodes, "
+              f"{result['kb_queries']} knowledge queries)",
+              f"trace       {trace}",
+              f"certified   {'yes' if result['certified'] else 'NO'}",
+              f"pushes      {result['pushes']} steps, path {result['path_length']:.2f} m"]
+    lines += [f"{name:<11} {result[name]}" for name in ("trajectory", "picture", "animation")]
+    return "\n".join(lines)
