@@ -19,6 +19,7 @@ import hashlib
 import json
 import math
 import threading
+from dataclasses import dataclass
 from typing import Sequence
 
 from kb import ltl
@@ -28,8 +29,17 @@ from kb.formulation import scene_to_owl
 from kb.geometry import region_access
 from kb.scene import Scene
 
+@dataclass(frozen=True)
+class _Loaded:
+    """A scene in the rule base: the scene, and the knowledge of its fixed and immovable
+    bodies, which is the same in every state (class and immovability, by name)."""
+
+    scene: Scene
+    static: dict[str, tuple[str, bool]]
+
+
 #: Scenes loaded into this process's rule base, by id; shared by every instance, as the engine is.
-_SCENES: dict[str, Scene] = {}
+_SCENES: dict[str, _Loaded] = {}
 _LOAD_LOCK = threading.Lock()
 
 
@@ -61,7 +71,9 @@ class LocalKnowledgeBase:
                                                            scene_id, Var(), "immovable")]
             facts = [fact.to_term() for fact in region_access(scene, immovable)]
             self._ask("accessibility", "set_region_access", scene_id, facts)
-            _SCENES[scene_id] = scene
+            (static,) = self._ask("inference", "static_kappa", scene_id, Var())
+            _SCENES[scene_id] = _Loaded(scene, {b.args[0]: (b.args[1], b.args[2] == "true")
+                                                for b in static})
         return scene_id
 
     def evaluate(self, scene_id: str, formula: str | None = None) -> dict:
@@ -84,13 +96,23 @@ class LocalKnowledgeBase:
 
     def inference(self, scene_id: str, state: dict, previous: dict | None = None) -> dict:
         """INFERENCE: the instantiated knowledge κ for `state`, with its `changes` since the
-        state `previous` when one is given."""
-        scene = self.scene(scene_id)
+        state `previous` when one is given. The query answers for the bodies the robot can push;
+        the fixed and immovable ones, the same in every state, come from the load."""
+        loaded = self._loaded(scene_id)
+        scene = loaded.scene
         before = "none" if previous is None else _state_term(scene, previous, "previous")
         (kappa,) = self._ask("inference", "inference", scene_id, _state_term(scene, state),
                              before, Var())
-        bodies, changes = kappa.args
-        result = {"bodies": _bodies_json(bodies)}
+        movable, changes = kappa.args
+        pushed = _bodies_json(movable)
+        bodies = {}
+        for body in scene.bodies:
+            if body.name in loaded.static:
+                cls, immovable = loaded.static[body.name]
+                bodies[body.name] = _body_entry(cls, immovable, [], [])
+            else:
+                bodies[body.name] = pushed[body.name]
+        result = {"bodies": bodies}
         if changes != "none":
             result["changes"] = [
                 {"body": b, "from": c0, "to": c1, "activated": on, "deactivated": off}
@@ -120,6 +142,9 @@ class LocalKnowledgeBase:
 
     def scene(self, scene_id: str) -> Scene:
         """The scene loaded under `scene_id`; BadInput for an id never loaded."""
+        return self._loaded(scene_id).scene
+
+    def _loaded(self, scene_id: str) -> _Loaded:
         try:
             return _SCENES[scene_id]
         except (KeyError, TypeError):
@@ -200,19 +225,21 @@ def _state_term(scene: Scene, state, where: str = "state") -> Compound:
 
 
 def _bodies_json(bodies) -> dict:
-    out = {}
-    for name, cls, immovable, directions, mregions in (b.args for b in bodies):
-        entry = {"class": cls, "push_directions": directions,
-                 "mregions": [_mregion_json(m) for m in mregions]}
-        if immovable == "true":
-            entry["immovable"] = True
-        out[name] = entry
-    return out
+    return {name: _body_entry(cls, immovable == "true", directions, [_mregion_json(m) for m in mregions])
+            for name, cls, immovable, directions, mregions in (b.args for b in bodies)}
+
+
+def _body_entry(cls: str, immovable: bool, directions: list, mregions: list) -> dict:
+    entry = {"class": cls, "push_directions": directions, "mregions": mregions}
+    if immovable:
+        entry["immovable"] = True
+    return entry
 
 
 def _mregion_json(term: Compound) -> dict:
-    direction, polygon, active, reason, by = term.args
-    entry = {"direction": direction, "polygon": polygon, "active": active == "true"}
+    direction, reason, by, (x0, y0, x1, y1, x2, y2, x3, y3) = term.args
+    entry = {"direction": direction, "polygon": [[x0, y0], [x1, y1], [x2, y2], [x3, y3]],
+             "active": reason == "none"}
     if reason != "none":
         entry["reason"] = reason
     if by != "none":

@@ -1,5 +1,7 @@
 :- module(inference,
     [ kappa/3,                 % +Scene, +State, -Bodies
+      movable_kappa/3,         % +Scene, +State, -Bodies
+      static_kappa/2,          % +Scene, -Bodies
       inference/4,             % +Scene, +State, +Previous, -Kappa
       validity/4,              % +Scene, +State, +Contacts, -Validity
       evaluate/3,              % +Scene, +Formula, -Evaluation
@@ -8,10 +10,14 @@
 /** <module> INFERENCE, the knowledge part of VALIDITYCHECKER, and Evaluate (Algorithm 2)
 
 The instantiated knowledge kappa of a state is, for every body in the scene's order,
-`body(Name, Class, Immovable, PushDirections, MRegions)` (see classification:classify/5).
-INFERENCE: E_{i+1} x kappa_i -> kappa_{i+1} is kappa of the new state, together with how it
-changed against the previous state: `change(Body, FromClass, ToClass, Activated, Deactivated)`
-for every body whose class or push directions differ.
+`body(Name, Class, Immovable, PushDirections, MRegions)` (see classification:classify/5), each
+mRegion as `mregion(Direction, Reason, By, [X0, Y0, X1, Y1, X2, Y2, X3, Y3])` (Reason `none`
+when it is active; the corners counter-clockwise). Only the bodies this robot can push depend
+on the state: fixed and immovable bodies are op:FixedBody without mRegions in every state.
+INFERENCE: E_{i+1} x kappa_i -> kappa_{i+1} is the knowledge of the pushable bodies in the new
+state, together with how it changed against the previous state:
+`change(Body, FromClass, ToClass, Activated, Deactivated)` for every body whose class or push
+directions differ.
 
 States are `state(robot(X, Y, Yaw), Poses)`, Poses a list of `pose(Body, X, Y, Yaw)`; bodies
 without a pose stand at their scene pose.
@@ -30,21 +36,46 @@ without a pose stand at their scene pose.
 %! kappa(+Scene, +State, -Bodies:list) is det.
 %  The instantiated knowledge of every body in State.
 kappa(Scene, State, Bodies) :-
+    bodies_knowledge(Scene, State, _, Bodies).
+
+%! movable_kappa(+Scene, +State, -Bodies:list) is det.
+%  The instantiated knowledge of the bodies this robot can push, in State.
+movable_kappa(Scene, State, Bodies) :-
+    bodies_knowledge(Scene, State, movable, Bodies).
+
+%! static_kappa(+Scene, -Bodies:list) is det.
+%  The instantiated knowledge of the fixed and immovable bodies, the same in every state.
+static_kappa(Scene, Bodies) :-
+    initial_state(Scene, State),
+    kappa(Scene, State, All),
+    exclude(pushable(Scene), All, Bodies).
+
+pushable(Scene, body(B, _, _, _, _)) :-
+    body_kind(Scene, B, movable).
+
+%  bodies_knowledge(+Scene, +State, ?Kind, -Bodies): kappa of the bodies of Kind (any if unbound).
+bodies_knowledge(Scene, State, Kind, Bodies) :-
     footprints(Scene, State, Footprints),
     findall(body(B, Class, Immovable, Directions, MRegions),
             ( member(fp(B, _, _, _), Footprints),
-              classify(Scene, Footprints, B, Class, knowledge(Immovable, Directions, MRegions)) ),
+              once(body_kind(Scene, B, Kind)),
+              classify(Scene, Footprints, B, Class, knowledge(Immovable, Directions, Found)),
+              maplist(answer_mregion, Found, MRegions) ),
             Bodies).
+
+answer_mregion(mregion(D, [[X0, Y0], [X1, Y1], [X2, Y2], [X3, Y3]], _, Reason, By),
+               mregion(D, Reason, By, [X0, Y0, X1, Y1, X2, Y2, X3, Y3])).
 
 %! inference(+Scene, +State, +Previous, -Kappa) is det.
 %
-%  Kappa = kappa(Bodies, Changes): the knowledge of State and its changes since the state
-%  Previous (Changes is `none` when Previous is `none`).
+%  Kappa = kappa(Bodies, Changes): the knowledge of the pushable bodies in State
+%  (movable_kappa/3) and its changes since the state Previous (Changes is `none` when Previous
+%  is `none`).
 inference(Scene, State, Previous, kappa(Bodies, Changes)) :-
-    kappa(Scene, State, Bodies),
+    movable_kappa(Scene, State, Bodies),
     (   Previous == none
     ->  Changes = none
-    ;   kappa(Scene, Previous, Before),
+    ;   movable_kappa(Scene, Previous, Before),
         changes(Before, Bodies, Changes)
     ).
 

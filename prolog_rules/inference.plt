@@ -10,6 +10,23 @@ test(kappa_lists_every_body_in_order,
     kappa(in, State, Bodies),
     findall(B-C, member(body(B, C, _, _, _), Bodies), Classes).
 
+test(state_dependent_and_static_parts,
+     [true(Parts == [cart, 'edge-box', 'free-box', 'wall-box']-['heavy-box', wall])]) :-
+    initial_state(in, State),
+    inference(in, State, none, kappa(Movable, none)),
+    static_kappa(in, Static),
+    findall(B, member(body(B, _, _, _, _), Movable), Pushable),
+    findall(B, member(body(B, _, _, _, _), Static), Fixed),
+    Parts = Pushable-Fixed.
+
+test(mregions_answered_with_flat_corners) :-
+    initial_state(in, State),
+    kappa(in, State, Bodies),
+    memberchk(body('wall-box', _, false, _, MRegions), Bodies),
+    MRegions = [mregion('+x', occupied, wall, [X0, Y0|_]), mregion('-x', none, none, Corners)|_],
+    abs(X0 - 1.7) < 1.0e-9, abs(Y0 - 1.8) < 1.0e-9,
+    length(Corners, 8).
+
 test(no_previous_no_changes) :-
     initial_state(in, State),
     inference(in, State, none, kappa(_, none)).

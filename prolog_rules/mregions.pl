@@ -91,26 +91,38 @@ state_pose(Scene, _, Body, pose(X, Y, Yaw)) :-
 %  or the first that applies of `'axis-not-allowed'`, `'outside-workspace'`, `occupied`; By is
 %  the occupying body or `none`.
 body_mregions(Scene, Footprints, Body, MRegions) :-
-    memberchk(fp(Body, Pose, _, _), Footprints),
+    memberchk(fp(Body, Pose, _, bbox(X0, Y0, X1, Y1)), Footprints),
     body_size(Scene, Body, SX, SY),
     robot_radius(Scene, Radius),
+    Reach is 2 * Radius,
+    neighbours(Footprints, Body, bbox(X0-Reach, Y0-Reach, X1+Reach, Y1+Reach), Near),
     findall(mregion(D, Corners, Active, Reason, By),
             ( push_direction(D),
               mregion_polygon(Pose, size(SX, SY), Radius, D, Corners, _),
               bbox(Corners, BBox),
-              mregion_status(Scene, Footprints, Body, D, Corners, BBox, Reason, By),
+              mregion_status(Scene, Near, Body, D, Corners, BBox, Reason, By),
               ( Reason == none -> Active = true ; Active = false ) ),
             MRegions).
+
+%  neighbours(+Footprints, +Body, +Around, -Near): the footprints of the other bodies whose
+%  bounding boxes meet Around (the body's, grown by the mRegions' depth): the only bodies that
+%  can occupy one of its mRegions.
+neighbours(Footprints, Body, bbox(AX0, AY0, AX1, AY1), Near) :-
+    X0 is AX0, Y0 is AY0, X1 is AX1, Y1 is AY1,
+    include(near(Body, bbox(X0, Y0, X1, Y1)), Footprints, Near).
+
+near(Body, Around, fp(Other, _, _, BBox)) :-
+    Other \== Body,
+    bboxes_overlap(Around, BBox).
 
 mregion_status(Scene, _, Body, D, _, _, 'axis-not-allowed', none) :-
     direction_axis(D, Axis),
     \+ body_push_axis(Scene, Body, Axis), !.
 mregion_status(Scene, _, _, _, _, BBox, 'outside-workspace', none) :-
     \+ bbox_inside_workspace(Scene, BBox), !.
-mregion_status(_, Footprints, Body, _, Corners, BBox, occupied, By) :-
+mregion_status(_, Near, _, _, Corners, BBox, occupied, By) :-
     findall(Other-OtherBBox,
-            ( member(fp(Other, _, OtherCorners, OtherBBox), Footprints),
-              Other \== Body,
+            ( member(fp(Other, _, OtherCorners, OtherBBox), Near),
               bboxes_overlap(BBox, OtherBBox),
               rectangles_overlap(Corners, OtherCorners) ),
             Occupants),
