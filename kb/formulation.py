@@ -26,6 +26,7 @@ from __future__ import annotations
 import re
 import shutil
 from pathlib import Path
+from typing import NamedTuple
 from xml.sax.saxutils import escape, quoteattr
 
 from kb.errors import BadInput, OntologyError, SceneError
@@ -161,9 +162,9 @@ def _individuals(scene: Scene):
 def _ontology_header(scene: Scene):
     iri = scene_iri(scene.name)
     return iri, [(OWL + "imports", ("iri", ONTOLOGY_IRI)),
-                 (RDFS + "label", ("lit", f"scene {scene.name}", None)),
-                 (RDFS + "comment", ("lit", f"The scene {scene.name} formulated as individuals of the "
-                                            "ontoplan ontology (ontoplan formulate).", None))]
+                 (RDFS + "label", _str(f"scene {scene.name}")),
+                 (RDFS + "comment", _str(f"The scene {scene.name} formulated as individuals of the "
+                                            "ontoplan ontology (ontoplan formulate)."))]
 
 
 def scene_to_graph(scene: Scene):
@@ -294,24 +295,57 @@ def _prop(iri: str) -> str:
     return "op:" + iri[len(OP):] if iri.startswith(OP) else f"<{iri}>"
 
 
+class _Lit(NamedTuple):
+    """An RDF literal: lexical form, datatype IRI (or None), language tag (or None)."""
+
+    lexical: str
+    datatype: str | None = None
+    lang: str | None = None
+
+    def __str__(self):
+        return self.lexical
+
+
+class _BNode(str):
+    """A blank node (IRIs are plain str)."""
+
+
+class _Graph:
+    """The triples of one file, indexed by subject and by (predicate, object)."""
+
+    def __init__(self, triples):
+        self.by_subject: dict = {}
+        self.by_po: dict = {}
+        self.size = 0
+        for s, p, o in triples:
+            objs = self.by_subject.setdefault(s, {}).setdefault(p, [])
+            if o not in objs:
+                objs.append(o)
+                self.by_po.setdefault((p, o), []).append(s)
+                self.size += 1
+
+    def objects(self, s, p) -> list:
+        return self.by_subject.get(s, {}).get(p, [])
+
+    def subjects(self, p, o) -> list:
+        return self.by_po.get((p, o), [])
+
+
 class _Reader:
     """The parsed triples with lookups that raise OntologyError naming individual and property."""
 
-    def __init__(self, graph, source: str):
-        from rdflib import Literal, URIRef
-
-        self.Literal, self.URIRef = Literal, URIRef
+    def __init__(self, graph: _Graph, source: str):
         self.g = graph
         self.source = source
 
     def fail(self, message: str):
         raise OntologyError(message, self.source)
 
-    def values(self, s, prop: str):
-        return list(self.g.objects(s, self.URIRef(prop)))
+    def values(self, s, prop: str) -> list:
+        return self.g.objects(s, prop)
 
     def literal(self, s, prop: str, *, required=True):
-        vals = set(self.values(s, prop))
+        vals = self.values(s, prop)
         if not vals:
             if required:
                 self.fail(f"individual {_short(s)} has no {_prop(prop)}")
@@ -321,7 +355,7 @@ class _Reader:
             self.fail(f"individual {_short(s)} has {len(vals)} values of {_prop(prop)} ({shown}); "
                       "it takes one")
         [v] = vals
-        if not isinstance(v, self.Literal):
+        if not isinstance(v, _Lit):
             self.fail(f"individual {_short(s)}: {_prop(prop)} must be a literal value, not <{v}>")
         return v
 
@@ -329,24 +363,27 @@ class _Reader:
         v = self.literal(s, prop, required=required)
         if v is None:
             return None
-        text = str(v).strip()
+        text = v.lexical.strip()
         try:
             x = float(text)
         except ValueError:
-            self.fail(f"individual {_short(s)}: {_prop(prop)} is not a number: {str(v)!r}")
-        return int(x) if x.is_integer() and re.fullmatch(r"[+-]?\d+", text) else x
+            self.fail(f"individual {_short(s)}: {_prop(prop)} is not a number: {v.lexical!r}")
+        return int(text) if re.fullmatch(r"[+-]?\d+", text) else x
 
     def string(self, s, prop: str, *, required=True):
         v = self.literal(s, prop, required=required)
-        return None if v is None else str(v)
+        return None if v is None else v.lexical
+
+    def _individuals(self, s, prop, found):
+        for o in found:
+            if isinstance(o, _Lit):
+                self.fail(f"individual {_short(s)}: {_prop(prop)} must name an individual, "
+                          f"not the literal {o.lexical!r}")
 
     def link(self, scene, prop: str, classes, what: str, *, required=True):
         """The one individual `scene prop ?x`, else the one individual typed with `classes`."""
-        linked = {o for o in self.values(scene, prop)}
-        for o in linked:
-            if isinstance(o, self.Literal):
-                self.fail(f"individual {_short(scene)}: {_prop(prop)} must name an individual, "
-                          f"not the literal {str(o)!r}")
+        linked = set(self.values(scene, prop))
+        self._individuals(scene, prop, linked)
         if not linked:
             linked = self.typed(classes)
         if not linked:
@@ -362,19 +399,17 @@ class _Reader:
     def typed(self, classes) -> set:
         found = set()
         for c in classes:
-            found.update(self.g.subjects(self.URIRef(RDF_TYPE), self.URIRef(c)))
+            found.update(self.g.subjects(RDF_TYPE, c))
         return found
 
     def types(self, s) -> set[str]:
-        return {str(o) for o in self.g.objects(s, self.URIRef(RDF_TYPE))}
+        return {str(o) for o in self.g.objects(s, RDF_TYPE)}
 
     def members(self, scene, prop: str, classes) -> list:
         """Individuals linked from the scene by `prop` or typed with `classes`, in list order."""
-        found = set(self.values(scene, prop)) | self.typed(classes)
-        for o in found:
-            if isinstance(o, self.Literal):
-                self.fail(f"individual {_short(scene)}: {_prop(prop)} must name an individual, "
-                          f"not the literal {str(o)!r}")
+        found = set(self.values(scene, prop))
+        self._individuals(scene, prop, found)
+        found |= self.typed(classes)
 
         def key(ind):
             idx = self.number(ind, OP + "listIndex", required=False)
@@ -407,24 +442,190 @@ def parse_polygon_wkt(text: str) -> list[list[float]]:
     return pts
 
 
-def _parse(text: str, source: str):
-    from rdflib import Graph
-    import xml.sax
+# A small RDF/XML parser over ElementTree (C-accelerated): the whole RDF/XML grammar but XML
+# literals and reification (rdf:parseType="Literal", rdf:ID on a property element), for which
+# rdflib's parser is used instead. It turns a scene file into triples in about a millisecond.
 
-    head = text.lstrip()[:2048]
+_XML = "http://www.w3.org/XML/1998/namespace"
+_XML_BASE, _XML_LANG = f"{{{_XML}}}base", f"{{{_XML}}}lang"
+_R = {n: f"{{{RDF}}}{n}" for n in ("RDF", "Description", "about", "ID", "nodeID", "resource",
+                                    "datatype", "parseType", "type", "li", "bagID", "aboutEach")}
+
+
+class _Unsupported(Exception):
+    """RDF/XML this parser does not handle; rdflib's parser takes over."""
+
+
+def _iri(tag: str) -> str:
+    if not tag.startswith("{"):
+        raise _Unsupported(f"element or attribute without a namespace: {tag}")
+    ns, local = tag[1:].split("}", 1)
+    return ns + local
+
+
+def _rdfxml_triples(root) -> list:
+    from urllib.parse import urljoin
+
+    triples = []
+    counter = [0]
+
+    def bnode():
+        counter[0] += 1
+        return _BNode(f"_:g{counter[0]}")
+
+    def resolve(ref, base):
+        return urljoin(base, ref) if base else ref
+
+    def base_of(el, base):
+        b = el.get(_XML_BASE)
+        return base if b is None else (resolve(b, base).split("#", 1)[0])
+
+    def literal_attrs(el, s, base, lang):
+        for k, v in el.attrib.items():
+            if k in (_R["about"], _R["ID"], _R["nodeID"], _R["resource"], _R["datatype"],
+                     _R["parseType"]) or k.startswith(f"{{{_XML}}}"):
+                continue
+            if k == _R["type"]:
+                triples.append((s, RDF_TYPE, resolve(v, base)))
+            elif k.startswith(f"{{{RDF}}}") and k[len(RDF) + 2:] in ("li", "bagID", "aboutEach", "aboutEachPrefix"):
+                raise _Unsupported(k)
+            else:
+                triples.append((s, _iri(k), _Lit(v, None, lang or None)))
+
+    def node(el, base, lang):
+        base = base_of(el, base)
+        lang = el.get(_XML_LANG, lang)
+        a = el.attrib
+        if sum(k in a for k in (_R["about"], _R["ID"], _R["nodeID"])) > 1:
+            raise _Unsupported("more than one of rdf:about, rdf:ID, rdf:nodeID")
+        if _R["about"] in a:
+            s = resolve(a[_R["about"]], base)
+        elif _R["ID"] in a:
+            s = base + "#" + a[_R["ID"]]
+        elif _R["nodeID"] in a:
+            s = _BNode("_:u" + a[_R["nodeID"]])
+        else:
+            s = bnode()
+        if el.tag != _R["Description"]:
+            triples.append((s, RDF_TYPE, _iri(el.tag)))
+        literal_attrs(el, s, base, lang)
+        if el.text and el.text.strip():
+            raise _Unsupported("text in a node element")
+        properties(el, s, base, lang)
+        return s
+
+    def properties(el, s, base, lang):
+        li = 0
+        for child in el:
+            if child.tail and child.tail.strip():
+                raise _Unsupported("text between property elements")
+            p = _iri(child.tag)
+            if child.tag == _R["li"]:
+                li += 1
+                p = f"{RDF}_{li}"
+            prop(child, s, p, base, lang)
+
+    def prop(el, s, p, base, lang):
+        base = base_of(el, base)
+        lang = el.get(_XML_LANG, lang)
+        a = el.attrib
+        if _R["ID"] in a or _R["bagID"] in a:
+            raise _Unsupported("reified statement")
+        parse_type = a.get(_R["parseType"])
+        if parse_type == "Resource":
+            o = bnode()
+            triples.append((s, p, o))
+            properties(el, o, base, lang)
+        elif parse_type == "Collection":
+            items = [node(c, base, lang) for c in el]
+            head = RDF + "nil"
+            for item in reversed(items):
+                cell = bnode()
+                triples.append((cell, RDF + "first", item))
+                triples.append((cell, RDF + "rest", head))
+                head = cell
+            triples.append((s, p, head))
+        elif parse_type is not None:
+            raise _Unsupported(f"rdf:parseType={parse_type!r}")
+        elif len(el):
+            if len(el) != 1 or (el.text and el.text.strip()):
+                raise _Unsupported("a property element with more than one node")
+            triples.append((s, p, node(el[0], base, lang)))
+        elif (_R["resource"] in a or _R["nodeID"] in a
+              or any(k != _R["datatype"] and not k.startswith(f"{{{_XML}}}") for k in a)):
+            if _R["resource"] in a and _R["nodeID"] in a:
+                raise _Unsupported("rdf:resource and rdf:nodeID")
+            if _R["resource"] in a:
+                o = resolve(a[_R["resource"]], base)
+            elif _R["nodeID"] in a:
+                o = _BNode("_:u" + a[_R["nodeID"]])
+            else:
+                o = bnode()
+            triples.append((s, p, o))
+            literal_attrs(el, o, base, lang)
+        else:
+            dt = a.get(_R["datatype"])
+            text = el.text or ""
+            triples.append((s, p, _Lit(text, resolve(dt, base) if dt else None,
+                                       None if dt else (lang or None))))
+
+    if root.tag == _R["RDF"]:
+        base = base_of(root, "")
+        lang = root.get(_XML_LANG)
+        for el in root:
+            node(el, base, lang)
+    else:
+        node(root, "", None)
+    return triples
+
+
+def _rdflib_triples(text: str, source: str) -> list:
+    from rdflib import BNode, Graph, Literal
+
+    g = Graph()
+    try:
+        g.parse(data=text, format="xml")
+    except Exception as exc:  # rdflib's RDF/XML errors carry the position in their message
+        msg = str(exc).strip() or type(exc).__name__
+        m = re.match(r"^\S*?:(\d+):(\d+): (.*)$", msg, re.DOTALL)
+        if m:
+            msg = f"at line {m.group(1)}, column {int(m.group(2)) + 1}: {m.group(3)}"
+        raise OntologyError(f"not valid RDF/XML {msg}" if m else f"not valid RDF/XML: {msg}", source) from None
+
+    def term(t):
+        if isinstance(t, Literal):
+            return _Lit(str(t), str(t.datatype) if t.datatype else None, t.language)
+        if isinstance(t, BNode):
+            return _BNode("_:" + str(t))
+        return str(t)
+
+    return [(term(s), str(p), term(o)) for s, p, o in g]
+
+
+_ENTITY_EXTERNAL = re.compile(r"<!ENTITY\s+%?\s*\S+\s+(SYSTEM|PUBLIC)\b")
+
+
+def parse_rdfxml(text: str, source: str = "ontology") -> list:
+    """The triples of an RDF/XML document: (s, p, o) with IRIs as str, blank nodes as _BNode,
+    literals as _Lit. Raises OntologyError (with the line for XML that is not well formed)."""
+    import xml.etree.ElementTree as ET
+
+    head = text.lstrip()[:4096]
     if re.search(r"<Ontology\b[^>]*xmlns=\"http://www\.w3\.org/2002/07/owl#\"", head):
         raise OntologyError("this is OWL/XML; save the ontology as RDF/XML (Protégé: File > Save as > "
                             "RDF/XML Syntax)", source)
-    g = Graph()
+    if _ENTITY_EXTERNAL.search(text):
+        raise OntologyError("external XML entities are not allowed", source)
     try:
-        g.parse(data=text, format="xml", publicID=None)
-    except xml.sax.SAXParseException as exc:
-        raise OntologyError(f"not well-formed XML at line {exc.getLineNumber()}, column "
-                            f"{exc.getColumnNumber()}: {exc.getMessage()}", source) from None
-    except Exception as exc:  # rdflib's RDF/XML errors carry the position in their message
-        msg = str(exc).strip() or type(exc).__name__
-        raise OntologyError(f"not valid RDF/XML: {msg}", source) from None
-    return g
+        root = ET.fromstring(text)
+    except ET.ParseError as exc:
+        line, col = exc.position
+        msg = re.sub(r":? line \d+, column \d+$", "", str(exc))
+        raise OntologyError(f"not well-formed XML at line {line}, column {col + 1}: {msg}", source) from None
+    try:
+        return _rdfxml_triples(root)
+    except _Unsupported:
+        return _rdflib_triples(text, source)
 
 
 def scene_from_owl(text: str, source: str = "scene.owl") -> Scene:
@@ -432,8 +633,7 @@ def scene_from_owl(text: str, source: str = "scene.owl") -> Scene:
 
     Raises OntologyError naming the problem (a parse error with its line; the individual and the
     property that is missing or not a number), or SceneError from the shared validation."""
-    g = _parse(text, source)
-    rd = _Reader(g, source)
+    rd = _Reader(_Graph(parse_rdfxml(text, source)), source)
     scenes = rd.typed([OP + "Scene"])
     if not scenes:
         rd.fail("no individual of class op:Scene (is this a file written by ontoplan formulate?)")
