@@ -1,0 +1,109 @@
+"""The knowledge service over HTTP/JSON: a Flask app built by `create_app` (flaskr style).
+
+Why flask-smorest: it is maintained, and one set of marshmallow schemas (api/schemas.py) both
+validates every request and generates the OpenAPI 3 document at `/openapi.json`, so the two cannot
+drift apart. One blueprint per resource: health, scenes, reasoning, query, plans.
+
+    app = create_app({"DATA_DIR": "/var/lib/ontoplan", "API_TOKEN": "s3cret"})
+"""
+
+from __future__ import annotations
+
+from http import HTTPStatus
+
+from flask import Flask, request
+from flask_smorest import Api
+
+from api.problems import PROBLEM_MIME, Problem, register_error_handlers
+from api.schemas import ProblemSchema
+from api.store import SceneStore, default_data_dir
+from ontoplan import __version__
+
+#: The largest request body accepted (a scene or an OWL file), in bytes.
+MAX_BODY = 4 * 1024 * 1024
+
+
+class ProblemApi(Api):
+    """flask-smorest's Api with errors documented and sent as application/problem+json."""
+
+    ERROR_SCHEMA = ProblemSchema
+
+    def _register_error_handlers(self):
+        register_error_handlers(self._app)
+
+    def _register_responses(self):
+        for status in HTTPStatus:
+            if status >= 400:
+                self.spec.components.response(status.name, {
+                    "description": status.phrase,
+                    "content": {PROBLEM_MIME: {"schema": self.ERROR_SCHEMA}}}, lazy=True)
+        self.spec.components.response("DEFAULT_ERROR", {
+            "description": "a problem (RFC 9457)",
+            "content": {PROBLEM_MIME: {"schema": self.ERROR_SCHEMA}}}, lazy=True)
+
+
+def create_app(config: dict | None = None) -> Flask:
+    """The service. Config: `DATA_DIR` (scenes, plan outputs), `API_TOKEN` (None: writes are
+    refused), `PLAN_WORKERS`, `PLAN_QUEUE` (jobs running at once, jobs waiting at most)."""
+    app = Flask("ontoplan", instance_relative_config=False)
+    app.config.update(
+        DATA_DIR=str(default_data_dir()),
+        API_TOKEN=None,
+        PLAN_WORKERS=1,
+        PLAN_QUEUE=4,
+        MAX_CONTENT_LENGTH=MAX_BODY,
+        API_TITLE="ontoplan knowledge service",
+        API_VERSION=__version__,
+        OPENAPI_VERSION="3.0.3",
+        OPENAPI_URL_PREFIX="/",
+        OPENAPI_JSON_PATH="openapi.json",
+        API_SPEC_OPTIONS={
+            "info": {"description": "Reasoning of the ontoplan rule base (contract section 4)."},
+            "components": {"securitySchemes": {"bearerAuth": {"type": "http", "scheme": "bearer"}}},
+        },
+        JSON_SORT_KEYS=False,
+    )
+    app.config.update(config or {})
+    app.json.sort_keys = False
+
+    from api.jobs import PlanJobs
+    from api.knowledge import Knowledge
+
+    store = SceneStore(app.config["DATA_DIR"])
+    app.extensions["ontoplan.knowledge"] = Knowledge(store)
+    app.extensions["ontoplan.jobs"] = PlanJobs(store, app.config["DATA_DIR"],
+                                               workers=app.config["PLAN_WORKERS"],
+                                               queue=app.config["PLAN_QUEUE"])
+
+    api = ProblemApi(app)
+    from api import health, plans, query, reasoning, scenes
+
+    for module in (health, scenes, reasoning, query, plans):
+        api.register_blueprint(module.blp)
+
+    @app.before_request
+    def refuse_unknown_media_types():
+        """Bodies must be of a type the endpoint reads (JSON unless the view says otherwise)."""
+        if request.method in ("POST", "PUT", "PATCH") and request.url_rule is not None:
+            view = app.view_functions.get(request.endpoint)
+            accepted = getattr(view, "accepts", ("application/json",))
+            if request.mimetype not in accepted and (request.content_length or request.mimetype):
+                raise Problem(415, "unsupported-media-type",
+                              f"send the body as {' or '.join(accepted)}, not "
+                              f"{request.mimetype or 'without a Content-Type'}", field="Content-Type")
+
+    return app
+
+
+def get_knowledge():
+    """The app's `api.knowledge.Knowledge`."""
+    from flask import current_app
+
+    return current_app.extensions["ontoplan.knowledge"]
+
+
+def get_jobs():
+    """The app's `api.jobs.PlanJobs`."""
+    from flask import current_app
+
+    return current_app.extensions["ontoplan.jobs"]

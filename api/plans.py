@@ -1,0 +1,60 @@
+"""Plan jobs: POST /v1/plans starts one (202), GET shows its status and live progress, then the
+plan JSON; its picture, animation and trajectory are downloads; DELETE cancels."""
+
+from __future__ import annotations
+
+from flask import send_file
+from flask_smorest import Blueprint
+
+from api import get_jobs, get_knowledge
+from api.auth import requires_token
+from api.schemas import PlanCreated, PlanJob, PlanRequest
+
+blp = Blueprint("plans", __name__, url_prefix="/v1/plans", description="plan jobs (Algorithm 3)")
+
+FILES = {"picture": ("plan.png", "image/png"), "animation": ("plan.gif", "image/gif"),
+         "trajectory": ("trajectory.json", "application/json")}
+
+
+@blp.route("", methods=["POST"])
+@requires_token
+@blp.arguments(PlanRequest)
+@blp.response(202, PlanCreated)
+@blp.alt_response(429, "TOO_MANY_REQUESTS")
+def plan_start(body):
+    """Start planning on a stored scene; poll GET /v1/plans/{id}."""
+    scene = get_knowledge().stored_scene(body["scene_id"])
+    job = get_jobs().submit(scene, body)
+    return {"id": job.id}, 202, {"Location": f"/v1/plans/{job.id}"}
+
+
+@blp.route("/<string:job_id>", methods=["GET"])
+@blp.response(200, PlanJob)
+def plan_status(job_id):
+    """Status (queued, running, done, failed, cancelled), live progress, and the plan when done."""
+    return get_jobs().get(job_id).to_dict()
+
+
+@blp.route("/<string:job_id>", methods=["DELETE"])
+@requires_token
+@blp.response(200, PlanJob)
+def plan_cancel(job_id):
+    """Cancel a job (a finished one stays as it is)."""
+    return get_jobs().cancel(job_id).to_dict()
+
+
+def _download(kind):
+    name, mimetype = FILES[kind]
+
+    def download(job_id):
+        return send_file(get_jobs().file(job_id, name), mimetype=mimetype)
+
+    download.__name__ = f"plan_{kind}"
+    download.__doc__ = f"The job's {name}."
+    return download
+
+
+for _kind, (_name, _mimetype) in FILES.items():
+    blp.route(f"/<string:job_id>/{_kind}", methods=["GET"])(
+        blp.doc(responses={"200": {"description": _name, "content": {_mimetype: {"schema": {
+            "type": "string", "format": "binary"}}}}})(_download(_kind)))

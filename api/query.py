@@ -1,0 +1,65 @@
+"""POST /v1/query: a read-only Prolog goal over the rule base, for people who know Prolog (as
+KnowRob users query it). The goal is passed to api/query.pl as a string and only read there as
+data; see that module for the gates a goal passes (whitelist, library(sandbox), time limit)."""
+
+from __future__ import annotations
+
+import json
+
+import marshmallow as ma
+from flask_smorest import Blueprint
+
+from api import get_knowledge
+from api.problems import Problem
+from api.schemas import SCENE_ID, QueryAnswer, QueryRequest
+
+blp = Blueprint("query", __name__, url_prefix="/v1/query", description="read-only Prolog queries")
+
+
+class ScopedQueryRequest(QueryRequest):
+    scene_id = ma.fields.String(validate=ma.validate.Regexp(SCENE_ID), metadata={
+        "description": "a stored scene: loaded first, and the goal's variable `Scene` is bound "
+                       "to its knowledge-base id"})
+
+
+class Predicate(ma.Schema):
+    name = ma.fields.String(required=True)
+    arity = ma.fields.Integer(required=True)
+    description = ma.fields.String(required=True)
+
+
+class PredicateList(ma.Schema):
+    predicates = ma.fields.List(ma.fields.Nested(Predicate), required=True)
+
+
+@blp.route("", methods=["POST"])
+@blp.arguments(ScopedQueryRequest)
+@blp.response(200, QueryAnswer)
+@blp.alt_response(403, "FORBIDDEN")
+def query(body):
+    """Run `goal` (at most `limit` answers, within `time_limit` seconds). A goal that calls
+    anything but the offered predicates and pure built-ins is refused (403)."""
+    k = get_knowledge()
+    scene = k.stored_scene(body["scene_id"]) if "scene_id" in body else None
+    result = k.query(body["goal"], limit=body["limit"], time_limit=body["time_limit"], scene=scene)
+    kind, args = (result, ()) if isinstance(result, str) else (result.name, result.args)
+    if kind == "answers":
+        text, more = args
+        return {"answers": json.loads(text), "more": more == "true"}
+    if kind == "syntax_error":
+        message, position = args
+        raise Problem(422, "query-syntax", str(message), field="goal", position=position)
+    if kind == "refused":
+        culprit, why = args
+        raise Problem(403, "query-refused", f"{culprit}: {why}", field="goal", predicate=str(culprit))
+    if kind == "time_limit":
+        raise Problem(422, "query-time-limit", f"the goal ran longer than {body['time_limit']} s "
+                      "and was stopped", field="time_limit")
+    raise Problem(422, "query-error", f"the goal raised an error: {args[0]}", field="goal")
+
+
+@blp.route("/predicates", methods=["GET"])
+@blp.response(200, PredicateList)
+def predicates():
+    """The knowledge base's read predicates a goal may call."""
+    return {"predicates": get_knowledge().offered_predicates()}

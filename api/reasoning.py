@@ -1,0 +1,43 @@
+"""POST /v1/evaluate, /v1/inference, /v1/validity: the in-process knowledge base's answers,
+field for field as `ontoplan evaluate --json` and `kb.local.LocalKnowledgeBase` give them."""
+
+from __future__ import annotations
+
+from flask import jsonify
+from flask_smorest import Blueprint
+
+from api import get_knowledge
+from api.schemas import (EvaluateAnswer, EvaluateRequest, InferenceAnswer, InferenceRequest,
+                         ValidityAnswer, ValidityRequest)
+from kb.scene import scene_from_dict
+
+blp = Blueprint("reasoning", __name__, url_prefix="/v1", description="reasoning (Algorithm 2, INFERENCE, VALIDITYCHECKER)")
+
+
+@blp.route("/evaluate", methods=["POST"])
+@blp.arguments(EvaluateRequest)
+@blp.response(200, EvaluateAnswer)
+def evaluate(body):
+    """Algorithm 2 on a stored scene (`scene_id`) or one sent along (`scene`, not stored). An
+    infeasible formula is an answer (`feasible: false`), not an error."""
+    k = get_knowledge()
+    scene = k.stored_scene(body["scene_id"]) if "scene_id" in body else scene_from_dict(body["scene"], "scene")
+    return jsonify(k.ask("evaluate", scene, body.get("formula")))
+
+
+@blp.route("/inference", methods=["POST"])
+@blp.arguments(InferenceRequest)
+@blp.response(200, InferenceAnswer)
+def inference(body):
+    """INFERENCE: the instantiated knowledge κ in `state` (with `changes` since `previous`)."""
+    k = get_knowledge()
+    return jsonify(k.ask("inference", k.stored_scene(body["scene_id"]), body["state"], body.get("previous")))
+
+
+@blp.route("/validity", methods=["POST"])
+@blp.arguments(ValidityRequest)
+@blp.response(200, ValidityAnswer)
+def validity(body):
+    """The knowledge part of VALIDITYCHECKER for the robot touching the bodies `contacts`."""
+    k = get_knowledge()
+    return jsonify(k.ask("validity", k.stored_scene(body["scene_id"]), body["state"], body["contacts"]))

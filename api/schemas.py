@@ -1,0 +1,263 @@
+"""The service's marshmallow schemas: they validate the requests (webargs, through flask-smorest)
+and, through apispec, are the OpenAPI 3 document at `/openapi.json`, so the checks and the
+published description can never disagree.
+
+Request schemas refuse unknown fields (`additionalProperties: false` in the document); answer
+schemas allow them (the knowledge base may add fields; clients must ignore what they do not know).
+Scene documents are checked twice: here for their shape, then by `kb.scene.scene_from_dict` for
+what a schema cannot say (overlapping regions, LTL keywords as names, …).
+"""
+
+from __future__ import annotations
+
+import marshmallow as ma
+from marshmallow import fields, validate
+
+#: The largest time limit a plan job may ask for, in seconds.
+MAX_PLAN_TIME = 600.0
+#: Answer and time limits of `/v1/query`.
+MAX_QUERY_ANSWERS = 1000
+MAX_QUERY_SECONDS = 10.0
+SCENE_ID = r"^[a-z0-9-]+$"
+
+
+def number(**kw):
+    return fields.Float(allow_nan=False, **kw)
+
+
+def vector(n: int, **kw):
+    return fields.List(number(), validate=validate.Length(equal=n), **kw)
+
+
+class Answer(ma.Schema):
+    """An answer schema: unknown fields are allowed (and documented as allowed)."""
+
+    class Meta:
+        unknown = ma.INCLUDE
+
+
+# --- problems -------------------------------------------------------------------------------
+
+
+class FieldError(Answer):
+    field = fields.String(required=True, metadata={"description": "the field at fault, e.g. `bodies[0].mass`"})
+    message = fields.String(required=True)
+
+
+class ProblemSchema(Answer):
+    """application/problem+json (RFC 9457)."""
+
+    type = fields.String(required=True, metadata={"description": "URI naming the kind of problem"})
+    title = fields.String(required=True)
+    status = fields.Integer(required=True)
+    detail = fields.String(required=True)
+    field = fields.String(metadata={"description": "the field (or file position) at fault"})
+    position = fields.Integer(metadata={"description": "0-based offset in a formula or goal text"})
+    errors = fields.List(fields.Nested(FieldError))
+
+
+# --- health ---------------------------------------------------------------------------------
+
+
+class HealthSchema(Answer):
+    status = fields.String(required=True, metadata={"example": "ok"})
+    ontoplan = fields.String(required=True, metadata={"description": "version of the service"})
+    swi_prolog = fields.String(required=True, metadata={"description": "version of SWI-Prolog"})
+    ontology = fields.String(required=True, metadata={"description": "version of the project ontology"})
+    writes_enabled = fields.Boolean(required=True, metadata={
+        "description": "whether an API token is configured (requests that change knowledge need it)"})
+
+
+# --- scenes (contract section 1) -------------------------------------------------------------
+
+
+class BoxSchema(ma.Schema):
+    center = vector(2, required=True)
+    size = fields.List(number(validate=validate.Range(min=0, min_inclusive=False)),
+                       validate=validate.Length(equal=2), required=True)
+    height = number(validate=validate.Range(min=0, min_inclusive=False))
+    yaw = number()
+
+
+class BodySchema(ma.Schema):
+    name = fields.String(required=True, validate=validate.Regexp(SCENE_ID))
+    movable = fields.Boolean(required=True, truthy={True}, falsy={False})
+    box = fields.Nested(BoxSchema, required=True)
+    mass = number(validate=validate.Range(min=0, min_inclusive=False))
+    friction = number(validate=validate.Range(min=0))
+    push_axes = fields.List(fields.String(validate=validate.OneOf(["x", "y"])),
+                            validate=validate.Length(min=1, max=2))
+
+
+class RobotSchema(ma.Schema):
+    model = fields.String(required=True, validate=validate.OneOf(["sphere", "car"]))
+    radius = number(required=True, validate=validate.Range(min=0))
+    mass = number(validate=validate.Range(min=0, min_inclusive=False))
+    start = vector(3, required=True)
+    max_force = number(validate=validate.Range(min=0, min_inclusive=False))
+    max_speed = number(required=True, validate=validate.Range(min=0, min_inclusive=False))
+
+
+class RegionSchema(ma.Schema):
+    name = fields.String(required=True, validate=validate.Regexp(r"^[a-z_][a-z0-9_]*$"))
+    polygon = fields.List(vector(2), required=True, validate=validate.Length(min=3))
+
+
+class SceneSchema(ma.Schema):
+    """A scene document (contract section 1)."""
+
+    name = fields.String(required=True, validate=validate.Regexp(SCENE_ID))
+    workspace = vector(4, required=True, metadata={"description": "xmin, ymin, xmax, ymax"})
+    robot = fields.Nested(RobotSchema, required=True)
+    bodies = fields.List(fields.Nested(BodySchema))
+    regions = fields.List(fields.Nested(RegionSchema), required=True)
+    formula = fields.String(metadata={"description": "the default task (LTL, contract section 2)"})
+
+
+class SceneCreated(Answer):
+    id = fields.String(required=True, metadata={"description": "the scene's id: its name"})
+    revision = fields.Integer(required=True, metadata={"description": "increases with every replacement"})
+
+
+class SceneSummary(SceneCreated):
+    name = fields.String(required=True)
+    source = fields.String(required=True, metadata={"description": "`json` or `owl`: how it was uploaded"})
+
+
+class SceneList(Answer):
+    scenes = fields.List(fields.Nested(SceneSummary), required=True)
+
+
+# --- reasoning (ARCHITECTURE.md, "Knowledge answers") ---------------------------------------
+
+
+class StateSchema(ma.Schema):
+    robot = vector(3, required=True, metadata={"description": "x, y, yaw"})
+    bodies = fields.Dict(keys=fields.String(), values=vector(3), metadata={
+        "description": "body name -> [x, y, yaw]; bodies left out stay at their scene pose"})
+
+
+class EvaluateRequest(ma.Schema):
+    scene_id = fields.String(validate=validate.Regexp(SCENE_ID), metadata={"description": "a stored scene"})
+    scene = fields.Nested(SceneSchema, metadata={"description": "or the scene itself (not stored)"})
+    formula = fields.String(metadata={"description": "defaults to the scene's formula"})
+
+    @ma.validates_schema
+    def one_scene(self, data, **kwargs):
+        if ("scene_id" in data) == ("scene" in data):
+            raise ma.ValidationError("give exactly one of scene_id and scene", "scene_id")
+
+
+class SceneRequest(ma.Schema):
+    scene_id = fields.String(required=True, validate=validate.Regexp(SCENE_ID))
+
+
+class InferenceRequest(SceneRequest):
+    state = fields.Nested(StateSchema, required=True)
+    previous = fields.Nested(StateSchema, metadata={"description": "the state before; the answer then lists `changes`"})
+
+
+class ValidityRequest(SceneRequest):
+    state = fields.Nested(StateSchema, required=True)
+    contacts = fields.List(fields.String(), required=True, metadata={"description": "names of the bodies the robot touches"})
+
+
+class Nonvalid(Answer):
+    proposition = fields.String(required=True)
+    reason = fields.String(required=True)
+    detail = fields.String()
+
+
+class MRegion(Answer):
+    direction = fields.String(required=True)
+    polygon = fields.List(fields.List(fields.Float()), required=True)
+    active = fields.Boolean(required=True)
+    reason = fields.String()
+    by = fields.String()
+
+
+class BodyKnowledge(Answer):
+    class_ = fields.String(data_key="class", required=True)
+    push_directions = fields.List(fields.String(), required=True)
+    mregions = fields.List(fields.Nested(MRegion))
+    immovable = fields.Boolean()
+
+
+class EvaluateAnswer(Answer):
+    formula = fields.String(required=True)
+    feasible = fields.Boolean(required=True)
+    simplified = fields.String(required=True, allow_none=True)
+    nonvalid = fields.List(fields.Nested(Nonvalid), required=True)
+    bodies = fields.Dict(keys=fields.String(), values=fields.Nested(BodyKnowledge), required=True)
+
+
+class Change(Answer):
+    body = fields.String(required=True)
+    to = fields.String(required=True)
+    activated = fields.List(fields.String())
+    deactivated = fields.List(fields.String())
+
+
+class InferenceAnswer(Answer):
+    bodies = fields.Dict(keys=fields.String(), values=fields.Nested(BodyKnowledge), required=True)
+    changes = fields.List(fields.Nested(Change))
+
+
+class Violation(Answer):
+    reason = fields.String(required=True)
+    body = fields.String()
+    detail = fields.String()
+
+
+class ValidityAnswer(Answer):
+    valid = fields.Boolean(required=True)
+    violations = fields.List(fields.Nested(Violation), required=True)
+
+
+# --- query ----------------------------------------------------------------------------------
+
+
+class QueryRequest(ma.Schema):
+    goal = fields.String(required=True, validate=validate.Length(min=1, max=4000), metadata={
+        "description": "a Prolog goal over the offered read predicates, e.g. "
+                       "`scene_body(S, B), body_class(S, B, C)`", "example": "member(X, [a, b])"})
+    limit = fields.Integer(load_default=100, validate=validate.Range(min=1, max=MAX_QUERY_ANSWERS))
+    time_limit = number(load_default=2.0, validate=validate.Range(min=0.01, max=MAX_QUERY_SECONDS),
+                        metadata={"description": "seconds"})
+
+
+class QueryAnswer(Answer):
+    answers = fields.List(fields.Dict(keys=fields.String()), required=True, metadata={
+        "description": "one object per solution: variable name -> value (atoms and strings as "
+                       "strings, numbers, lists; other terms as their Prolog text; unbound: null)"})
+    more = fields.Boolean(required=True, metadata={"description": "true when `limit` cut the answers short"})
+
+
+# --- plans ----------------------------------------------------------------------------------
+
+
+class PlanRequest(ma.Schema):
+    scene_id = fields.String(required=True, validate=validate.Regexp(SCENE_ID))
+    formula = fields.String()
+    seed = fields.Integer(load_default=0, validate=validate.Range(min=0, max=2**31 - 1))
+    time_limit = number(load_default=60.0, validate=validate.Range(min=0, max=MAX_PLAN_TIME, min_inclusive=False))
+    knowledge = fields.Boolean(load_default=True, truthy={True}, falsy={False})
+    planner = fields.String(load_default="ltl", validate=validate.OneOf(["ltl", "rrt", "kpiece1", "est"]))
+
+
+class PlanCreated(Answer):
+    id = fields.String(required=True)
+
+
+class PlanJob(Answer):
+    id = fields.String(required=True)
+    status = fields.String(required=True, validate=validate.OneOf(
+        ["queued", "running", "done", "failed", "cancelled"]))
+    request = fields.Dict(required=True)
+    progress = fields.Dict(allow_none=True, metadata={
+        "description": "live: elapsed, tree_size, lead, distance"})
+    plan = fields.Dict(allow_none=True, metadata={"description": "the plan JSON of `ontoplan plan`, when done"})
+    error = fields.Nested(ProblemSchema, allow_none=True)
+    created = fields.Float(required=True)
+    started = fields.Float(allow_none=True)
+    finished = fields.Float(allow_none=True)

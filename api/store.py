@@ -1,0 +1,106 @@
+"""Scenes kept on disk, one JSON file per scene, so that they survive a restart.
+
+A record is `{"id", "revision", "source": "json"|"owl", "scene": <scene document>, "owl": <the
+uploaded RDF/XML or null>}`: the uploaded OWL is kept verbatim so that what Protégé wrote (its
+annotations, layout) comes back unchanged from `GET /v1/scenes/{id}/ontology`. One file per record
+means one `os.replace` per change: a write is atomic, a crash leaves the old or the new record.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import tempfile
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+
+from kb.scene import Scene, scene_from_dict
+
+ID_RE = re.compile(r"^[a-z0-9-]+$")
+
+
+@dataclass(frozen=True)
+class SceneRecord:
+    id: str
+    revision: int
+    source: str
+    scene: Scene
+    owl: str | None
+
+    def summary(self) -> dict:
+        return {"id": self.id, "revision": self.revision, "name": self.scene.name, "source": self.source}
+
+
+def default_data_dir() -> Path:
+    """`$XDG_DATA_HOME/ontoplan`, or `~/.local/share/ontoplan`."""
+    base = os.environ.get("XDG_DATA_HOME") or os.path.join(os.path.expanduser("~"), ".local", "share")
+    return Path(base) / "ontoplan"
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write `data` to `path` so that readers see the old or the new content, never a part."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as out:
+            out.write(data)
+            out.flush()
+            os.fsync(out.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+
+
+class SceneStore:
+    """The scene records under `root/scenes/`; safe to use from several threads."""
+
+    def __init__(self, root: str | Path):
+        self.dir = Path(root) / "scenes"
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self._lock = threading.Lock()
+
+    def _path(self, scene_id: str) -> Path | None:
+        return self.dir / f"{scene_id}.json" if ID_RE.match(scene_id) else None
+
+    def get(self, scene_id: str) -> SceneRecord | None:
+        path = self._path(scene_id)
+        if path is None:
+            return None
+        try:
+            doc = json.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            return None
+        return SceneRecord(doc["id"], doc["revision"], doc["source"],
+                           scene_from_dict(doc["scene"], source=f"scene {scene_id}"), doc.get("owl"))
+
+    def list(self) -> list[SceneRecord]:
+        records = (self.get(p.stem) for p in sorted(self.dir.glob("*.json")))
+        return [r for r in records if r is not None]
+
+    def put(self, scene: Scene, *, owl: str | None = None, create_only: bool = False) -> tuple[SceneRecord, bool]:
+        """Store `scene` under its name (replacing the record there unless `create_only`).
+        Returns the record now stored and whether it changed: storing what is already there
+        (same scene, same OWL) keeps the revision."""
+        with self._lock:
+            old = self.get(scene.name)
+            source = "owl" if owl is not None else "json"
+            if old is not None and old.scene.to_dict() == scene.to_dict() and old.owl == owl:
+                return old, False
+            if old is not None and create_only:
+                raise FileExistsError(scene.name)
+            record = SceneRecord(scene.name, (old.revision + 1) if old else 1, source, scene, owl)
+            doc = {"id": record.id, "revision": record.revision, "source": source,
+                   "scene": scene.to_dict(), "owl": owl}
+            atomic_write(self._path(scene.name), json.dumps(doc, indent=1).encode("utf-8"))
+            return record, True
+
+    def delete(self, scene_id: str) -> bool:
+        path = self._path(scene_id)
+        with self._lock:
+            try:
+                path.unlink() if path else None
+            except FileNotFoundError:
+                return False
+            return path is not None
