@@ -239,14 +239,30 @@ def scene_to_owl(scene: Scene) -> str:
     return "\n".join(lines) + "\n"
 
 
-def catalog_xml(mapping: dict[str, str]) -> str:
-    """A Protégé (OASIS XML catalog) file mapping ontology IRIs to file names beside it."""
-    entries = "\n".join(
-        f"    <uri id=\"ontoplan formulate\" name={quoteattr(iri)} uri={quoteattr(uri)}/>"
-        for iri, uri in mapping.items())
+_CATALOG_NS = "urn:oasis:names:tc:entity:xmlns:xml:catalog"
+
+
+def catalog_xml(mapping: dict[str, str], keep: dict[str, tuple[str, str]] | None = None) -> str:
+    """A Protégé (OASIS XML catalog) file mapping ontology IRIs to file names beside it; `keep`
+    holds other entries, {IRI: (id, uri)}, of a catalog that was there before."""
+    entries = dict(keep or {})
+    entries.update({iri: ("ontoplan formulate", uri) for iri, uri in mapping.items()})
+    lines = "\n".join(f"    <uri id={quoteattr(i)} name={quoteattr(iri)} uri={quoteattr(uri)}/>"
+                      for iri, (i, uri) in entries.items())
     return ('<?xml version="1.0" encoding="UTF-8" standalone="no"?>\n'
-            '<catalog prefer="public" xmlns="urn:oasis:names:tc:entity:xmlns:xml:catalog">\n'
-            f"{entries}\n</catalog>\n")
+            f'<catalog prefer="public" xmlns="{_CATALOG_NS}">\n{lines}\n</catalog>\n')
+
+
+def _catalog_entries(path: Path) -> dict[str, tuple[str, str]]:
+    """The <uri> entries of an existing catalog, {IRI: (id, uri)}; {} if there is none or it is broken."""
+    import xml.etree.ElementTree as ET
+
+    try:
+        root = ET.parse(path).getroot()
+    except (OSError, ET.ParseError):
+        return {}
+    return {el.get("name"): (el.get("id", ""), el.get("uri"))
+            for el in root.iter(f"{{{_CATALOG_NS}}}uri") if el.get("name") and el.get("uri")}
 
 
 def write_owl(scene: Scene, path: str | Path) -> dict:
@@ -264,8 +280,9 @@ def write_owl(scene: Scene, path: str | Path) -> dict:
         path.write_text(scene_to_owl(scene), encoding="utf-8")
         if ontology_copy.resolve() != ONTOLOGY_FILE.resolve():
             shutil.copyfile(ONTOLOGY_FILE, ontology_copy)
-        catalog = folder / CATALOG_FILE
-        catalog.write_text(catalog_xml({ONTOLOGY_IRI: ontology_copy.name}), encoding="utf-8")
+        catalog = folder / CATALOG_FILE  # entries of a catalog already there are kept
+        catalog.write_text(catalog_xml({ONTOLOGY_IRI: ontology_copy.name}, _catalog_entries(catalog)),
+                           encoding="utf-8")
     except OSError as exc:
         raise BadInput(f"cannot write: {exc.strerror or exc}", str(path)) from None
     return {"owl": str(path), "imports": {ONTOLOGY_IRI: str(ontology_copy)},

@@ -302,6 +302,17 @@ def test_write_owl_writes_three_files(tmp_path):
         write_owl(S, tmp_path / "ontoplan.owl")
 
 
+def test_write_owl_keeps_other_catalog_entries(tmp_path):
+    (tmp_path / "catalog-v001.xml").write_text(
+        '<?xml version="1.0"?>\n<catalog prefer="public" xmlns="urn:oasis:names:tc:entity:xmlns:xml:catalog">\n'
+        '  <uri id="Automatically generated entry" name="http://example.org/other.owl" uri="other.owl"/>\n'
+        f'  <uri id="old" name="{ONTOLOGY_IRI}" uri="somewhere/else.owl"/>\n</catalog>\n')
+    write_owl(S, tmp_path / "tiny.owl")
+    text = (tmp_path / "catalog-v001.xml").read_text()
+    assert 'name="http://example.org/other.owl" uri="other.owl"' in text
+    assert f'name="{ONTOLOGY_IRI}" uri="ontoplan.owl"' in text and "somewhere" not in text
+
+
 def test_cli_formulate(tmp_path, capsys):
     out = tmp_path / "scene.owl"
     assert main(["formulate", str(SCENES / "scenario-a.yaml"), "-o", str(out), "--json"]) == 0
