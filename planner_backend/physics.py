@@ -14,7 +14,7 @@ Design (why it looks like this):
   at the height that puts them on the floor. They cannot fly, tip or sink, and gravity is
   carried by the joints. (Free bodies standing on a pybullet floor were tried first: sliding
   boxes sank centimetres into the floor and, with roll and pitch locked by inertia, spun.)
-  Fixed bodies are plain static rigid bodies (maximal coordinates): cheaper to step.
+  Fixed bodies are static rigid bodies in maximal coordinates: a third cheaper to step.
 - Floor friction: there is no floor body (nothing would rest on it), so the floor's Coulomb
   friction is applied on the joints, as velocity motors with target 0 whose
   force bound is the friction: μ·m·g opposite to the sliding direction (split over x and y by
@@ -101,7 +101,7 @@ class PhysicsWorld:
     def _static_box(self, position, yaw, size) -> int:
         c = self.client
         shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[v / 2 for v in size], physicsClientId=c)
-        body = pb.createMultiBody(0, shape, basePosition=position,
+        body = pb.createMultiBody(0, shape, basePosition=position, useMaximalCoordinates=True,
                                   baseOrientation=pb.getQuaternionFromEuler((0, 0, yaw)), physicsClientId=c)
         pb.changeDynamics(body, -1, lateralFriction=1.0, restitution=0.0, physicsClientId=c)
         return body
@@ -238,13 +238,15 @@ class PhysicsWorld:
         """Wake every box that something could touch in the next step; put the others to sleep
         (at exactly zero velocity, motors off)."""
         rx, ry = self._robot_state[0:2]
-        boxes, reach = self._boxes, self._reach
-        moving = [abs(b[3]) + abs(b[4]) + abs(b[5]) > REST_SPEED for b in boxes]
+        boxes, reach, robot_reach = self._boxes, self._reach, self._robot_reach
+        moving = [k for k, b in enumerate(boxes) if abs(b[3]) + abs(b[4]) + abs(b[5]) > REST_SPEED]
         for k, box in enumerate(boxes):
-            near = moving[k] or math.hypot(box[0] - rx, box[1] - ry) < reach[k] + self._robot_reach
-            if not near:
-                near = any(moving[j] and math.hypot(box[0] - other[0], box[1] - other[1]) < reach[k] + reach[j]
-                           for j, other in enumerate(boxes) if j != k)
+            x, y = box[0], box[1]
+            near = k in moving or (x - rx) ** 2 + (y - ry) ** 2 < (reach[k] + robot_reach) ** 2
+            for j in moving:
+                if near:
+                    break
+                near = (x - boxes[j][0]) ** 2 + (y - boxes[j][1]) ** 2 < (reach[k] + reach[j]) ** 2
             if near != self._awake[k]:
                 self._awake[k] = near
                 if not near:

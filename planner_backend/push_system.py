@@ -33,6 +33,16 @@ POSE_QUANTUM = (0.01, 0.01)
 MOVE_TOLERANCE = 1e-6
 
 
+def _in_convex(x: float, y: float, polygon) -> bool:
+    """Whether (x, y) lies in the convex, counter-clockwise `polygon` (boundary included)."""
+    n = len(polygon)
+    for i in range(n):
+        (ax, ay), (bx, by) = polygon[i], polygon[(i + 1) % n]
+        if (bx - ax) * (y - ay) - (by - ay) * (x - ax) < 0:
+            return False
+    return True
+
+
 def _rounded(value: float, quantum: float) -> float:
     return round(round(value / quantum) * quantum, 6)
 
@@ -75,14 +85,39 @@ class PushSystem:
 
     def sample_control(self, rng: np.random.Generator, state, toward=None) -> Control:
         """A force in the disc of radius max_force; with `toward`, aimed there (±0.35 rad) with
-        at least half the maximal force, so that the robot gets there and can push on the way."""
+        at least half the maximal force, so that the robot gets there and can push on the way.
+
+        In knowledge mode κ also shapes directed controls (SampleControlAndSteps): when the robot
+        stands in an active mRegion whose push leads toward the target, the force is that push,
+        straight at the body's centre, so the box slides instead of being glanced off."""
         if toward is None:
             angle = rng.uniform(-math.pi, math.pi)
             magnitude = self.max_force * math.sqrt(rng.uniform(0.0, 1.0))
+            return (magnitude * math.cos(angle), magnitude * math.sin(angle))
+        heading = (toward[0] - state[0], toward[1] - state[1])
+        push = self._push_toward(state, heading) if self.knowledge else None
+        if push is not None:
+            angle = math.atan2(push[1], push[0]) + rng.normal(0.0, 0.05)
+            magnitude = self.max_force * rng.uniform(0.8, 1.0)
         else:
-            angle = math.atan2(toward[1] - state[1], toward[0] - state[0]) + rng.normal(0.0, 0.35)
+            angle = math.atan2(heading[1], heading[0]) + rng.normal(0.0, 0.35)
             magnitude = self.max_force * rng.uniform(0.5, 1.0)
         return (magnitude * math.cos(angle), magnitude * math.sin(angle))
+
+    def _push_toward(self, state, heading) -> tuple[float, float] | None:
+        """The push direction of an active mRegion of κ that holds the robot's point and points
+        within 90° of `heading`, or None."""
+        key = self.body_key(state)
+        x, y = float(state[0]), float(state[1])
+        bodies = self.kappa(key)["bodies"]
+        for (bx, by, _), name in zip(key, self.body_names):
+            for mregion in bodies[name].get("mregions", ()):
+                if mregion["active"] and _in_convex(x, y, mregion["polygon"]):
+                    cx, cy = np.mean(mregion["polygon"], axis=0).tolist()
+                    dx, dy = bx - cx, by - cy
+                    if dx * heading[0] + dy * heading[1] > 0:
+                        return dx, dy
+        return None
 
     def propagate(self, state, control: Control, steps: int) -> StepResult:
         world = self.world
@@ -113,7 +148,6 @@ class PushSystem:
                 pushes += 1
                 if self.knowledge:
                     key = self.body_key(new)
-                    self.kappa(key)
             states.append(new)
             previous = new
         self.pushes += pushes
