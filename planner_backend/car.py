@@ -38,7 +38,8 @@ class CarSystem:
         if scene.robot.model != "car":
             raise ValueError(f"scene {scene.name!r} has a {scene.robot.model} robot, not a car")
         self.scene = scene
-        self.max_speed = scene.robot.max_speed
+        self.max_speed = m = scene.robot.max_speed
+        self.control_bounds = ((-m, -m), (m, m))
         self.workspace = scene.workspace
         # per fixed body: centre, the rotation into its frame, half sizes (plain floats: this runs
         # for every propagation step)

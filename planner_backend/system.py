@@ -34,6 +34,9 @@ class System(Protocol):
     dt: float  # seconds per propagation step
     min_steps: int
     max_steps: int
+    #: (low, high) per control dimension; needed only by OMPL's planners (ompl_planners.py),
+    #: whose control space samples uniformly in this box.
+    control_bounds: tuple[Sequence[float], Sequence[float]]
 
     def start(self) -> WorldState:
         """E_init."""

@@ -46,6 +46,22 @@ def region_letter(scene, x, y):
     return inside[0] if inside else ""
 
 
+def replay(scene, controls, steps):
+    """Replay the controls on a fresh car: the trace of every step (repeats collapsed) and the
+    state after each control. Every step must be valid."""
+    car = CarSystem(scene)
+    state = car.start()
+    letters, states = [region_letter(scene, *state[:2])], [state]
+    for control, n in zip(controls, steps):
+        assert 1 <= n <= 10
+        step = car.propagate(state, control, n)
+        assert step.stopped is None and len(step.states) == n
+        letters += [region_letter(scene, x, y) for x, y, _ in step.states]
+        state = step.states[-1]
+        states.append(state)
+    return [letter for i, letter in enumerate(letters) if i == 0 or letters[i - 1] != letter], states
+
+
 def test_the_car_visits_p1_then_p2_around_the_wall():
     scene, ast, result = plan()
     assert result.solved and result.reason is None
@@ -56,18 +72,8 @@ def test_the_car_visits_p1_then_p2_around_the_wall():
     assert result.stats.iterations > 0 and result.stats.tree_size > len(result.controls)
 
     # replaying the controls reproduces the states, and the trace of every step
-    car = CarSystem(scene)
-    state, letters = car.start(), [region_letter(scene, *car.start()[:2])]
-    assert result.states[0] == state
-    for control, steps, expected in zip(result.controls, result.steps, result.states[1:]):
-        assert 1 <= steps <= 10
-        step = car.propagate(state, control, steps)
-        assert step.stopped is None and len(step.states) == steps
-        letters += [region_letter(scene, x, y) for x, y, _ in step.states]
-        state = step.states[-1]
-        assert state == expected
-    collapsed = [letter for i, letter in enumerate(letters) if i == 0 or letters[i - 1] != letter]
-    assert collapsed == result.trace
+    trace, states = replay(scene, result.controls, result.steps)
+    assert trace == result.trace and states == result.states
     assert max(y for _, y, _ in result.states) > 2.2  # over the top of the wall
 
 
@@ -107,3 +113,17 @@ def test_cancel_and_progress(monkeypatch):
         assert report["lead"][0] == "" and report["lead"][-1] == "p2" and "p1" in report["lead"]
         assert report["distance"] in (0, 1, 2)
     assert reports[-1]["tree_size"] >= reports[0]["tree_size"]
+
+
+@pytest.mark.parametrize("name", ["rrt", "kpiece1", pytest.param("est", marks=pytest.mark.slow)])
+def test_ompl_planners_solve_a_tiny_car_problem(name):
+    from planner_backend.ompl_planners import solve_with_ompl
+
+    scene, ast, decomposition, automaton = wall_problem("F p1 & G !p2", start=(0.6, 2.0, -1.5))
+    result = solve_with_ompl(name, CarSystem(scene), decomposition, automaton, seed=2, time_limit=20.0)
+    assert result.solved and result.trace[-1] == "p1"
+    assert satisfies(result.trace, ast)
+    assert len(result.controls) == len(result.steps) == len(result.states) - 1
+    trace, states = replay(scene, result.controls, result.steps)
+    assert trace == result.trace and states == result.states
+    assert result.stats.iterations > 0 and result.stats.tree_size > 0
