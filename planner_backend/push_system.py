@@ -8,9 +8,13 @@ INFERENCE around it. Per step of `dt` (several physics sub-steps):
 - in knowledge mode, invalid when it touches a movable body from outside that body's active
   mRegions: asked as `kb.validity` with the robot's new pose and the body poses of κ_j, the
   knowledge the step started from (paper: VALIDITYCHECKER(E_new, κ_j));
-- INFERENCE: when a body moved in the step, κ_{j+1} is the knowledge for the new body poses,
-  rounded to `POSE_QUANTUM` and cached by them, so revisiting a configuration costs nothing and
-  a step in which nothing moved never queries. κ is thus a function of the state alone, which
+- INFERENCE: when a body moved in the step, κ_{j+1} is the knowledge of the new body poses,
+  rounded to `POSE_QUANTUM`; the validity checks of the next steps use those poses. κ itself
+  (the rule base's `inference` answer) is asked once per rounded configuration, when it is
+  first read: by `sample_control`, which aims directed pushes along active mRegions. So a step
+  in which nothing moved never queries, a revisited configuration costs nothing, and the many
+  intermediate configurations of a push that nothing reads cost nothing either (on scenario A
+  that saved two thirds of the inference queries). κ is a function of the state alone, which
   keeps propagation pure and replayable.
 
 With `knowledge=False` this is the paper's simple physics-based planner: the knowledge base is

@@ -8,6 +8,8 @@ fixed post that occupies the manipulation region beside box-1's +y face (so push
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -84,7 +86,7 @@ def test_push_from_an_active_mregion_is_valid_and_infers(kb_and_scene):
     assert result.stopped is None and len(result.states) == 10
     assert box_pose(result.states[-1])[0] > BOX_CENTER[0] + 0.1  # box-1 was pushed along +x
     assert result.pushes > 0
-    assert result.kb_queries > 0  # validity of the contacts and INFERENCE for the moved box
+    assert result.kb_queries > 0  # validity of the contacts
     again = system.propagate(state, (10.0, 0.0), 10)  # the same configurations: all cached
     assert again.kb_queries == 0
     assert [s.tolist() for s in again.states] == [s.tolist() for s in result.states]
@@ -109,7 +111,7 @@ def test_walled_in_side_is_invalid_with_knowledge_only(kb_and_scene):
     assert result.kb_queries == 0 and simple.kb_queries == 0
 
 
-def test_inference_only_when_a_body_moved(kb_and_scene):
+def test_inference_only_for_moved_configurations(kb_and_scene):
     kb, scene_id, scene = kb_and_scene
 
     class CountingKB:
@@ -127,13 +129,35 @@ def test_inference_only_when_a_body_moved(kb_and_scene):
 
     counting = CountingKB()
     system = PushSystem(scene, counting, scene_id)
+    rng = np.random.default_rng(1)
     state = system.start().copy()
     state[0:2] = (0.6, 2.5)
-    system.propagate(state, (6.0, 0.0), 10)  # free motion: nothing moves but the robot
-    assert counting.inferences == 0
+    free = system.propagate(state, (6.0, 0.0), 10)  # nothing moves but the robot
+    for s in free.states:
+        system.sample_control(rng, s, toward=(3.0, 2.5))
+    assert counting.inferences == 1  # κ of the one body configuration, asked once
     state[0:2] = (1.45, 1.2)
-    result = system.propagate(state, (10.0, 0.0), 6)
-    assert 0 < counting.inferences <= result.pushes  # at most one per step that moved the box
+    pushed = system.propagate(state, (10.0, 0.0), 6)
+    assert pushed.pushes > 0
+    for s in pushed.states:
+        system.sample_control(rng, s, toward=(3.0, 1.2))
+    moved_configurations = {system.body_key(s) for s in pushed.states}
+    assert counting.inferences == 1 + len(moved_configurations - {system.body_key(free.states[0])})
+    before = counting.inferences
+    system.sample_control(rng, pushed.states[-1], toward=(3.0, 1.2))
+    assert counting.inferences == before  # cached
+
+
+def test_directed_push_follows_the_active_mregion(kb_and_scene):
+    system, state = system_at(kb_and_scene, (1.45, 1.25))  # in box-1's +x mRegion, off its centre
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        fx, fy = system.sample_control(rng, state, toward=(3.5, 2.5))
+        assert abs(math.atan2(fy, fx)) < 0.25  # along +x through the box, not at the target
+    simple, state = system_at(kb_and_scene, (1.45, 1.25), knowledge=False)
+    angles = [math.atan2(fy, fx) for fx, fy in (simple.sample_control(rng, state, toward=(3.5, 2.5))
+                                                for _ in range(50))]
+    assert np.mean(angles) > 0.35  # without knowledge: aimed at the target (0.55 rad)
 
 
 def test_sample_control_respects_the_force_bound(kb_and_scene):
