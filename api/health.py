@@ -3,7 +3,7 @@
 from flask import current_app
 from flask_smorest import Blueprint
 
-from api import get_knowledge
+from api.app import get_knowledge
 from api.schemas import HealthSchema
 from kb.engine import Var, get_engine
 from ontoplan import __version__

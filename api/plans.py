@@ -6,7 +6,7 @@ from __future__ import annotations
 from flask import send_file
 from flask_smorest import Blueprint
 
-from api import get_jobs, get_knowledge
+from api.app import get_jobs, get_knowledge
 from api.auth import requires_token
 from api.schemas import PlanCreated, PlanJob, PlanRequest
 

@@ -9,7 +9,7 @@ import json
 import marshmallow as ma
 from flask_smorest import Blueprint
 
-from api import get_knowledge
+from api.app import get_knowledge
 from api.problems import Problem
 from api.schemas import SCENE_ID, QueryAnswer, QueryRequest
 

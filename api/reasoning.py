@@ -6,7 +6,7 @@ from __future__ import annotations
 from flask import jsonify
 from flask_smorest import Blueprint
 
-from api import get_knowledge
+from api.app import get_knowledge
 from api.schemas import (EvaluateAnswer, EvaluateRequest, InferenceAnswer, InferenceRequest,
                          ValidityAnswer, ValidityRequest)
 from kb.scene import scene_from_dict

@@ -12,7 +12,7 @@ import marshmallow as ma
 from flask import Response, jsonify, request, url_for
 from flask_smorest import Blueprint
 
-from api import get_knowledge
+from api.app import get_knowledge
 from api.auth import requires_token
 from api.problems import Problem, flatten_messages
 from api.schemas import SceneCreated, SceneList, SceneSchema

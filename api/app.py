@@ -1,5 +1,7 @@
 """The knowledge service over HTTP/JSON: a Flask app built by `create_app` (flaskr style).
 
+(`api` is a namespace package like `kb` and `planner_backend`, so the factory lives here.)
+
 Why flask-smorest: it is maintained, and one set of marshmallow schemas (api/schemas.py) both
 validates every request and generates the OpenAPI 3 document at `/openapi.json`, so the two cannot
 drift apart. One blueprint per resource: health, scenes, reasoning, query, plans.

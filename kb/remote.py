@@ -1,0 +1,108 @@
+"""`RemoteKnowledgeBase`: the KnowledgeBase protocol (planner_backend/system.py) over the HTTP
+service of `ontoplan serve`, answering exactly as `kb.local.LocalKnowledgeBase` does.
+
+One `requests.Session` (kept-alive connections: the planner asks thousands of times), a connect
+timeout and a read timeout on every request: a service that is down, refuses connections or stops
+answering raises `kb.errors.ServiceUnavailable` (CLI exit 4) with a message saying which, never a
+hang. The service's problems come back as the errors they were raised as (`FormulaError` with its
+position, `SceneError`/`BadInput` with the field), so the CLI reports them the same way.
+
+    kb = RemoteKnowledgeBase("http://127.0.0.1:8000", timeout=10)
+    sid = kb.load(scene)                 # stores the scene unless the service has it already
+    kb.evaluate(sid)["simplified"]
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Sequence
+
+import requests
+
+from kb.errors import BadInput, FormulaError, OntologyError, SceneError, ServiceUnavailable
+
+TOKEN_ENV = "ONTOPLAN_API_TOKEN"
+_ERRORS = {"bad-scene": SceneError, "bad-ontology": OntologyError}
+
+
+class RemoteKnowledgeBase:
+    """The knowledge service at `url`. `timeout` bounds waiting for an answer, `connect_timeout`
+    for a connection (seconds); `token` (default `$ONTOPLAN_API_TOKEN`) is needed only to store a
+    scene the service does not hold yet."""
+
+    def __init__(self, url: str, timeout: float = 30.0, *, connect_timeout: float = 3.0,
+                 token: str | None = None):
+        self.url = url.rstrip("/")
+        self.timeout = (connect_timeout, timeout)
+        self.token = token if token is not None else os.environ.get(TOKEN_ENV)
+        self.session = requests.Session()
+        self.query_count = 0
+
+    # --- the KnowledgeBase protocol -----------------------------------------------------------
+
+    def load(self, scene) -> str:
+        """Make sure the service holds `scene` (stored under its name); returns its id."""
+        found = self._request("GET", f"/v1/scenes/{scene.name}", missing_ok=True)
+        if found is not None and found == scene.to_dict():
+            return scene.name
+        headers = {"Authorization": f"Bearer {self.token}"} if self.token else {}
+        return self._request("PUT", f"/v1/scenes/{scene.name}", json=scene.to_dict(), headers=headers)["id"]
+
+    def evaluate(self, scene_id: str, formula: str | None = None) -> dict:
+        body = {"scene_id": scene_id}
+        if formula is not None:
+            body["formula"] = formula
+        return self._request("POST", "/v1/evaluate", json=body)
+
+    def inference(self, scene_id: str, state: dict, previous: dict | None = None) -> dict:
+        body = {"scene_id": scene_id, "state": state}
+        if previous is not None:
+            body["previous"] = previous
+        return self._request("POST", "/v1/inference", json=body)
+
+    def validity(self, scene_id: str, state: dict, contacts: Sequence[str]) -> dict:
+        return self._request("POST", "/v1/validity",
+                             json={"scene_id": scene_id, "state": state, "contacts": list(contacts)})
+
+    # --- HTTP -----------------------------------------------------------------------------------
+
+    def _request(self, method: str, path: str, *, missing_ok: bool = False, **kwargs):
+        self.query_count += 1
+        try:
+            response = self.session.request(method, self.url + path, timeout=self.timeout, **kwargs)
+        except requests.ConnectTimeout:
+            raise ServiceUnavailable(f"the knowledge service at {self.url} did not accept a "
+                                     f"connection within {self.timeout[0]} s") from None
+        except requests.Timeout:
+            raise ServiceUnavailable(f"the knowledge service at {self.url} did not answer "
+                                     f"{method} {path} within {self.timeout[1]} s") from None
+        except requests.RequestException as exc:
+            raise ServiceUnavailable(f"the knowledge service at {self.url} cannot be reached "
+                                     f"({type(exc).__name__}: {exc})") from None
+        if response.status_code == 404 and missing_ok:
+            return None
+        if response.status_code >= 400:
+            raise self._error(response)
+        try:
+            return response.json()
+        except ValueError:
+            raise ServiceUnavailable(f"the service at {self.url} answered {method} {path} with "
+                                     "something that is not JSON (is it an ontoplan service?)") from None
+
+    def _error(self, response) -> Exception:
+        """The exception a problem+json answer stands for."""
+        try:
+            problem = response.json()
+        except ValueError:
+            problem = {}
+        detail = problem.get("detail") or response.reason or f"HTTP {response.status_code}"
+        kind = str(problem.get("type", "")).rpartition(":")[2]
+        if response.status_code >= 500 or not isinstance(problem, dict):
+            return ServiceUnavailable(f"the knowledge service at {self.url} failed: {detail}")
+        if kind == "bad-formula":
+            return FormulaError(detail, problem.get("position"))
+        where = problem.get("field")
+        if response.status_code in (401, 403):
+            return BadInput(f"{detail} (the service holds no scene of this name yet; set "
+                            f"{TOKEN_ENV} to let the planner store it)", where)
+        return _ERRORS.get(kind, BadInput)(detail, where)

@@ -1,0 +1,60 @@
+"""`ontoplan serve`: the knowledge service over HTTP/JSON (contract section 4), served by waitress.
+
+Binds 127.0.0.1 unless told otherwise. Requests that change stored knowledge need the bearer
+token from `$ONTOPLAN_API_TOKEN` or `--token-file`; without one they are refused.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+
+from kb.errors import BadInput
+
+
+def register(subparsers):
+    cmd = subparsers.add_parser("serve", help="run the knowledge service (HTTP/JSON)", description=__doc__)
+    cmd.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
+    cmd.add_argument("--port", type=int, default=8000, help="port (default 8000; 0 picks a free one)")
+    cmd.add_argument("--data-dir", default=None, metavar="DIR",
+                     help="where scenes and plan outputs are kept (default $XDG_DATA_HOME/ontoplan)")
+    cmd.add_argument("--token-file", default=None, metavar="F",
+                     help="file holding the API token (default: $ONTOPLAN_API_TOKEN)")
+    cmd.add_argument("--threads", type=int, default=8, help="waitress worker threads (default 8)")
+    cmd.add_argument("--plan-workers", type=int, default=1, help="plan jobs running at once (default 1)")
+    cmd.add_argument("--plan-queue", type=int, default=4, help="plan jobs waiting at most (default 4)")
+    cmd.set_defaults(run=run)
+    return cmd
+
+
+def run(args):
+    from waitress.server import create_server
+
+    from api.app import MAX_BODY, create_app
+    from api.auth import load_token
+    from api.store import default_data_dir
+
+    if not 0 <= args.port <= 65535:
+        raise BadInput(f"expected a port in 0..65535, got {args.port}", "--port")
+    try:
+        token = load_token(args.token_file)
+    except (OSError, ValueError) as exc:
+        raise BadInput(f"cannot read the token: {exc}", "--token-file") from None
+    data_dir = args.data_dir or str(default_data_dir())
+    app = create_app({"DATA_DIR": data_dir, "API_TOKEN": token,
+                      "PLAN_WORKERS": args.plan_workers, "PLAN_QUEUE": args.plan_queue})
+    server = create_server(app, host=args.host, port=args.port, threads=args.threads,
+                           max_request_body_size=MAX_BODY, ident="ontoplan")
+    host, port = server.socket.getsockname()[:2]
+    print(f"ontoplan serve: http://{host}:{port}/ (data in {data_dir}; "
+          f"{'writes need the token' if token else 'no API token: writes are refused'})",
+          file=sys.stderr, flush=True)
+    # SIGTERM ends the server like Ctrl-C, so that plan processes are stopped on the way out
+    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt))
+    try:
+        server.run()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.close()
+    return {"stopped": True, "url": f"http://{host}:{port}/"}, 0

@@ -1,0 +1,103 @@
+"""Fixtures for the knowledge service: flaskr-style `app`/`client` for fast in-process tests, and
+`server`, a real `ontoplan serve` process on a free loopback port with a temporary data
+directory and a token, for tests that talk HTTP to it."""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import requests
+
+from kb.paths import SCENES
+
+TOKEN = "test-token-5f1c"
+ONTOPLAN = Path(sys.executable).parent / "ontoplan"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class ServerProcess:
+    """`ontoplan serve` in a subprocess; `url`, `token`, `headers` (the bearer token)."""
+
+    def __init__(self, data_dir: Path, token: str | None = TOKEN):
+        self.data_dir = data_dir
+        self.token = token
+        self.headers = {"Authorization": f"Bearer {token}"} if token else {}
+        self.process = None
+        self.url = None
+
+    def start(self) -> "ServerProcess":
+        port = free_port()
+        env = {k: v for k, v in os.environ.items() if k != "ONTOPLAN_API_TOKEN"}
+        if self.token:
+            env["ONTOPLAN_API_TOKEN"] = self.token
+        self.url = f"http://127.0.0.1:{port}"
+        self.log = open(self.data_dir / f"serve-{port}.log", "wb")
+        self.process = subprocess.Popen(
+            [str(ONTOPLAN), "serve", "--port", str(port), "--data-dir", str(self.data_dir)],
+            env=env, stdout=self.log, stderr=subprocess.STDOUT)
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if self.process.poll() is not None:
+                raise RuntimeError(f"ontoplan serve exited: {(self.data_dir / f'serve-{port}.log').read_text()}")
+            try:
+                if requests.get(f"{self.url}/health", timeout=2).status_code == 200:
+                    return self
+            except requests.ConnectionError:
+                pass
+            time.sleep(0.2)
+        self.stop()
+        raise RuntimeError("ontoplan serve did not answer /health within 60 s")
+
+    def stop(self) -> None:
+        if self.process is not None and self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=15)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait()
+        self.log.close()
+
+
+@pytest.fixture(scope="session")
+def server(tmp_path_factory):
+    """One live service for the session, with a token."""
+    proc = ServerProcess(tmp_path_factory.mktemp("serve")).start()
+    yield proc
+    proc.stop()
+
+
+@pytest.fixture(scope="session")
+def scene_doc():
+    """Scenario A as a contract document."""
+    import yaml
+
+    return yaml.safe_load((SCENES / "scenario-a.yaml").read_text())
+
+
+@pytest.fixture
+def app(tmp_path):
+    from api.app import create_app
+
+    return create_app({"TESTING": True, "DATA_DIR": str(tmp_path), "API_TOKEN": TOKEN})
+
+
+@pytest.fixture
+def client(app):
+    return app.test_client()
+
+
+@pytest.fixture
+def auth():
+    return {"Authorization": f"Bearer {TOKEN}"}

@@ -1,0 +1,131 @@
+"""The knowledge service in-process (flaskr-style `client`): errors as problem+json with the
+field at fault, the token, the OpenAPI document, the query sandbox."""
+
+import pytest
+
+PROBLEM = "application/problem+json"
+
+
+def problem(response, status):
+    assert response.status_code == status, response.get_data(as_text=True)
+    assert response.mimetype == PROBLEM
+    body = response.get_json(force=True)
+    assert {"type", "title", "status", "detail"} <= set(body) and body["status"] == status
+    return body
+
+
+def test_openapi_document_lists_every_resource(client):
+    spec = client.get("/openapi.json").get_json()
+    assert spec["openapi"].startswith("3.")
+    for path in ("/health", "/v1/scenes", "/v1/scenes/{scene_id}/ontology", "/v1/evaluate",
+                 "/v1/inference", "/v1/validity", "/v1/query", "/v1/plans", "/v1/plans/{job_id}"):
+        assert path in spec["paths"]
+    post = spec["paths"]["/v1/scenes"]["post"]
+    assert {"application/json", "application/rdf+xml"} <= set(post["requestBody"]["content"])
+    assert post["security"] == [{"bearerAuth": []}]
+    evaluate = spec["components"]["schemas"]["EvaluateRequest"]
+    assert evaluate["additionalProperties"] is False
+
+
+@pytest.mark.parametrize("method, path, status", [
+    ("get", "/nowhere", 404), ("delete", "/v1/evaluate", 405), ("put", "/health", 405),
+    ("get", "/v1/plans/nosuchjob", 404), ("get", "/v1/scenes/no-such-scene", 404)])
+def test_unknown_routes_and_methods_are_problems(client, method, path, status):
+    problem(getattr(client, method)(path), status)
+
+
+def test_bad_json_and_wrong_media_type(client):
+    assert problem(client.post("/v1/evaluate", data="{not json", content_type="application/json"), 400)["field"] == "body"
+    assert problem(client.post("/v1/evaluate", data="x", content_type="text/plain"), 415)["field"] == "Content-Type"
+
+
+def test_body_too_large_is_413(client):
+    big = b"[" + b"0," * (3 * 1024 * 1024) + b"0]"
+    problem(client.post("/v1/evaluate", data=big, content_type="application/json"), 413)
+
+
+def test_request_fields_are_named(client):
+    body = problem(client.post("/v1/inference", json={"scene_id": "a", "state": {"robot": [1, "x", 0]}}), 422)
+    assert body["field"] == "state.robot[1]"
+    body = problem(client.post("/v1/evaluate", json={"scene_id": "a", "bogus": 1}), 422)
+    assert body["field"] == "bogus"
+    body = problem(client.post("/v1/evaluate", json={}), 422)
+    assert body["field"] == "scene_id"
+
+
+def test_writes_need_the_token(client, scene_doc, auth):
+    assert problem(client.post("/v1/scenes", json=scene_doc), 401)["field"] == "Authorization"
+    wrong = {"Authorization": "Bearer not-the-token"}
+    assert problem(client.post("/v1/scenes", json=scene_doc, headers=wrong), 401)["type"].endswith("token-wrong")
+    assert client.get("/v1/scenes").get_json() == {"scenes": []}
+    assert client.post("/v1/scenes", json=scene_doc, headers=auth).status_code == 201
+
+
+def test_without_a_configured_token_writes_are_refused(tmp_path, scene_doc):
+    from api.app import create_app
+
+    client = create_app({"DATA_DIR": str(tmp_path), "API_TOKEN": None}).test_client()
+    body = problem(client.post("/v1/scenes", json=scene_doc, headers={"Authorization": "Bearer x"}), 403)
+    assert "ONTOPLAN_API_TOKEN" in body["detail"] and "--token-file" in body["detail"]
+    assert client.get("/health").get_json()["writes_enabled"] is False
+
+
+def test_bad_scene_names_the_field_and_stores_nothing(client, scene_doc, auth):
+    import copy
+
+    doc = copy.deepcopy(scene_doc)
+    doc["bodies"][13]["mass"] = "heavy"
+    assert problem(client.post("/v1/scenes", json=doc, headers=auth), 422)["field"] == "bodies[13].mass"
+    doc = copy.deepcopy(scene_doc)
+    doc["regions"][1]["polygon"] = doc["regions"][0]["polygon"]  # overlapping regions: kb.scene's check
+    assert problem(client.post("/v1/scenes", json=doc, headers=auth), 422)["field"] == "regions[1].polygon"
+    assert client.get("/v1/scenes").get_json() == {"scenes": []}
+
+
+def test_scene_conflict_and_idempotent_create(client, scene_doc, auth):
+    import copy
+
+    assert client.post("/v1/scenes", json=scene_doc, headers=auth).get_json() == {"id": "scenario-a", "revision": 1}
+    again = client.post("/v1/scenes", json=scene_doc, headers=auth)
+    assert again.status_code == 200 and again.get_json()["revision"] == 1
+    other = copy.deepcopy(scene_doc)
+    other["robot"]["max_speed"] = 2.0
+    assert problem(client.post("/v1/scenes", json=other, headers=auth), 409)["field"] == "name"
+    replaced = client.put("/v1/scenes/scenario-a", json=other, headers=auth)
+    assert replaced.get_json()["revision"] == 2
+    assert client.get("/v1/scenes/scenario-a").get_json()["robot"]["max_speed"] == 2.0
+    assert problem(client.put("/v1/scenes/other-name", json=other, headers=auth), 422)["field"] == "name"
+
+
+def test_evaluate_an_inline_scene_and_a_bad_formula(client, scene_doc):
+    answer = client.post("/v1/evaluate", json={"scene": scene_doc}).get_json()
+    assert answer["simplified"] == "F (p1 & F (p2 & F p4))"
+    assert [n["proposition"] for n in answer["nonvalid"]] == ["p3"]
+    body = problem(client.post("/v1/evaluate", json={"scene": scene_doc, "formula": "F (p1 &"}), 422)
+    assert body["type"].endswith("bad-formula") and isinstance(body["position"], int)
+    infeasible = client.post("/v1/evaluate", json={"scene": scene_doc, "formula": "F p3 & F p1"}).get_json()
+    assert infeasible["feasible"] is False and infeasible["simplified"] is None
+
+
+@pytest.mark.parametrize("goal, culprit", [
+    ("shell('touch pwned')", "shell/1"), ("open('x.txt', write, S)", "open/3"),
+    ("assert(owned)", "assert/1"), ("member(G, [shell(ls)]), call(G)", "G"),
+    ("system:halt", "system:halt"), ("call(shell, ls)", "call/2"),
+    ("findall(X, retract(X), L)", "retract/1")])
+def test_queries_with_side_effects_are_refused(client, goal, culprit):
+    body = problem(client.post("/v1/query", json={"goal": goal}), 403)
+    assert body["predicate"] == culprit and body["field"] == "goal"
+
+
+def test_query_answers_syntax_errors_and_time_limit(client, scene_doc, auth):
+    client.post("/v1/scenes", json=scene_doc, headers=auth)
+    answer = client.post("/v1/query", json={"goal": "body(Scene, B, movable)", "scene_id": "scenario-a"}).get_json()
+    assert [a["B"] for a in answer["answers"]] == ["box-1", "box-2", "box-3"] and answer["more"] is False
+    assert client.post("/v1/query", json={"goal": "between(1, 10, X)", "limit": 3}).get_json() == {
+        "answers": [{"X": 1}, {"X": 2}, {"X": 3}], "more": True}
+    body = problem(client.post("/v1/query", json={"goal": "member(X, [a"}), 422)
+    assert body["field"] == "goal" and body["position"] >= 0
+    body = problem(client.post("/v1/query", json={"goal": "between(1, inf, X), X < 0", "time_limit": 0.3}), 422)
+    assert body["type"].endswith("query-time-limit")
+    names = {p["name"] for p in client.get("/v1/query/predicates").get_json()["predicates"]}
+    assert {"body", "body_kind", "nonvalid", "kappa", "rdf_has"} <= names
