@@ -102,6 +102,10 @@ class RunSpec:
 
 # --- one run, in a fresh process ----------------------------------------------------------------
 
+#: The run processes this process is waiting for: killed when the campaign is interrupted, since
+#: in their own sessions they would not see the terminal's Ctrl-C.
+_RUNNING: set[subprocess.Popen] = set()
+
 
 def execute_run(spec: RunSpec) -> dict:
     """Run `spec` in a fresh Python process and return its run record; never raises for what
@@ -113,12 +117,16 @@ def execute_run(spec: RunSpec) -> dict:
             [sys.executable, "-m", "planner_backend.benchmark", str(result_path)],
             stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
             start_new_session=True)  # its own process group: a hung run is killed with its children
+        _RUNNING.add(proc)
         try:
             _, stderr = proc.communicate(json.dumps(asdict(spec)), timeout=spec.deadline)
         except subprocess.TimeoutExpired:
             _kill_group(proc)
+            proc.communicate()
             return _failed_record(spec, time.monotonic() - started,
                                   f"no answer within {spec.deadline:.0f} s; killed")
+        finally:
+            _RUNNING.discard(proc)
         wall = time.monotonic() - started
         if proc.returncode != 0 or not result_path.exists():
             return _failed_record(spec, wall, f"exit status {proc.returncode}: "
@@ -132,7 +140,6 @@ def _kill_group(proc: subprocess.Popen) -> None:
         os.killpg(proc.pid, signal.SIGKILL)
     except ProcessLookupError:
         pass
-    proc.communicate()
 
 
 def _base_record(spec: RunSpec) -> dict:
@@ -200,8 +207,15 @@ def run_specs(specs: list[RunSpec], *, workers: int | None = None, scheduler: st
     if scheduler is None:
         with ThreadPoolExecutor(max_workers=workers) as pool:  # the runs are processes; threads wait
             futures = {pool.submit(execute_run, spec): i for i, spec in enumerate(specs)}
-            for future in as_completed(futures):
-                arrived(futures[future], future.result())
+            try:
+                for future in as_completed(futures):
+                    arrived(futures[future], future.result())
+            except BaseException:  # interrupted: no run may outlive the campaign
+                for future in futures:
+                    future.cancel()
+                for proc in list(_RUNNING):
+                    _kill_group(proc)
+                raise
     else:
         _run_on_dask(specs, workers, scheduler, arrived)
     return records
