@@ -40,9 +40,9 @@ def register(subparsers):
 class ProgressLine:
     """Planner progress on a stream: rewritten in place on a terminal, appended otherwise."""
 
-    def __init__(self, stream: TextIO = sys.stderr):
-        self.stream = stream
-        self.in_place = stream.isatty()
+    def __init__(self, stream: TextIO | None = None):
+        self.stream = stream if stream is not None else sys.stderr
+        self.in_place = self.stream.isatty()
         self.width = 0
 
     def __call__(self, report: dict):
