@@ -22,17 +22,21 @@ import requests
 from kb.errors import BadInput, FormulaError, OntologyError, SceneError, ServiceUnavailable
 
 TOKEN_ENV = "ONTOPLAN_API_TOKEN"
+#: The environment variable that sets the default read timeout (seconds).
+TIMEOUT_ENV = "ONTOPLAN_KB_TIMEOUT"
 _ERRORS = {"bad-scene": SceneError, "bad-ontology": OntologyError}
 
 
 class RemoteKnowledgeBase:
-    """The knowledge service at `url`. `timeout` bounds waiting for an answer, `connect_timeout`
-    for a connection (seconds); `token` (default `$ONTOPLAN_API_TOKEN`) is needed only to store a
-    scene the service does not hold yet."""
+    """The knowledge service at `url`. `timeout` bounds waiting for an answer (default
+    `$ONTOPLAN_KB_TIMEOUT`, else 30 s), `connect_timeout` waiting for a connection; `token`
+    (default `$ONTOPLAN_API_TOKEN`) is needed only to store a scene the service does not hold."""
 
-    def __init__(self, url: str, timeout: float = 30.0, *, connect_timeout: float = 3.0,
+    def __init__(self, url: str, timeout: float | None = None, *, connect_timeout: float = 3.0,
                  token: str | None = None):
         self.url = url.rstrip("/")
+        if timeout is None:
+            timeout = float(os.environ.get(TIMEOUT_ENV) or 30.0)
         self.timeout = (connect_timeout, timeout)
         self.token = token if token is not None else os.environ.get(TOKEN_ENV)
         self.session = requests.Session()

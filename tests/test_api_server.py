@@ -1,0 +1,143 @@
+"""A real `ontoplan serve` process, spoken to over HTTP: every resource, the token, the OWL
+round trip with a refused upload, persistence across a restart, plan jobs, the reasoning equal
+to the in-process knowledge base field by field."""
+
+import time
+
+import pytest
+import requests
+
+from conftest import ServerProcess
+from kb.scene import scene_from_dict
+
+PROBLEM = "application/problem+json"
+
+
+def problem(response, status):
+    assert response.status_code == status, response.text
+    assert response.headers["Content-Type"].startswith(PROBLEM)
+    return response.json()
+
+
+@pytest.fixture(scope="module")
+def stored(server, scene_doc):
+    r = requests.put(f"{server.url}/v1/scenes/scenario-a", json=scene_doc, headers=server.headers, timeout=30)
+    assert r.status_code in (200, 201), r.text
+    return "scenario-a"
+
+
+def test_health_reports_versions(server):
+    health = requests.get(f"{server.url}/health", timeout=5).json()
+    assert health["status"] == "ok" and health["swi_prolog"].startswith("9.")
+    assert health["ontology"] != "unknown" and health["writes_enabled"] is True
+
+
+def test_reasoning_equals_the_in_process_knowledge_base(server, stored, scene_doc):
+    from kb.local import LocalKnowledgeBase
+
+    kb = LocalKnowledgeBase()
+    sid = kb.load(scene_from_dict(scene_doc))
+    state = {"robot": [1.5, 2.6, 0.0], "bodies": {"box-1": [1.5, 2.0, 0.0]}}
+    previous = {"robot": [5.0, 5.0, 0.0]}
+    cases = [
+        ("/v1/evaluate", {"scene_id": stored}, kb.evaluate(sid)),
+        ("/v1/evaluate", {"scene_id": stored, "formula": "F p1 | (F p2 & F p3)"}, kb.evaluate(sid, "F p1 | (F p2 & F p3)")),
+        ("/v1/inference", {"scene_id": stored, "state": state, "previous": previous}, kb.inference(sid, state, previous)),
+        ("/v1/validity", {"scene_id": stored, "state": state, "contacts": ["box-1"]}, kb.validity(sid, state, ["box-1"])),
+        ("/v1/validity", {"scene_id": stored, "state": state, "contacts": ["r1-side", "nobody"]},
+         kb.validity(sid, state, ["r1-side", "nobody"])),
+    ]
+    for path, body, expected in cases:
+        got = requests.post(f"{server.url}{path}", json=body, timeout=30).json()
+        assert set(got) == set(expected), path
+        for field in expected:
+            assert got[field] == expected[field], (path, field)
+
+
+def test_state_errors_name_the_field(server, stored):
+    body = problem(requests.post(f"{server.url}/v1/inference", json={
+        "scene_id": stored, "state": {"robot": [1, 1, 0], "bodies": {"no-such-box": [1, 1, 0]}}}, timeout=10), 422)
+    assert body["field"] == "state.bodies"
+    assert problem(requests.post(f"{server.url}/v1/evaluate", json={"scene_id": "missing"}, timeout=10), 404)["field"] == "scene_id"
+
+
+def test_token_missing_and_wrong(server, scene_doc):
+    url = f"{server.url}/v1/scenes"
+    assert problem(requests.post(url, json=scene_doc, timeout=10), 401)["field"] == "Authorization"
+    r = requests.delete(f"{url}/scenario-a", headers={"Authorization": "Bearer guess"}, timeout=10)
+    assert problem(r, 401)["type"].endswith("token-wrong")
+    assert requests.get(f"{url}/scenario-a", timeout=10).status_code == 200
+
+
+def test_owl_round_trip_and_refused_uploads_keep_the_old_knowledge(server, stored, scene_doc):
+    url = f"{server.url}/v1/scenes/{stored}/ontology"
+    owl = requests.get(url, timeout=10)
+    assert owl.headers["Content-Type"].startswith("application/rdf+xml") and "ontoplan.owl#Scene" in owl.text
+    before = requests.get(f"{server.url}/v1/scenes/{stored}", timeout=10).json()
+    rdf = {"Content-Type": "application/rdf+xml", **server.headers}
+    broken = problem(requests.put(url, data=owl.text[: len(owl.text) // 2], headers=rdf, timeout=10), 422)
+    assert broken["type"].endswith("bad-ontology") and broken.get("field")
+    renamed = owl.text.replace(">scenario-a<", ">other-scene<")  # the scene inside is another one
+    assert problem(requests.put(url, data=renamed, headers=rdf, timeout=10), 422)["field"] == "name"
+    assert requests.get(f"{server.url}/v1/scenes/{stored}", timeout=10).json() == before
+    assert requests.get(url, timeout=10).text == owl.text
+    # an accepted edit: box-1 twice as heavy
+    from kb.formulation import scene_to_owl
+
+    edited = dict(before, bodies=[dict(b, mass=2.0) if b["name"] == "box-1" else b for b in before["bodies"]])
+    ok = requests.put(url, data=scene_to_owl(scene_from_dict(edited)), headers=rdf, timeout=30)
+    assert ok.status_code == 200, ok.text
+    after = requests.get(f"{server.url}/v1/scenes/{stored}", timeout=10).json()
+    assert [b["mass"] for b in after["bodies"] if b["name"] == "box-1"] == [2.0]
+    requests.put(f"{server.url}/v1/scenes/{stored}", json=scene_doc, headers=server.headers, timeout=30)
+
+
+def test_query_over_http(server, stored):
+    r = requests.post(f"{server.url}/v1/query", json={"goal": "body_kind(Scene, B, K)", "scene_id": stored}, timeout=10)
+    kinds = {a["B"]: a["K"] for a in r.json()["answers"]}
+    assert kinds["box-1"] == "movable" and kinds["r1-side"] == "fixed"
+    for goal in ("shell('rm -rf ~')", "open('/etc/passwd', read, S)", "assert(x)"):
+        assert problem(requests.post(f"{server.url}/v1/query", json={"goal": goal}, timeout=10), 403)
+
+
+def test_plan_job_cancelled_and_queue_bound(server, stored):
+    url = f"{server.url}/v1/plans"
+    assert problem(requests.post(url, json={"scene_id": stored}, timeout=10), 401)
+    assert problem(requests.post(url, json={"scene_id": stored, "time_limit": -1}, headers=server.headers,
+                                 timeout=10), 422)["field"] == "time_limit"
+    ids = []
+    for _ in range(5):  # one runs, four wait: the most the service takes
+        r = requests.post(url, json={"scene_id": stored, "time_limit": 300, "seed": 1}, headers=server.headers, timeout=10)
+        assert r.status_code == 202, r.text
+        ids.append(r.json()["id"])
+    assert problem(requests.post(url, json={"scene_id": stored}, headers=server.headers, timeout=10), 429)
+    statuses = [requests.get(f"{url}/{i}", timeout=10).json()["status"] for i in ids]
+    assert statuses == ["running", "queued", "queued", "queued", "queued"]
+    for i in reversed(ids):
+        assert requests.delete(f"{url}/{i}", headers=server.headers, timeout=10).status_code == 200
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        jobs = [requests.get(f"{url}/{i}", timeout=10).json() for i in ids]
+        if all(j["status"] == "cancelled" for j in jobs):
+            break
+        time.sleep(0.3)
+    assert [j["status"] for j in jobs] == ["cancelled"] * 5
+    assert problem(requests.get(f"{url}/{ids[0]}/picture", timeout=10), 404)["field"] == "id"
+
+
+def test_scenes_survive_a_restart(tmp_path, scene_doc):
+    first = ServerProcess(tmp_path).start()
+    try:
+        r = requests.post(f"{first.url}/v1/scenes", json=scene_doc, headers=first.headers, timeout=30)
+        assert r.status_code == 201
+    finally:
+        first.stop()
+    second = ServerProcess(tmp_path, token=None).start()
+    try:
+        assert requests.get(f"{second.url}/v1/scenes", timeout=10).json()["scenes"][0]["id"] == "scenario-a"
+        answer = requests.post(f"{second.url}/v1/evaluate", json={"scene_id": "scenario-a"}, timeout=30).json()
+        assert answer["simplified"] == "F (p1 & F (p2 & F p4))"
+        refused = problem(requests.delete(f"{second.url}/v1/scenes/scenario-a", timeout=10), 403)
+        assert "ONTOPLAN_API_TOKEN" in refused["detail"]
+    finally:
+        second.stop()

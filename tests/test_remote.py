@@ -1,0 +1,85 @@
+"""`kb.remote.RemoteKnowledgeBase`: the same answers as in-process, and exit 4 (never a hang)
+against a closed port and against a service that accepts connections but never answers."""
+
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import ONTOPLAN, free_port
+from kb.errors import FormulaError, ServiceUnavailable
+from kb.local import LocalKnowledgeBase
+from kb.paths import SCENES
+from kb.remote import RemoteKnowledgeBase
+from kb.scene import load_scene
+
+
+@pytest.fixture
+def silent_server():
+    """A TCP listener that accepts connections and never says a word."""
+    listener = socket.socket()
+    listener.bind(("127.0.0.1", 0))
+    listener.listen(8)
+    accepted, stop = [], threading.Event()
+
+    def accept():
+        listener.settimeout(0.2)
+        while not stop.is_set():
+            try:
+                accepted.append(listener.accept()[0])
+            except OSError:
+                pass
+
+    thread = threading.Thread(target=accept, daemon=True)
+    thread.start()
+    yield f"http://127.0.0.1:{listener.getsockname()[1]}"
+    stop.set()
+    thread.join()
+    for conn in accepted:
+        conn.close()
+    listener.close()
+
+
+def test_remote_answers_as_in_process(server):
+    scene = load_scene(SCENES / "scenario-b.yaml")
+    remote, local = RemoteKnowledgeBase(server.url, token=server.token), LocalKnowledgeBase()
+    rid, lid = remote.load(scene), local.load(scene)
+    assert remote.load(scene) == rid  # stored already: no second write
+    start = {"robot": list(scene.robot.start)}
+    assert remote.evaluate(rid) == local.evaluate(lid)
+    assert remote.inference(rid, start) == local.inference(lid, start)
+    body = scene.movable_bodies[0].name
+    assert remote.validity(rid, start, [body]) == local.validity(lid, start, [body])
+    with pytest.raises(FormulaError) as err:
+        remote.evaluate(rid, "F (")
+    assert err.value.position is not None
+
+
+def test_closed_port_raises_service_unavailable():
+    url = f"http://127.0.0.1:{free_port()}"
+    t0 = time.monotonic()
+    with pytest.raises(ServiceUnavailable, match="cannot be reached"):
+        RemoteKnowledgeBase(url, timeout=2).evaluate("scenario-a")
+    assert time.monotonic() - t0 < 5
+
+
+def test_silent_service_times_out(silent_server):
+    t0 = time.monotonic()
+    with pytest.raises(ServiceUnavailable, match="did not answer"):
+        RemoteKnowledgeBase(silent_server, timeout=0.5).evaluate("scenario-a")
+    assert time.monotonic() - t0 < 3
+
+
+@pytest.mark.parametrize("service", ["closed", "silent"])
+def test_plan_with_an_unreachable_service_exits_4(service, silent_server, tmp_path):
+    url = silent_server if service == "silent" else f"http://127.0.0.1:{free_port()}"
+    done = subprocess.run(
+        [str(ONTOPLAN), "plan", str(SCENES / "scenario-a.yaml"), "--kb-url", url, "--json",
+         "--out", str(tmp_path)], capture_output=True, text=True, timeout=60,
+        env={"ONTOPLAN_KB_TIMEOUT": "1", "PATH": str(Path(sys.executable).parent)})
+    assert done.returncode == 4, done.stderr
+    assert url in done.stderr
