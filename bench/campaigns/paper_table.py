@@ -9,10 +9,9 @@ change of machine.
 
 from __future__ import annotations
 
-from common import campaign_options, campaign_parser, markdown_table, publish, report_header
+from common import campaign_parser, campaign_summary, markdown_table, publish, report_header
 from kb.paths import SCENES
 from kb.scene import load_scene
-from planner_backend.benchmark import run_campaign
 
 #: (scene, configuration) -> (success rate, mean planning time in s), from the paper's Sec. 5.
 PAPER = {("scenario-a", "knowledge"): (0.8, 46.4), ("scenario-a", "no-knowledge"): (0.3, 230.0),
@@ -26,7 +25,8 @@ def report(summary: dict) -> str:
         r = by_key[(scene, config)]
         rows.append([scene, config, f"{r['solved']}/{r['runs']}", f"{r['success_rate']:.0%}",
                      f"{paper_rate:.0%}", r["time_mean"], r["time_median"], paper_mean,
-                     r["pushes_median"], r["certified"], r["crashed"]])
+                     r["pushes_median"], r["kb_queries_median"], r["tree_size_median"],
+                     r["certified"], r["crashed"]])
     ratios = []
     for scene in ("scenario-a", "scenario-b"):
         ours = [by_key[(scene, c)]["time_mean"] for c in CONFIGS]
@@ -37,7 +37,8 @@ def report(summary: dict) -> str:
               f"{summary['seed']}..{summary['seed'] + summary['runs'] - 1}, {summary['engine']}\n\n"
             + markdown_table(["scene", "config", "solved", "success", "paper success",
                               "mean time (s)", "median time (s)", "paper mean (s)",
-                              "median pushes", "certified", "crashed"], rows)
+                              "median push steps", "median kb queries", "median tree size",
+                              "certified", "crashed"], rows)
             + "\nMean planning time without knowledge over mean time with knowledge "
               "(solved runs only):\n\n"
             + markdown_table(["scene", "ours", "paper"], ratios))
@@ -48,7 +49,7 @@ def main():
                              out="out/campaigns/paper-table")
     args = parser.parse_args()
     scenes = [load_scene(SCENES / f"{name}.yaml").to_dict() for name in ("scenario-a", "scenario-b")]
-    summary = run_campaign(scenes, configs=CONFIGS, **campaign_options(args))
+    summary = campaign_summary(args, scenes, CONFIGS)
     publish(report(summary), args.out)
 
 

@@ -10,8 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from common import campaign_options, campaign_parser, markdown_table, publish, report_header
-from planner_backend.benchmark import run_campaign
+from common import campaign_parser, campaign_summary, markdown_table, publish, report_header
 from planner_backend.scenegen import parse_generate, rooms_scene, write_scene
 
 CONFIGS = ["knowledge", "no-knowledge"]
@@ -29,7 +28,7 @@ def report(summary: dict, rooms: list[int]) -> str:
     return (report_header(f"Scale: {', '.join(map(str, rooms))} blocked rooms", summary)
             + f"- {summary['runs']} runs per cell, {summary['time_limit']:g} s limit, {summary['engine']}\n\n"
             + markdown_table(["rooms", "config", "solved", "success", "median time (s)",
-                              "mean time (s)", "median pushes", "median tree size", "crashed"], rows))
+                              "mean time (s)", "median push steps", "median tree size", "crashed"], rows))
 
 
 def plot(summary: dict, rooms: list[int], path: Path) -> None:
@@ -62,9 +61,10 @@ def main():
     args = parser.parse_args()
     rooms = parse_generate(f"rooms={args.rooms}")
     scenes = [rooms_scene(n) for n in rooms]
-    for doc in scenes:
-        write_scene(doc, Path(args.out) / "scenes" / f"{doc['name']}.yaml")
-    summary = run_campaign(scenes, configs=CONFIGS, **campaign_options(args))
+    if not args.report_only:
+        for doc in scenes:
+            write_scene(doc, Path(args.out) / "scenes" / f"{doc['name']}.yaml")
+    summary = campaign_summary(args, scenes, CONFIGS)
     plot(summary, rooms, Path(args.out) / "scale.png")
     publish(report(summary, rooms), args.out)
 
