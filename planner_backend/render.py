@@ -74,7 +74,7 @@ def render_picture(scene: Scene, robot_xy: np.ndarray, body_poses: np.ndarray, p
     if pushing.any():
         ax.scatter(robot_xy[pushing, 0], robot_xy[pushing, 1], s=10, color="#8e44ad", zorder=6,
                    label="pushing")
-        ax.legend(loc="upper right", fontsize=7)
+        ax.legend(loc="best", fontsize=7, framealpha=0.6)
     ax.add_patch(_robot_patch(scene, robot_xy[-1]))
     path = Path(path)
     fig.savefig(path)
