@@ -7,8 +7,10 @@ prog(g, a) | F g, prog(g U h, a) = prog(h, a) | (prog(g, a) & g U h), prog(G g, 
 prog(g, a) & G g, and prog(X g, a) = g, "and a next letter exists" when g alone would accept the
 empty rest. The state reached by a trace accepts when the empty rest satisfies its formula (the
 strong finite-trace semantics of ARCHITECTURE.md: X, F and U unfulfilled at the end are false,
-G holds). States are hash-consed and kept simplified (and/or flattened, sorted, deduplicated,
-true/false absorbed), so progression reaches finitely many of them; the automaton is then
+G holds). A state's formula is kept in a canonical disjunctive normal form over the task's
+temporal sub-formulas (and/or flattened, sorted as sets, deduplicated, true/false absorbed, and
+x | (x & y) absorbed to x): without that last law `F a U F a` would progress into ever deeper
+formulas; with it progression reaches finitely many states. The automaton is then
 minimised by partition refinement (Moore) and the rejecting sink is dropped: a missing
 transition means rejection.
 
@@ -28,19 +30,52 @@ from collections import deque
 from dataclasses import dataclass, field
 
 TRUE, FALSE = 0, 1
+#: A state's formula is a disjunction of clauses, each a conjunction of obligations (ids of
+#: sub-formulas that are neither `and`, `or` nor a constant), kept minimal: no clause contains
+#: another (absorption). Obligations are sub-formulas of the task, so the states are finite.
+TRUE_DNF = frozenset({frozenset()})
+FALSE_DNF = frozenset()
+
+
+def _minimal(clauses) -> frozenset:
+    """The clauses without those that contain another one (x | (x & y) = x)."""
+    clauses = set(clauses)
+    if len(clauses) <= 1:
+        return frozenset(clauses)
+    kept: list[frozenset] = []
+    for clause in sorted(clauses, key=len):
+        if not any(k <= clause for k in kept):
+            kept.append(clause)
+    return frozenset(kept)
+
+
+def _or(a: frozenset, b: frozenset) -> frozenset:
+    return _minimal(a | b)
+
+
+def _and(a: frozenset, b: frozenset) -> frozenset:
+    if a == TRUE_DNF or not b:
+        return b
+    if b == TRUE_DNF or not a:
+        return a
+    if len(a) == 1 and len(b) == 1:  # one clause is minimal
+        return frozenset({next(iter(a)) | next(iter(b))})
+    return _minimal(x | y for x in a for y in b)
 
 
 class _Formulas:
-    """Hash-consed formula nodes (ints) with memoised progression and end values.
+    """Hash-consed sub-formulas (ints) of one task, with memoised progression of formulas in
+    disjunctive normal form over them.
 
-    Nodes: ("true",), ("false",), ("prop", p), ("nprop", p), ("and", ids), ("or", ids),
+    Nodes: ("true",), ("false",), ("prop", p), ("nprop", p), ("and", f, g), ("or", f, g),
     ("next", f), ("eventually", f), ("always", f), ("until", f, g), ("release", f, g)."""
 
     def __init__(self):
         self.nodes: list[tuple] = [("true",), ("false",)]
         self.ids: dict[tuple, int] = {node: i for i, node in enumerate(self.nodes)}
-        self._progress: dict[tuple[int, str], int] = {}
-        self._end: dict[int, bool] = {}
+        self._dnf: dict[int, frozenset] = {}
+        self._progress_node: dict[tuple[int, str], frozenset] = {}
+        self._progress: dict[tuple[frozenset, str], frozenset] = {}
         self.alive = self.make(("eventually", TRUE))  # "a next letter exists"
 
     def make(self, node: tuple) -> int:
@@ -50,90 +85,99 @@ class _Formulas:
             self.nodes.append(node)
         return found
 
-    def junction(self, op: str, operands) -> int:
-        """The simplified n-ary `and`/`or` of `operands`."""
-        unit, zero = (TRUE, FALSE) if op == "and" else (FALSE, TRUE)
-        flat: set[int] = set()
-        for f in operands:
-            if f == zero:
-                return zero
-            node = self.nodes[f]
-            if node[0] == op:
-                flat.update(node[1])
-            elif f != unit:
-                flat.add(f)
-        if not flat:
-            return unit
-        if len(flat) == 1:
-            return next(iter(flat))
-        return self.make((op, tuple(sorted(flat))))
-
     def from_ast(self, ast: tuple) -> int:
         op = ast[0]
-        if op == "true":
-            return TRUE
-        if op == "false":
-            return FALSE
+        if op in ("true", "false"):
+            return TRUE if op == "true" else FALSE
         if op == "prop":
             return self.make(("prop", ast[1]))
         if op == "not":
             if ast[1][0] != "prop":
                 raise ValueError("build_automaton expects negation normal form (kb.ltl.normalize)")
             return self.make(("nprop", ast[1][1]))
-        if op in ("and", "or"):
-            return self.junction(op, (self.from_ast(ast[1]), self.from_ast(ast[2])))
         if op in ("next", "eventually", "always"):
             return self.make((op, self.from_ast(ast[1])))
-        if op in ("until", "release"):
+        if op in ("and", "or", "until", "release"):
             return self.make((op, self.from_ast(ast[1]), self.from_ast(ast[2])))
         raise ValueError(f"build_automaton expects negation normal form, found {op!r}")
 
-    def end(self, f: int) -> bool:
-        """Whether the empty rest of a trace satisfies f."""
-        value = self._end.get(f)
+    def dnf(self, f: int) -> frozenset:
+        """Sub-formula f as a minimal disjunction of clauses of obligations."""
+        value = self._dnf.get(f)
         if value is None:
             node = self.nodes[f]
-            op = node[0]
-            if op == "and":
-                value = all(self.end(g) for g in node[1])
-            elif op == "or":
-                value = any(self.end(g) for g in node[1])
+            if node[0] == "true":
+                value = TRUE_DNF
+            elif node[0] == "false":
+                value = FALSE_DNF
+            elif node[0] in ("and", "or"):
+                combine = _and if node[0] == "and" else _or
+                value = combine(self.dnf(node[1]), self.dnf(node[2]))
             else:
-                value = op in ("true", "always", "release")
-            self._end[f] = value
+                value = frozenset({frozenset({f})})
+            self._dnf[f] = value
         return value
 
-    def progress(self, f: int, letter: str) -> int:
-        """The obligation left after reading `letter` in f."""
-        key = (f, letter)
+    def end_clause(self, clause) -> bool:
+        """Whether the empty rest of a trace meets every obligation of `clause`: only `always`
+        and `release` hold there (X, F, U and atoms need a letter)."""
+        return all(self.nodes[f][0] in ("always", "release") for f in clause)
+
+    def end(self, dnf: frozenset) -> bool:
+        return any(self.end_clause(clause) for clause in dnf)
+
+    def progress(self, dnf: frozenset, letter: str) -> frozenset:
+        """The formula left after reading `letter` in the formula `dnf`."""
+        key = (dnf, letter)
         value = self._progress.get(key)
         if value is None:
-            value = self._progress[key] = self._progress_node(f, self.nodes[f], letter)
+            clauses = []
+            for clause in dnf:
+                single: set[int] = set()  # obligations progressing to one clause: just union
+                several = []
+                for f in clause:
+                    progressed = self.progress_obligation(f, letter)
+                    if not progressed:
+                        break
+                    if len(progressed) == 1:
+                        single.update(next(iter(progressed)))
+                    else:
+                        several.append(progressed)
+                else:
+                    rest = frozenset({frozenset(single)})
+                    for progressed in several:
+                        rest = _and(rest, progressed)
+                    clauses.extend(rest)
+            value = self._progress[key] = _minimal(clauses)
         return value
 
-    def _progress_node(self, f: int, node: tuple, letter: str) -> int:
+    def progress_obligation(self, f: int, letter: str) -> frozenset:
+        key = (f, letter)
+        value = self._progress_node.get(key)
+        if value is None:
+            value = self._progress_node[key] = self._progress_one(f, self.nodes[f], letter)
+        return value
+
+    def _progress_one(self, f: int, node: tuple, letter: str) -> frozenset:
         op = node[0]
-        if op in ("true", "false"):
-            return f
         if op == "prop":
-            return TRUE if letter == node[1] else FALSE
+            return TRUE_DNF if letter == node[1] else FALSE_DNF
         if op == "nprop":
-            return FALSE if letter == node[1] else TRUE
-        if op in ("and", "or"):
-            return self.junction(op, (self.progress(g, letter) for g in node[1]))
-        if op == "next":
-            rest = node[1]
-            return self.junction("and", (rest, self.alive)) if self.end(rest) else rest
+            return FALSE_DNF if letter == node[1] else TRUE_DNF
+        itself = frozenset({frozenset({f})})
+        if op == "next":  # the rest must satisfy the operand, and must not be empty
+            return _minimal(clause | {self.alive} if self.end_clause(clause) else clause
+                            for clause in self.dnf(node[1]))
+        now = self.progress(self.dnf(node[1]), letter)
         if op == "eventually":
-            return self.junction("or", (self.progress(node[1], letter), f))
+            return _or(now, itself)
         if op == "always":
-            return self.junction("and", (self.progress(node[1], letter), f))
+            return _and(now, itself)
+        later = self.progress(self.dnf(node[2]), letter)
         if op == "until":
-            hold = self.junction("and", (self.progress(node[1], letter), f))
-            return self.junction("or", (self.progress(node[2], letter), hold))
+            return _or(later, _and(now, itself))
         if op == "release":
-            hold = self.junction("or", (self.progress(node[1], letter), f))
-            return self.junction("and", (self.progress(node[2], letter), hold))
+            return _and(later, _or(now, itself))
         raise AssertionError(op)
 
 
@@ -200,7 +244,7 @@ def _alphabet(ast, letters) -> tuple:
     return tuple(sorted(set(letters) | propositions(ast) | {""}))
 
 
-def _explore(formulas: _Formulas, root: int, letters: tuple, remember_last: bool):
+def _explore(formulas: _Formulas, root: frozenset, letters: tuple, remember_last: bool):
     """The complete DFA reachable from the initial state: (delta rows, accepting flags).
     State keys are (formula, last letter or None); key None is the initial state."""
     keys: list = [None]
@@ -215,7 +259,7 @@ def _explore(formulas: _Formulas, root: int, letters: tuple, remember_last: bool
                 row.append(index[key])
                 continue
             f = formulas.progress(root if key is None else key[0], letter)
-            target = (f, letter if remember_last and f != FALSE else None)
+            target = (f, letter if remember_last and f else None)
             if target not in index:
                 index[target] = len(keys)
                 keys.append(target)
@@ -244,7 +288,7 @@ def build_automaton(ast: tuple, letters=()) -> "Automaton":
     propositions and "" are always added), numbered breadth-first from the initial state 0."""
     alphabet = _alphabet(ast, letters)
     formulas = _Formulas()
-    root = formulas.from_ast(ast)
+    root = formulas.dnf(formulas.from_ast(ast))
     remember_last = any(node[0] == "next" for node in formulas.nodes)
     rows, accepting = _explore(formulas, root, alphabet, remember_last)
     block = _minimise(rows, accepting)
