@@ -7,7 +7,7 @@ prog(g, a) | F g, prog(g U h, a) = prog(h, a) | (prog(g, a) & g U h), prog(G g, 
 prog(g, a) & G g, and prog(X g, a) = g, "and a next letter exists" when g alone would accept the
 empty rest. The state reached by a trace accepts when the empty rest satisfies its formula (the
 strong finite-trace semantics of ARCHITECTURE.md: X, F and U unfulfilled at the end are false,
-G holds). A state's formula is kept in a canonical disjunctive normal form over the task's
+G holds). A state's formula is kept in a minimal disjunctive normal form over the task's
 temporal sub-formulas (and/or flattened, sorted as sets, deduplicated, true/false absorbed, and
 x | (x & y) absorbed to x): without that last law `F a U F a` would progress into ever deeper
 formulas; with it progression reaches finitely many states. The automaton is then
@@ -19,9 +19,10 @@ language is stutter-invariant, so the minimal automaton already loops on a repea
 X, each state also remembers the last letter and a repeat of it leaves the state unchanged. The
 planner can therefore step the automaton on every move, whether or not the region changed.
 
-Why progression and not Spot or ltl2dfa: OMPL's Python wheel ships no LTL planner nor automaton
-construction, Spot is not on PyPI, and ltlf2dfa (through MONA) takes about 3 s for a
-10-proposition sequence, where progression takes milliseconds (bench/bench_automaton.py).
+Why progression and not Spot or ltl2dfa: OMPL's Python wheel ships neither its LTL planner nor
+an automaton construction, Spot has no PyPI wheel, and ltlf2dfa needs the external MONA tool and
+was reported at about 3 s for a 10-proposition sequence, where progression takes a few
+milliseconds (bench/bench_automaton.py).
 """
 
 from __future__ import annotations
