@@ -127,8 +127,10 @@ def run_plan(scene: Scene, *, formula: str | None = None, seed: int = 0, time_li
     finally:
         if hasattr(system, "close"):
             system.close()
+    # the system's own count also holds the INFERENCE queries of control sampling
+    kb_queries = getattr(system, "kb_queries", result.stats.kb_queries)
     out.update(solved=result.solved, planning_time=round(result.planning_time, 4),
-               kb_queries=result.stats.kb_queries, tree_size=result.stats.tree_size,
+               kb_queries=kb_queries, tree_size=result.stats.tree_size,
                iterations=result.stats.iterations, exit_code=0 if result.solved else 1,
                reason=result.reason)
     if not result.solved:
