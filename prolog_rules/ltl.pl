@@ -46,8 +46,13 @@ nnf(iff(A, B), Polarity, NNF) :- !,
 nnf(F, Polarity, NNF) :-
     F =.. [Op|Args],
     dual(Op, Polarity, NNFOp), !,
-    maplist([A, N]>>nnf(A, Polarity, N), Args, NNFArgs),
+    nnf_args(Args, Polarity, NNFArgs),
     NNF =.. [NNFOp|NNFArgs].
+
+nnf_args([], _, []).
+nnf_args([A|As], Polarity, [N|Ns]) :-
+    nnf(A, Polarity, N),
+    nnf_args(As, Polarity, Ns).
 
 flip(pos, neg).
 flip(neg, pos).
