@@ -86,7 +86,7 @@ declare_offered_safe.
 %  pure_builtin(Name, Arity): side-effect-free built-ins a query may use.
 pure_builtin(Name, Arity) :-
     memberchk(Name/Arity,
-      [ true/0, fail/0, false/0, (=)/2, (\=)/2, (==)/2, (\==)/2, (@<)/2, (@>)/2, (@=<)/2,
+      [ true/0, fail/0, false/0, !/0, (=)/2, (\=)/2, (==)/2, (\==)/2, (@<)/2, (@>)/2, (@=<)/2,
         (@>=)/2, compare/3, dif/2, (is)/2, (=:=)/2, (=\=)/2, (<)/2, (>)/2, (=<)/2, (>=)/2,
         var/1, nonvar/1, atom/1, number/1, integer/1, float/1, atomic/1, compound/1,
         callable/1, is_list/1, string/1, ground/1, functor/3, arg/3, (=..)/2, copy_term/2,
@@ -228,7 +228,8 @@ solve(Goal, Bindings, Limit, Seconds, Result) :-
         ;   More = false, Kept = All
         ),
         maplist(answer_json, Kept, Objects),
-        with_output_to(string(Json), json_write(current_output, Objects, [width(0)])),
+        with_output_to(string(Json0), json_write(current_output, Objects, [width(0)])),
+        ascii_json(Json0, Json),
         Result = answers(Json, More)
     ;   E == time_limit_exceeded
     ->  Result = time_limit
@@ -236,6 +237,26 @@ solve(Goal, Bindings, Limit, Seconds, Result) :-
         split_string(Full, "\n", "", [Message|_]),
         Result = failed(Message)
     ).
+
+%! ascii_json(+Json:string, -Ascii:string) is det.
+%
+%  JSON text with every non-ASCII character written as a \uXXXX escape (UTF-16 surrogate pairs
+%  above U+FFFF), so that it crosses the foreign interface as plain ASCII.
+ascii_json(Json, Ascii) :-
+    string_codes(Json, Codes),
+    foldl(ascii_code, Codes, Escaped, []),
+    string_codes(Ascii, Escaped).
+
+ascii_code(C, [C|T], T) :- C < 128, !.
+ascii_code(C, Out, T) :-
+    C > 0xFFFF,
+    !,
+    High is 0xD800 + ((C - 0x10000) >> 10),
+    Low is 0xDC00 + ((C - 0x10000) /\ 0x3FF),
+    ascii_code(High, Out, Mid),
+    ascii_code(Low, Mid, T).
+ascii_code(C, Out, T) :-
+    format(codes(Out, T), "\\u~|~`0t~16r~4+", [C]).
 
 %  A query may use at most this much stack (the engine's default is far larger).
 query_stack_limit(268435456).

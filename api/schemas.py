@@ -132,13 +132,14 @@ class SceneList(Answer):
 
 
 class StateSchema(ma.Schema):
-    robot = vector(3, required=True, metadata={"description": "x, y, yaw"})
+    robot = vector(3, required=True, metadata={"description": "x, y, yaw", "example": [5.0, 5.0, 0.0]})
     bodies = fields.Dict(keys=fields.String(), values=vector(3), metadata={
         "description": "body name -> [x, y, yaw]; bodies left out stay at their scene pose"})
 
 
 class EvaluateRequest(ma.Schema):
-    scene_id = fields.String(validate=validate.Regexp(SCENE_ID), metadata={"description": "a stored scene"})
+    scene_id = fields.String(validate=validate.Regexp(SCENE_ID), metadata={"description": "a stored scene",
+                                                                           "example": "scenario-a"})
     scene = fields.Nested(SceneSchema, metadata={"description": "or the scene itself (not stored)"})
     formula = fields.String(metadata={"description": "defaults to the scene's formula"})
 
@@ -149,7 +150,7 @@ class EvaluateRequest(ma.Schema):
 
 
 class SceneRequest(ma.Schema):
-    scene_id = fields.String(required=True, validate=validate.Regexp(SCENE_ID))
+    scene_id = fields.String(required=True, validate=validate.Regexp(SCENE_ID), metadata={"example": "scenario-a"})
 
 
 class InferenceRequest(SceneRequest):
@@ -159,7 +160,8 @@ class InferenceRequest(SceneRequest):
 
 class ValidityRequest(SceneRequest):
     state = fields.Nested(StateSchema, required=True)
-    contacts = fields.List(fields.String(), required=True, metadata={"description": "names of the bodies the robot touches"})
+    contacts = fields.List(fields.String(validate=validate.Regexp(SCENE_ID)), required=True,
+                           metadata={"description": "names of the bodies the robot touches"})
 
 
 class Nonvalid(Answer):
@@ -218,7 +220,10 @@ class ValidityAnswer(Answer):
 
 
 class QueryRequest(ma.Schema):
-    goal = fields.String(required=True, validate=validate.Length(min=1, max=4000), metadata={
+    goal = fields.String(required=True, validate=[
+        validate.Length(min=1, max=4000),
+        validate.Regexp(r"^[\t\n\r\x20-\x7e]*$", error="expected ASCII text (every name of the knowledge base is)")],
+        metadata={
         "description": "a Prolog goal over the offered read predicates, e.g. "
                        "`scene_body(S, B), body_class(S, B, C)`", "example": "member(X, [a, b])"})
     limit = fields.Integer(load_default=100, validate=validate.Range(min=1, max=MAX_QUERY_ANSWERS))

@@ -43,8 +43,10 @@ def run(args):
     data_dir = args.data_dir or str(default_data_dir())
     app = create_app({"DATA_DIR": data_dir, "API_TOKEN": token,
                       "PLAN_WORKERS": args.plan_workers, "PLAN_QUEUE": args.plan_queue})
+    # waitress buffers bodies up to this size; the app refuses those over MAX_BODY itself, as a
+    # problem+json 413 (waitress's own 413, beyond this, is plain text)
     server = create_server(app, host=args.host, port=args.port, threads=args.threads,
-                           max_request_body_size=MAX_BODY, ident="ontoplan")
+                           max_request_body_size=16 * MAX_BODY, ident="ontoplan")
     host, port = server.socket.getsockname()[:2]
     print(f"ontoplan serve: http://{host}:{port}/ (data in {data_dir}; "
           f"{'writes need the token' if token else 'no API token: writes are refused'})",
