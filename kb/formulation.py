@@ -17,8 +17,12 @@ from OWL obeys exactly the rules of a YAML one. Round trip: `scene_from_owl(scen
 
 Beyond the fixed vocabulary, formulation writes `op:listIndex` (the position of a body or region
 in the scene's list, so that order survives the round trip; individuals without it, e.g. added in
-Protégé, come after the others, by name). A body and a region may share a name; the second
-individual is then `#<name>.region` (names never contain a dot, so this never collides).
+Protégé, come after the others, by name). Names are IRI fragments; where one would collide (a
+body named like `scene`, `workspace`, `robot` or `task`; a region named like a body) the body's
+individual is `#<name>.body`, the region's `#<name>.region` (scene names never contain a dot).
+
+Reading parses RDF/XML with a small ElementTree-based parser (about a millisecond a scene, no
+rdflib import); XML literals and reified statements, which no scene uses, go to rdflib's parser.
 """
 
 from __future__ import annotations
