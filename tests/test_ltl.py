@@ -1,16 +1,14 @@
 """LTL formulas: the parser (spellings, precedence, errors), the printer, terms, and the Prolog
-module's NNF, co-safety refusals, the paper's simplification and trace satisfaction."""
+module's NNF, co-safety refusals, the paper's simplification and trace satisfaction (its plunit
+suite, prolog_rules/ltl.plt, runs from tests/test_prolog.py)."""
 
 import json
-import shutil
-import subprocess
 
 import pytest
 
 from kb import ltl
 from kb.engine import Compound
 from kb.errors import FormulaError
-from kb.paths import PROLOG_RULES
 from ontoplan.cli import main
 
 P, Q = ("prop", "p"), ("prop", "q")
@@ -217,12 +215,3 @@ def test_check_trace_bad_input_exits_3(capsys, argv, where):
     captured = capsys.readouterr()
     assert json.loads(captured.out)["error"]["where"] == where
     assert where in captured.err
-
-
-@pytest.mark.skipif(shutil.which("swipl") is None, reason="the plunit suite needs swipl")
-def test_plunit_suite():
-    run = subprocess.run(["swipl", "-q", "-g", "use_module(ltl), load_test_files([]), run_tests",
-                          "-t", "halt", "ltl.pl"], cwd=PROLOG_RULES, capture_output=True,
-                         text=True, timeout=60)
-    assert run.returncode == 0, run.stdout + run.stderr
-    assert "Warning" not in run.stderr, run.stderr
