@@ -3,7 +3,7 @@
 The trace is comma-separated region names, an empty item meaning "in no region"; consecutive
 repeats collapse. Evaluated by the Prolog rule base (`ltl:satisfies/2`) under the finite-trace
 semantics of contract section 2. JSON: `{"satisfied": bool, "formula": φ in NNF, "trace":
-[collapsed letters]}`.
+[the letters as given]}`.
 """
 
 from __future__ import annotations
@@ -39,8 +39,7 @@ def run(args):
     letters = parse_trace(args.trace)
     nnf = ltl.normalize(args.formula)
     satisfied = ltl.satisfies(letters, nnf)
-    collapsed = [letter for i, letter in enumerate(letters) if i == 0 or letters[i - 1] != letter]
-    return {"satisfied": satisfied, "formula": ltl.to_text(nnf), "trace": collapsed}, 0
+    return {"satisfied": satisfied, "formula": ltl.to_text(nnf), "trace": letters}, 0
 
 
 def render(result) -> str:
