@@ -21,7 +21,6 @@ import re
 
 from kb.engine import Compound, Var, get_engine
 from kb.errors import FormulaError
-from kb.paths import PROLOG_RULES
 from kb.scene import LTL_KEYWORDS, PROPOSITION_RE
 
 UNARY = ("not", "next", "eventually", "always")
@@ -181,15 +180,7 @@ class _Parser:
         ast = self.formula()
         if self.peek() is not None:
             self.fail("an operator or the end of the formula")
-        positions: dict[tuple, int] = {}
-        self._paths(ast, (), positions)
-        return ast, positions
-
-    def _paths(self, node, path, positions):
-        positions[path] = self.offsets[id(node)]
-        if node[0] in UNARY or node[0] in BINARY:
-            for i, child in enumerate(node[1:], start=1):
-                self._paths(child, path + (i,), positions)
+        return ast, {path: self.offsets[id(node)] for path, node in _nodes(ast)}
 
 
 def parse_with_positions(text: str) -> tuple[tuple, dict[tuple, int]]:
@@ -290,7 +281,7 @@ def normalize(text: str, known_props=None) -> tuple:
                 names = ", ".join(sorted(known)) or "none"
                 raise FormulaError(f"unknown proposition {node[1]!r} at position {offset} (the "
                                    f"scene's regions: {names})", offset, text)
-    engine = ltl_engine()
+    engine = get_engine()
     term = to_term(ast)
     (verdict,) = engine.once("ltl", "cosafe", term, Var())
     if verdict != "ok":
@@ -299,34 +290,21 @@ def normalize(text: str, known_props=None) -> tuple:
     return from_term(nnf)
 
 
-_ltl_loaded = False
-
-
-def ltl_engine():
-    """The process's Prolog engine with the `ltl` module loaded (the rule base loads it too;
-    loading it here as well keeps the LTL commands independent of the rest of the rules)."""
-    global _ltl_loaded
-    engine = get_engine()
-    if not _ltl_loaded:
-        engine.once("system", "use_module", str(PROLOG_RULES / "ltl.pl"))
-        _ltl_loaded = True
-    return engine
-
-
 def satisfies(trace, ast: tuple) -> bool:
     """Whether `trace` (region names, "" for none) satisfies the formula `ast` under the
     finite-trace semantics (Prolog `ltl:satisfies/2`; consecutive repeats collapse)."""
-    return ltl_engine().once("ltl", "satisfies", list(trace), to_term(ast)) is not None
+    return get_engine().once("ltl", "satisfies", list(trace), to_term(ast)) is not None
 
 
 def simplify(ast: tuple, nonvalid) -> tuple | None:
     """The paper's simplification (Prolog `ltl:simplify/3`) of the NNF `ast` for the nonvalid
     propositions; None when the formula is infeasible."""
-    (psi,) = ltl_engine().once("ltl", "simplify", to_term(ast), sorted(nonvalid), Var())
+    (psi,) = get_engine().once("ltl", "simplify", to_term(ast), sorted(nonvalid), Var())
     return None if psi == "null" else from_term(psi)
 
 
 def _nodes(ast, path=()):
+    """Every sub-formula of `ast` with its path of argument numbers, root first."""
     yield path, ast
     if ast[0] in UNARY or ast[0] in BINARY:
         for i, child in enumerate(ast[1:], start=1):
