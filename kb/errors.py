@@ -43,8 +43,9 @@ class FormulaError(BadInput):
     kind = "bad-formula"
 
     def __init__(self, message, position=None, formula=None):
-        where = None if position is None else f"position {position}"
-        super().__init__(message, where)
+        super().__init__(message, None if position is None else f"position {position}")
+        if position is not None and f"position {position}" in message:
+            self.args = (message,)  # the message names the position already: say it once
         self.position = position
         self.formula = formula
 
