@@ -54,12 +54,15 @@ def atomic_write(path: Path, data: bytes) -> None:
 
 
 class SceneStore:
-    """The scene records under `root/scenes/`; safe to use from several threads."""
+    """The scene records under `root/scenes/`; safe to use from several threads. Parsed records
+    are kept while their file is unchanged (same inode, size and modification time; a write
+    replaces the file), so a question about a stored scene does not validate it again."""
 
     def __init__(self, root: str | Path):
         self.dir = Path(root) / "scenes"
         self.dir.mkdir(parents=True, exist_ok=True)
         self._lock = threading.Lock()
+        self._parsed: dict[str, tuple[tuple, SceneRecord]] = {}
 
     def _path(self, scene_id: str) -> Path | None:
         return self.dir / f"{scene_id}.json" if ID_RE.match(scene_id) else None
@@ -69,11 +72,18 @@ class SceneStore:
         if path is None:
             return None
         try:
+            st = path.stat()
+            version = (st.st_ino, st.st_size, st.st_mtime_ns)
+            cached = self._parsed.get(scene_id)
+            if cached is not None and cached[0] == version:
+                return cached[1]
             doc = json.loads(path.read_text(encoding="utf-8"))
         except FileNotFoundError:
             return None
-        return SceneRecord(doc["id"], doc["revision"], doc["source"],
-                           scene_from_dict(doc["scene"], source=f"scene {scene_id}"), doc.get("owl"))
+        record = SceneRecord(doc["id"], doc["revision"], doc["source"],
+                             scene_from_dict(doc["scene"], source=f"scene {scene_id}"), doc.get("owl"))
+        self._parsed[scene_id] = (version, record)
+        return record
 
     def list(self) -> list[SceneRecord]:
         records = (self.get(p.stem) for p in sorted(self.dir.glob("*.json")))
