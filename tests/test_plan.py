@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 
 import pytest
+from PIL import Image
 
 from kb.errors import BadInput
 from kb.local import LocalKnowledgeBase
@@ -13,6 +14,7 @@ from kb.paths import SCENES
 from ontoplan.cli import main
 from planner_backend.certify import certify, collapse
 from planner_backend.plan import run_plan
+from planner_backend.render import MAX_FRAMES
 from test_push_system import push_scene
 
 
@@ -39,6 +41,14 @@ def test_push_task_is_solved_and_certified(solved):
     doc = json.loads((out / "trajectory.json").read_text())
     assert len(doc["controls"]) == len(doc["steps"]) == len(doc["durations"])
     assert len(doc["robot"]) == sum(doc["steps"]) + 1 == len(doc["bodies"]["box-1"])
+    with Image.open(out / "plan.gif") as gif:
+        assert 1 < gif.n_frames <= MAX_FRAMES
+
+
+def test_no_solution_in_time_exits_1_and_writes_nothing(tmp_path):
+    result = run_plan(push_scene(), time_limit=0.01, kb=LocalKnowledgeBase(), out_dir=tmp_path)
+    assert result["exit_code"] == 1 and not result["solved"] and result["reason"] == "timeout"
+    assert result["trajectory"] is None and not any(tmp_path.iterdir())
 
 
 def test_replay_reproduces_and_a_tampered_trajectory_fails(solved):
