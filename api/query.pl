@@ -288,9 +288,12 @@ value_json(V, Depth, Json) :-
     length(V, N), N =< 1000,
     !,
     Depth1 is Depth + 1,
-    maplist([X, J]>>value_json(X, Depth1, J), V, Json).
+    maplist(nested_json(Depth1), V, Json).
 value_json(V, _, Text) :-
     term_string(V, Text, [quoted(true), max_depth(64)]).
+
+nested_json(Depth, Value, Json) :-
+    value_json(Value, Depth, Json).
 
 message_text(E, Text) :-
     catch(( '$messages':translate_message(E, Lines, []),

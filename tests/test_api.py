@@ -129,3 +129,20 @@ def test_query_answers_syntax_errors_and_time_limit(client, scene_doc, auth):
     assert body["type"].endswith("query-time-limit")
     names = {p["name"] for p in client.get("/v1/query/predicates").get_json()["predicates"]}
     assert {"body", "body_kind", "nonvalid", "kappa", "rdf_has"} <= names
+
+
+def test_query_plunit_suite():
+    """api/query.plt, the Prolog side of the query endpoint, in its own swipl."""
+    import subprocess
+    from pathlib import Path
+
+    suite = Path(__file__).resolve().parent.parent / "api" / "query.plt"
+    done = subprocess.run(["swipl", "-g", "run_tests, halt(0)", "-t", "halt(1)", str(suite)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stdout + done.stderr
+
+
+def test_non_ascii_answers_come_back_whole(client):
+    answer = client.post("/v1/query", json={"goal": "atom_codes(A, [233, 26085, 128512]), atom_length(A, N)"}).get_json()
+    assert answer["answers"] == [{"A": "é日😀", "N": 3}]
+    assert problem(client.post("/v1/query", json={"goal": "X = 'é'"}), 422)["field"] == "goal"
