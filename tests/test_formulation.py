@@ -75,9 +75,12 @@ def test_graph_and_text_are_the_same_triples(scene):
     assert (URIRef(scene_iri(scene.name)), URIRef("http://www.w3.org/2002/07/owl#imports"),
             URIRef(ONTOLOGY_IRI)) in g
     assert (ind(scene, "scene"), OP.hasRobot, ind(scene, "robot")) in g
-    box = scene.movable_bodies[0]
-    assert (ind(scene, box.name), RDF_TYPE, OP.MovableBody) in g
-    assert (ind(scene, box.name), OP.mass, Literal(repr(box.mass), datatype=XSD.double)) in g
+    for body in scene.bodies:
+        assert (ind(scene, body.name), RDF_TYPE, OP.MovableBody if body.movable else OP.FixedBody) in g
+        if body.movable:
+            assert (ind(scene, body.name), OP.mass, Literal(repr(body.mass), datatype=XSD.double)) in g
+        else:
+            assert (ind(scene, body.name), OP.mass, None) not in g
     assert (ind(scene, scene.regions[0].name), RDF_TYPE, OP.PropositionalRegion) in g
     # never asserted: the rule base infers these
     assert not set(g.subjects(RDF_TYPE, OP.FreelyMovableBody)) | set(g.subjects(RDF_TYPE, OP.ConstraintOrientedMovableBody))
