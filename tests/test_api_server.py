@@ -141,3 +141,25 @@ def test_scenes_survive_a_restart(tmp_path, scene_doc):
         assert "ONTOPLAN_API_TOKEN" in refused["detail"]
     finally:
         second.stop()
+
+
+@pytest.mark.slow
+def test_plan_job_done_with_downloads(server):
+    import yaml
+
+    from kb.paths import SCENES
+
+    doc = yaml.safe_load((SCENES / "car-ltl-demo.yaml").read_text())
+    requests.put(f"{server.url}/v1/scenes/{doc['name']}", json=doc, headers=server.headers, timeout=30).raise_for_status()
+    r = requests.post(f"{server.url}/v1/plans", json={"scene_id": doc["name"], "time_limit": 30, "seed": 1},
+                      headers=server.headers, timeout=10)
+    job_url = f"{server.url}/v1/plans/{r.json()['id']}"
+    deadline = time.monotonic() + 180
+    while (job := requests.get(job_url, timeout=10).json())["status"] in ("queued", "running"):
+        assert time.monotonic() < deadline
+        time.sleep(0.5)
+    assert job["status"] == "done" and job["plan"]["solved"] and job["plan"]["certified"]
+    for kind, mimetype in (("picture", "image/png"), ("animation", "image/gif"), ("trajectory", "application/json")):
+        assert job["plan"][kind] == f"/v1/plans/{job['id']}/{kind}"
+        download = requests.get(f"{server.url}{job['plan'][kind]}", timeout=10)
+        assert download.status_code == 200 and download.headers["Content-Type"].startswith(mimetype)
