@@ -7,8 +7,10 @@ Design (why it looks like this):
 - Determinism: fixed time step, fixed solver iterations, deterministic overlapping pairs. The
   world's whole dynamic state is the snapshot; `restore` first parks every dynamic body out of
   reach and runs one collision pass, so no contact cached from an earlier, unrelated state
-  survives into the next step. With that, `propagate(snapshot, control, substeps)` depends on
-  its arguments only: a long-lived world and a fresh one give the same floats.
+  survives into the next step. Every step (`step`) starts from such a restore, so a step depends
+  on (snapshot, control, sub-steps) only: a long-lived world and a fresh one give the same
+  floats, and the world between two steps is exactly its snapshot (the paper's
+  E_{i+1} = PROPAGATOR(E_i, u, Δt)), whatever the calls are cut into.
 - Planar motion by construction: the robot and every movable box hang on joints of a fixed,
   shapeless base (robot: prismatic x, prismatic y; box: prismatic x, prismatic y, revolute z),
   at the height that puts them on the floor. They cannot fly, tip or sink, and gravity is
@@ -50,6 +52,16 @@ CARRIER_MASS = 1e-6
 REST_SPEED = 1e-9  # m/s (and rad/s): a box slower than this is at rest
 WAKE_MARGIN = 0.1  # m: more than anything moves in one physics step  # the shapeless intermediate links of a planar joint chain
 _FLAT = (0.0, 0.0, 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    """One PROPAGATOR step: the new snapshot, whether a fixed body was touched (then no
+    snapshot), and the movable bodies touched in any sub-step (pybullet ids)."""
+
+    snapshot: np.ndarray | None
+    fixed_contact: bool
+    touched: frozenset[int]
 
 
 @dataclass(frozen=True)
@@ -301,14 +313,31 @@ class PhysicsWorld:
         return Contacts(fixed=not touched.isdisjoint(self._obstacles),
                         movable=frozenset(touched & self._movable_set))
 
-    def propagate(self, snapshot: np.ndarray, control, substeps: int) -> list[np.ndarray]:
-        """PROPAGATOR without any checking: the snapshots after each of `substeps` physics steps."""
+    def step(self, snapshot: np.ndarray, control, substeps: int) -> StepOutcome:
+        """E_{i+1} = PROPAGATOR(E_i, u, Δt): restore `snapshot`, apply `control` (clamped) for
+        `substeps` physics steps. Because every step starts from a restore, the world between
+        steps is exactly its snapshot: n steps chained are n single steps (which is how OMPL's
+        planners propagate, one step per call) and any segmentation replays identically. Stops
+        at the first sub-step that touches a fixed body (the snapshot is then None)."""
         self.restore(snapshot)
         fx, fy = self.clamp_force(*control)
-        out = []
+        touched: set[int] = set()
         for _ in range(substeps):
-            self.substep(fx, fy)
-            out.append(self.snapshot())
+            contacts = self.substep(fx, fy)
+            if contacts.fixed:
+                return StepOutcome(None, True, frozenset(touched))
+            touched |= contacts.movable
+        return StepOutcome(self.snapshot(), False, frozenset(touched))
+
+    def propagate(self, snapshot: np.ndarray, control, steps: int, substeps: int = 1) -> list[np.ndarray]:
+        """`steps` chained steps without any checking beyond fixed contacts: the snapshots."""
+        out = []
+        for _ in range(steps):
+            outcome = self.step(snapshot, control, substeps)
+            if outcome.fixed_contact:
+                break
+            snapshot = outcome.snapshot
+            out.append(snapshot)
         return out
 
 

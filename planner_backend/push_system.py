@@ -71,6 +71,7 @@ class PushSystem:
         self.workspace = scene.workspace
         self.body_names = self.world.movable_names
         self._name_of = dict(zip(self.world.movable_ids, self.body_names))
+        self.control_bounds = ((-self.max_force, -self.max_force), (self.max_force, self.max_force))
         self.kb_queries = 0
         self.pushes = 0
         self._kappa: dict[tuple, dict] = {}
@@ -125,27 +126,20 @@ class PushSystem:
 
     def propagate(self, state, control: Control, steps: int) -> StepResult:
         world = self.world
-        world.restore(state)
-        fx, fy = world.clamp_force(*control)
         x0, y0, x1, y1 = self.workspace
         key = self.body_key(state) if self.knowledge else None
         queries_before, states, pushes, stopped = self.kb_queries, [], 0, None
         previous = state
         for _ in range(steps):
-            touched: set[int] = set()
-            for _ in range(self.substeps):
-                contacts = world.substep(fx, fy)
-                if contacts.fixed:
-                    stopped = "fixed-body"
-                    break
-                touched |= contacts.movable
-            if stopped:
+            outcome = world.step(previous, control, self.substeps)
+            if outcome.fixed_contact:
+                stopped = "fixed-body"
                 break
-            new = world.snapshot()
+            new = outcome.snapshot
             if not (x0 <= new[0] <= x1 and y0 <= new[1] <= y1):
                 stopped = "outside-workspace"
                 break
-            if self.knowledge and touched and not self._contacts_valid(new, key, touched):
+            if self.knowledge and outcome.touched and not self._contacts_valid(new, key, outcome.touched):
                 stopped = "not-in-active-mregion"
                 break
             if self._bodies_moved(previous, new):
@@ -181,7 +175,7 @@ class PushSystem:
             self._kappa[key] = kappa
         return kappa
 
-    def _contacts_valid(self, new, key: tuple, touched: set[int]) -> bool:
+    def _contacts_valid(self, new, key: tuple, touched) -> bool:
         qp = POSE_QUANTUM[0]
         robot = (_rounded(new[0], qp), _rounded(new[1], qp))
         names = tuple(sorted(self._name_of[i] for i in touched))

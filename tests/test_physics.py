@@ -38,22 +38,35 @@ def test_snapshot_layout_and_restore_round_trip(world):
 
 def test_propagation_is_pure_in_long_lived_and_fresh_worlds(world):
     start = at(world, (1.45, 1.15), (0.5, 0.0))  # a push slightly off the box's centre line
-    first = world.propagate(start, (10.0, 1.0), 60)
+    first = world.propagate(start, (10.0, 1.0), 25)
+    assert len(first) == 25
     rng = np.random.default_rng(0)
     for _ in range(20):  # unrelated history, with contacts, in the same world
-        world.propagate(first[int(rng.integers(60))], tuple(rng.uniform(-10, 10, 2)), 15)
-    again = world.propagate(start, (10.0, 1.0), 60)
+        world.propagate(first[int(rng.integers(25))], tuple(rng.uniform(-10, 10, 2)), 15)
+    again = world.propagate(start, (10.0, 1.0), 25)
     fresh = PhysicsWorld(push_scene())
     try:
-        in_fresh = fresh.propagate(start, (10.0, 1.0), 60)
+        in_fresh = fresh.propagate(start, (10.0, 1.0), 25)
         # and from a mid-push snapshot, where contacts are active
-        assert [s.tolist() for s in fresh.propagate(first[30], (0.0, 10.0), 20)] == \
-            [s.tolist() for s in world.propagate(first[30], (0.0, 10.0), 20)]
+        assert [s.tolist() for s in fresh.propagate(first[12], (0.0, 10.0), 20, substeps=3)] == \
+            [s.tolist() for s in world.propagate(first[12], (0.0, 10.0), 20, substeps=3)]
     finally:
         fresh.close()
     assert [s.tolist() for s in again] == [s.tolist() for s in first]
     assert [s.tolist() for s in in_fresh] == [s.tolist() for s in first]
     assert box(first[-1])[0] > BOX_CENTER[0] + 0.3  # the box really was pushed
+
+
+def test_steps_chain_like_single_steps(world):
+    """n steps in one call are n calls of one step: the world between steps is its snapshot."""
+    start = at(world, (1.45, 1.2), (0.5, 0.0))
+    chained = world.propagate(start, (10.0, 0.0), 12, substeps=3)
+    state, single = start, []
+    for _ in range(12):
+        state = world.step(state, (10.0, 0.0), 3).snapshot
+        single.append(state)
+    assert [s.tolist() for s in single] == [s.tolist() for s in chained]
+    assert world.step(at(world, (0.21, 1.2)), (-10.0, 0.0), 3).fixed_contact  # into the wall
 
 
 def test_two_worlds_do_not_interfere(world):
