@@ -18,8 +18,9 @@ from planner_backend.system import StepResult
 DT = 0.025
 MIN_STEPS = 1
 MAX_STEPS = 10
-#: A directed control turns by the heading error spread over about this many steps.
-TURN_SPREAD_STEPS = 4.0
+#: A directed control turns by the heading error spread over the mean step count, so that an
+#: average propagation ends facing the target.
+TURN_SPREAD_STEPS = (MIN_STEPS + MAX_STEPS) / 2
 
 
 def wrap_angle(a: float) -> float:
@@ -86,7 +87,9 @@ class CarSystem:
         for _ in range(steps):
             x += step * math.cos(yaw)
             y += step * math.sin(yaw)
-            yaw = wrap_angle(yaw + w)
+            yaw += w
+            if not -math.pi <= yaw < math.pi:
+                yaw = wrap_angle(yaw)
             why = self.violation(x, y)
             if why is not None:
                 return StepResult(states, stopped=why)

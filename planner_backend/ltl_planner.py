@@ -15,12 +15,12 @@ Departures from OMPL, and why:
   way, so every high-level state a propagation passed through can be extended later, while the
   tree (and the world snapshots it holds) stays small. The solution merges nodes of one
   propagation back into one control.
-- Directed sampling. With probability `directed_probability` the control is sampled toward the
-  centroid of the next triangle on the lead after the selected high-level state
-  (`System.sample_control(..., toward=...)`), otherwise uniformly, as OMPL does. Following the
-  lead is what the lead is for; uniform controls alone make slow progress with few, expensive
-  propagations (physics), and keeping half of them uniform keeps the search probabilistically
-  complete.
+- Directed sampling. With probability `directed_probability` (0.9) the control is sampled
+  toward the centroid of the next triangle on the lead after the selected high-level state
+  (`System.sample_control(..., toward=...)`), otherwise uniformly, as OMPL always does.
+  Following the lead is what the lead is for; uniform controls alone make slow progress with
+  few, expensive propagations (physics), and the uniform tenth keeps every control reachable.
+  The probability was chosen by measurement on the car demo and on scenario A (bench/README.md).
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ from planner_backend.system import PlanStats
 ROUND_EXPANSIONS = 200
 #: Seconds between two progress reports.
 PROGRESS_PERIOD = 0.5
-DIRECTED_PROBABILITY = 0.75
+DIRECTED_PROBABILITY = 0.9
 
 
 @dataclass
@@ -106,10 +106,6 @@ class LTLPlanner:
         self.graph.add_motion(self.graph.state(triangle, z), n)
         return n
 
-    def tree_positions(self) -> list[tuple[float, float]]:
-        """The robot position of every tree node (for pictures)."""
-        return [self.system.position(s) for s in self.node_state]
-
     # --- planning -------------------------------------------------------------------------
 
     def solve(self, time_limit: float) -> PlanResult:
@@ -136,7 +132,6 @@ class LTLPlanner:
         stats = self.stats
         next_report = begin + PROGRESS_PERIOD
         propagation = 0
-        lead = []
         while True:
             lead = graph.lead(start_h)
             if lead is None:
