@@ -73,25 +73,25 @@ def _fn(name, restype, *argtypes):
 
 PL_new_term_ref = _fn("PL_new_term_ref", term_t)
 PL_new_term_refs = _fn("PL_new_term_refs", term_t, c_int)
-PL_new_atom = _fn("PL_new_atom", atom_t, c_char_p)
+PL_new_atom_mbchars = _fn("PL_new_atom_mbchars", atom_t, c_int, c_size_t, c_char_p)
 PL_new_functor = _fn("PL_new_functor_sz", functor_t, atom_t, c_size_t)
 PL_put_atom = _fn("PL_put_atom", c_int, term_t, atom_t)
 PL_put_float = _fn("PL_put_float", c_int, term_t, c_double)
 PL_put_int64 = _fn("PL_put_int64", c_int, term_t, c_int64)
-PL_put_string_nchars = _fn("PL_put_string_nchars", c_int, term_t, c_size_t, c_char_p)
+PL_put_chars = _fn("PL_put_chars", c_int, term_t, c_int, c_size_t, c_char_p)
 PL_put_nil = _fn("PL_put_nil", c_int, term_t)
 PL_cons_list = _fn("PL_cons_list", c_int, term_t, term_t, term_t)
 PL_cons_functor_v = _fn("PL_cons_functor_v", c_int, term_t, functor_t, term_t)
 PL_put_variable = _fn("PL_put_variable", c_int, term_t)
 PL_term_type = _fn("PL_term_type", c_int, term_t)
 PL_get_atom_nchars = _fn("PL_get_atom_nchars", c_int, term_t, POINTER(c_size_t), POINTER(c_char_p))
-PL_get_string = _fn("PL_get_string", c_int, term_t, POINTER(c_char_p), POINTER(c_size_t))
+PL_get_nchars = _fn("PL_get_nchars", c_int, term_t, POINTER(c_size_t), POINTER(c_char_p), ctypes.c_uint)
 PL_get_int64 = _fn("PL_get_int64", c_int, term_t, POINTER(c_int64))
 PL_get_float = _fn("PL_get_float", c_int, term_t, POINTER(c_double))
 PL_get_name_arity = _fn("PL_get_name_arity_sz", c_int, term_t, POINTER(atom_t), POINTER(c_size_t))
 PL_get_arg = _fn("PL_get_arg_sz", c_int, c_size_t, term_t, term_t)
 PL_get_list = _fn("PL_get_list", c_int, term_t, term_t, term_t)
-PL_atom_nchars = _fn("PL_atom_nchars", c_char_p, atom_t, POINTER(c_size_t))
+PL_atom_mbchars = _fn("PL_atom_mbchars", c_int, atom_t, POINTER(c_size_t), POINTER(c_char_p), ctypes.c_uint)
 PL_predicate = _fn("PL_predicate", c_void_p, c_char_p, c_int, c_char_p)
 PL_open_query = _fn("PL_open_query", qid_t, c_void_p, c_int, c_void_p, term_t)
 PL_next_solution = _fn("PL_next_solution", c_int, qid_t)
@@ -104,6 +104,9 @@ PL_thread_attach_engine = _fn("PL_thread_attach_engine", c_int, c_void_p)
 
 _PL_VARIABLE, _PL_ATOM, _PL_INTEGER, _PL_RATIONAL, _PL_FLOAT, _PL_STRING, _PL_TERM, _PL_NIL = range(1, 9)
 _PL_LIST_PAIR = 10
+_PL_STRING_TYPE = 6  # PL_put_chars flag: make a string
+_REP_UTF8 = 0x00100000  # all text crosses the bridge as UTF-8
+_CVT_STRING = 0x2
 _Q_FLAGS = _core.PL_Q_NODEBUG | _core.PL_Q_CATCH_EXCEPTION
 
 _atoms: dict[str, int] = {}
@@ -114,7 +117,8 @@ _atom_names: dict[int, str] = {}
 def _atom(name: str) -> int:
     a = _atoms.get(name)
     if a is None:
-        a = _atoms[name] = PL_new_atom(name.encode("utf-8"))
+        raw = name.encode("utf-8")
+        a = _atoms[name] = PL_new_atom_mbchars(_REP_UTF8, len(raw), raw)
     return a
 
 
@@ -132,7 +136,7 @@ def _put(t: int, value, outputs: list) -> None:
         PL_put_atom(t, _atom("true" if value else "false"))
     elif isinstance(value, PString):
         raw = value.encode("utf-8")
-        PL_put_string_nchars(t, len(raw), raw)
+        PL_put_chars(t, _PL_STRING_TYPE | _REP_UTF8, len(raw), raw)
     elif isinstance(value, str):
         PL_put_atom(t, _atom(value))
     elif isinstance(value, int):
@@ -170,13 +174,7 @@ def _get(t: int):
     if kind == _PL_ATOM:
         a = atom_t()
         PL_get_name_arity(t, byref(a), byref(c_size_t()))
-        name = _atom_names.get(a.value)
-        if name is None:
-            n = c_size_t()
-            name = PL_atom_nchars(a, byref(n)).decode("utf-8")
-            if len(_atom_names) < 100_000:
-                _atom_names[a.value] = name
-        return name
+        return _get_atom_text(a.value)
     if kind == _PL_INTEGER:
         v = c_int64()
         PL_get_int64(t, byref(v))
@@ -187,7 +185,7 @@ def _get(t: int):
         return d.value
     if kind == _PL_STRING:
         s, n = c_char_p(), c_size_t()
-        PL_get_string(t, byref(s), byref(n))
+        PL_get_nchars(t, byref(n), byref(s), _CVT_STRING | _REP_UTF8)
         return PString(ctypes.string_at(s, n.value).decode("utf-8"))
     if kind == _PL_NIL:
         return []
@@ -219,8 +217,11 @@ def _get(t: int):
 def _get_atom_text(a: int) -> str:
     name = _atom_names.get(a)
     if name is None:
-        n = c_size_t()
-        name = PL_atom_nchars(a, byref(n)).decode("utf-8")
+        n, chars = c_size_t(), c_char_p()
+        PL_atom_mbchars(a, byref(n), byref(chars), _REP_UTF8)
+        name = ctypes.string_at(chars, n.value).decode("utf-8")
+        if len(_atom_names) < 100_000:
+            _atom_names[a] = name
     return name
 
 

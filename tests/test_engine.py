@@ -51,3 +51,13 @@ def test_calls_from_other_threads(engine):
     for t in threads:
         t.join()
     assert sorted(results) == [[i, i] for i in range(4)]
+
+
+def test_unicode_text_crosses_intact(engine):
+    for text in ("é", "□ ♦ ∧", "p₁"):
+        assert engine.once("system", "atom_length", text, Var()) == (len(text),)
+        assert engine.once("system", "string_length", PString(text), Var()) == (len(text),)
+        (codes,) = engine.once("system", "atom_codes", Var(), [ord(c) for c in text])
+        assert codes == text
+        (s,) = engine.once("system", "string_codes", Var(), [ord(c) for c in text])
+        assert s == text and isinstance(s, PString)
