@@ -50,7 +50,8 @@ def scene_id_of(scene: Scene) -> str:
 
 
 class LocalKnowledgeBase:
-    """The knowledge base in this process. `query_count` counts the rule-base queries made."""
+    """The knowledge base in this process. `query_count` counts the rule-base queries its
+    methods made (not counting the two of kb.ltl's parsing of a formula)."""
 
     def __init__(self):
         self._engine = get_engine()

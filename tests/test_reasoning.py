@@ -1,12 +1,16 @@
 """The reasoning through LocalKnowledgeBase: Evaluate, INFERENCE and validity on the paper's
-scenarios and on small scenes built for one reason each; bad input and input that looks like code."""
+scenarios and on small scenes built for one reason each; bad input and input that looks like code;
+the rules' separating-axis test against shapely."""
 
 import pytest
+from hypothesis import given, settings, strategies as st
+from shapely.geometry import Polygon
 
+from kb.engine import get_engine
 from kb.errors import BadInput, FormulaError
 from kb.local import LocalKnowledgeBase, scene_id_of
 from kb.paths import SCENES
-from kb.scene import load_scene, scene_from_dict
+from kb.scene import BoxShape, load_scene, scene_from_dict
 
 
 @pytest.fixture(scope="module")
@@ -286,3 +290,26 @@ def test_names_that_look_like_code_are_data(kb, scenario_a):
     with pytest.raises(BadInput):
         kb.inference(scenario_a, {"robot": [5, 5, 0], "bodies": {evil: [1, 1, 0]}})
     assert kb.evaluate(scenario_a)["simplified"] == "F (p1 & F (p2 & F p4))"
+
+
+# --- the separating-axis test against shapely --------------------------------------------------
+
+coordinate = st.floats(-2, 2, allow_nan=False)
+rectangle = st.builds(lambda x, y, w, h, yaw: BoxShape((x, y), (w, h), 1.0, yaw),
+                      coordinate, coordinate, st.floats(0.05, 2), st.floats(0.05, 2),
+                      st.floats(-3.2, 3.2, allow_nan=False))
+
+
+def corners(shape: BoxShape) -> list:
+    return [list(p) for p in shape.footprint().exterior.coords[:4]]
+
+
+@settings(max_examples=200, deadline=None)
+@given(rectangle, rectangle)
+def test_separating_axes_agree_with_shapely(a, b):
+    pa, pb = Polygon(corners(a)), Polygon(corners(b))
+    overlap = get_engine().once("mregions", "rectangles_overlap", corners(a), corners(b)) is not None
+    if pa.intersection(pb).area > 1e-3:
+        assert overlap
+    elif pa.distance(pb) > 1e-3:
+        assert not overlap
