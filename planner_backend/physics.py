@@ -48,9 +48,9 @@ BODY_FIELDS = 6
 WALL_THICKNESS = 0.5
 WALL_HEIGHT = 1.0
 FAR_AWAY = 1e4  # where `restore` parks dynamic bodies to drop cached contacts
-CARRIER_MASS = 1e-6
+CARRIER_MASS = 1e-6  # kg: the shapeless intermediate links of a planar joint chain
 REST_SPEED = 1e-9  # m/s (and rad/s): a box slower than this is at rest
-WAKE_MARGIN = 0.1  # m: more than anything moves in one physics step  # the shapeless intermediate links of a planar joint chain
+WAKE_MARGIN = 0.1  # m: more than anything moves in one physics step
 _FLAT = (0.0, 0.0, 0.0, 1.0)
 
 
@@ -219,7 +219,7 @@ class PhysicsWorld:
     # A friction motor costs solver time in every step, so a box that is at rest and that
     # neither the robot nor a moving box can reach within a step has its motors off and is not
     # read: nothing can move it. Whether a box is awake is a function of the current state, and
-    # `restore` sets every motor, so this hidden state never outlives a propagation.
+    # `restore` sets every motor, so this hidden state never outlives a step.
 
     def _motors(self, k: int, fx: float, fy: float, torque: float):
         pb.setJointMotorControlArray(self.movable_ids[k], (0, 1, 2), pb.VELOCITY_CONTROL,
