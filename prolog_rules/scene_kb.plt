@@ -50,6 +50,17 @@ test(list_index_orders_and_suffix_is_dropped, [cleanup(unload_scene(kb_i)),
     load_scene(kb_i, Text),
     findall(B, body(kb_i, B, _), Bodies).
 
+test(subclass_of_the_ontology_counts, [cleanup(unload_scene(kb_s))]) :-
+    % the class hierarchy comes from ontologies/ontoplan.owl, loaded once beside the scenes
+    scene_text([ '<op:Scene rdf:about="#scene"><op:hasWorkspace rdf:resource="#workspace"/>',
+                 '<op:hasRobot rdf:resource="#robot"/><op:hasBody rdf:resource="#box"/></op:Scene>',
+                 '<op:FreelyMovableBody rdf:about="#box">',
+                 numbers([centerX, centerY, sizeX, sizeY, mass, frictionCoefficient]),
+                 '</op:FreelyMovableBody>' ], Text),
+    load_scene(kb_s, Text),
+    rdf_graph(ontoplan),
+    body(kb_s, box, movable).
+
 test(reload_replaces, [setup(load_fixture(classes, kb_c)), cleanup(unload_scene(kb_c))]) :-
     scene_loaded(kb_c, G0),
     load_fixture(regions, kb_c),
