@@ -98,6 +98,13 @@ def test_query_over_http(server, stored):
     assert kinds["box-1"] == "movable" and kinds["r1-side"] == "fixed"
     for goal in ("shell('rm -rf ~')", "open('/etc/passwd', read, S)", "assert(x)"):
         assert problem(requests.post(f"{server.url}/v1/query", json={"goal": goal}, timeout=10), 403)
+    # the time limit also holds in the server's worker threads, and the engine is free again after it
+    t0 = time.monotonic()
+    slow = requests.post(f"{server.url}/v1/query", json={"goal": "repeat, fail", "time_limit": 0.5}, timeout=10)
+    assert problem(slow, 403)["predicate"] == "repeat/0"
+    slow = requests.post(f"{server.url}/v1/query", json={"goal": "between(1, inf, X), X < 0", "time_limit": 0.5}, timeout=10)
+    assert problem(slow, 422)["type"].endswith("query-time-limit") and time.monotonic() - t0 < 5
+    assert requests.post(f"{server.url}/v1/evaluate", json={"scene_id": stored}, timeout=10).status_code == 200
 
 
 def test_plan_job_cancelled_and_queue_bound(server, stored):
