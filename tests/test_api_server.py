@@ -132,6 +132,23 @@ def test_plan_job_cancelled_and_queue_bound(server, stored):
     assert problem(requests.get(f"{url}/{ids[0]}/picture", timeout=10), 404)["field"] == "id"
 
 
+def test_huge_body_and_unknown_routes(server):
+    big = requests.post(f"{server.url}/v1/evaluate", data=b"{" + b" " * (5 * 1024 * 1024) + b"}",
+                        headers={"Content-Type": "application/json"}, timeout=30)
+    assert problem(big, 413)["type"].endswith("body-too-large")
+    assert problem(requests.get(f"{server.url}/v2/nothing", timeout=10), 404)
+    wrong_method = requests.get(f"{server.url}/v1/evaluate", timeout=10)
+    assert problem(wrong_method, 405) and "POST" in wrong_method.headers["Allow"]
+
+
+def test_delete_a_scene(server, scene_doc):
+    doc = dict(scene_doc, name="to-delete")
+    assert requests.post(f"{server.url}/v1/scenes", json=doc, headers=server.headers, timeout=30).status_code == 201
+    assert requests.delete(f"{server.url}/v1/scenes/to-delete", headers=server.headers, timeout=10).status_code == 204
+    assert problem(requests.get(f"{server.url}/v1/scenes/to-delete", timeout=10), 404)["field"] == "scene_id"
+    assert problem(requests.delete(f"{server.url}/v1/scenes/to-delete", headers=server.headers, timeout=10), 404)
+
+
 def test_scenes_survive_a_restart(tmp_path, scene_doc):
     first = ServerProcess(tmp_path).start()
     try:
