@@ -68,9 +68,10 @@ def report(local: dict, remote: dict, rates: list[dict], calls: int, seconds: fl
                               "HTTP median (ms)", "HTTP p95 (ms)", "HTTP / in-process"], rows)
             + f"\nThroughput of one `ontoplan serve` (8 threads), clients asking `evaluate` in a "
               f"loop for {seconds:g} s each:\n\n"
-            + markdown_table(["clients", "evaluations / s", "answers", "errors"],
-                             [[t["clients"], t["evaluations_per_s"], t["answers"], t["errors"]]
-                              for t in rates]))
+            + markdown_table(["clients", "evaluations / s", "server CPU per evaluation (ms)",
+                              "answers", "errors"],
+                             [[t["clients"], t["evaluations_per_s"], t["server_cpu_ms_per_evaluation"],
+                               t["answers"], t["errors"]] for t in rates]))
 
 
 def main():
@@ -86,7 +87,8 @@ def main():
         server, url = start_server(data_dir, threads=8)
         try:
             remote = measure(RemoteKnowledgeBase(url, token=TOKEN), scene, args.calls)
-            rates = [throughput([url], int(n), args.seconds) for n in args.clients.split(",")]
+            rates = [throughput([url], int(n), args.seconds, [server.pid])
+                     for n in args.clients.split(",")]
         finally:
             server.terminate()
             server.wait(timeout=30)
