@@ -6,7 +6,8 @@ reports progress and its result over a queue; a monitor thread per running job a
 asks the job to stop when it is cancelled (`should_stop`), and terminates it when it does not stop
 within a grace period or outlives its time limit by more than `OVERRUN` seconds. At most
 `workers` jobs run at once and at most `queue` wait; beyond that a submission is refused (429).
-Jobs live in memory: a restart forgets them (their files stay under DATA_DIR/plans/).
+Jobs live in memory, the last `KEEP_FINISHED` finished ones kept: a restart forgets them (their
+files stay under DATA_DIR/plans/).
 """
 
 from __future__ import annotations
@@ -27,6 +28,8 @@ from api.problems import Problem, from_ontoplan_error
 OVERRUN = 120.0
 #: Seconds a cancelled job gets to stop by itself before it is terminated.
 CANCEL_GRACE = 3.0
+#: Finished jobs remembered (the oldest are forgotten first; their files stay).
+KEEP_FINISHED = 200
 
 
 @dataclass
@@ -100,12 +103,18 @@ class PlanJobs:
                 raise Problem(429, "queue-full", f"{self._running} plan jobs are running and "
                               f"{len(self._waiting)} waiting, the most this service takes; "
                               "try again later", headers={"Retry-After": "10"})
+            self._forget_oldest_finished()
             job_id = uuid.uuid4().hex[:12]
             job = Job(job_id, scene.to_dict(), request, self.dir / job_id)
             self._jobs[job_id] = job
             self._waiting.append(job_id)
             self._dispatch()
         return job
+
+    def _forget_oldest_finished(self) -> None:
+        finished = [j for j in self._jobs.values() if j.finished is not None]
+        for job in sorted(finished, key=lambda j: j.finished)[:max(0, len(finished) - KEEP_FINISHED + 1)]:
+            del self._jobs[job.id]
 
     def get(self, job_id: str) -> Job:
         job = self._jobs.get(job_id)

@@ -12,6 +12,7 @@ from flask_smorest import Blueprint
 from api.app import get_knowledge
 from api.problems import Problem
 from api.schemas import SCENE_ID, QueryAnswer, QueryRequest
+from kb.engine import PrologError
 
 blp = Blueprint("query", __name__, url_prefix="/v1/query", description="read-only Prolog queries")
 
@@ -41,7 +42,10 @@ def query(body):
     anything but the offered predicates and pure built-ins is refused (403)."""
     k = get_knowledge()
     scene = k.stored_scene(body["scene_id"]) if "scene_id" in body else None
-    result = k.query(body["goal"], limit=body["limit"], time_limit=body["time_limit"], scene=scene)
+    try:
+        result = k.query(body["goal"], limit=body["limit"], time_limit=body["time_limit"], scene=scene)
+    except PrologError as exc:  # run_query/5 answers every goal; this is a last resort
+        raise Problem(422, "query-error", f"the goal could not be run: {exc.term!r}", field="goal") from None
     kind, args = (result, ()) if isinstance(result, str) else (result.name, result.args)
     if kind == "answers":
         text, more = args

@@ -146,3 +146,19 @@ def test_non_ascii_answers_come_back_whole(client):
     answer = client.post("/v1/query", json={"goal": "atom_codes(A, [233, 26085, 128512]), atom_length(A, N)"}).get_json()
     assert answer["answers"] == [{"A": "é日😀", "N": 3}]
     assert problem(client.post("/v1/query", json={"goal": "X = 'é'"}), 422)["field"] == "goal"
+
+
+def test_finished_jobs_are_forgotten_oldest_first(tmp_path, monkeypatch, scene_doc):
+    """Jobs are kept in memory: a bounded number of finished ones (no process is started here:
+    every job is cancelled while it waits)."""
+    import api.jobs
+    from kb.scene import scene_from_dict
+
+    monkeypatch.setattr(api.jobs, "KEEP_FINISHED", 3)
+    jobs = api.jobs.PlanJobs(None, tmp_path, workers=0, queue=100)
+    ids = []
+    for _ in range(6):
+        job = jobs.submit(scene_from_dict(scene_doc), {"scene_id": "scenario-a"})
+        assert jobs.cancel(job.id).status == "cancelled"
+        ids.append(job.id)
+    assert [i in jobs._jobs for i in ids] == [False, False, False, True, True, True]
