@@ -25,6 +25,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import uuid
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from datetime import datetime
@@ -222,6 +223,8 @@ def run_specs(specs: list[RunSpec], *, workers: int | None = None, scheduler: st
 
 
 def _run_on_dask(specs, workers, scheduler, arrived):
+    """The runs as Dask tasks. Interrupted, the campaign closes its client (and its LocalCluster);
+    runs already started end by their own time limit."""
     from distributed import Client, LocalCluster, as_completed as dask_completed
 
     if scheduler == "local":
@@ -236,8 +239,9 @@ def _run_on_dask(specs, workers, scheduler, arrived):
             cluster.close()
         raise ServiceUnavailable(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
     try:
+        campaign = uuid.uuid4().hex[:12]  # task keys unique on a scheduler shared by campaigns
         futures = client.map(execute_run, specs, pure=False,
-                             key=[f"ontoplan-run-{s.scene_name}-{s.config}-{s.run}-{os.getpid()}"
+                             key=[f"ontoplan-run-{campaign}-{s.scene_name}-{s.config}-{s.run}"
                                   for s in specs])
         index = {f.key: i for i, f in enumerate(futures)}
         for future in dask_completed(futures):

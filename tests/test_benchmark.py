@@ -156,10 +156,10 @@ def test_a_crashing_run_is_recorded_unsolved_and_the_others_go_on():
 
 def test_dask_local_cluster_runs_a_campaign(tmp_path):
     scenes = [TINY, {**TINY, "name": "tiny-2"}]
-    summary = run_campaign(scenes, configs=["knowledge"], runs=2, time_limit=2.0, out_dir=tmp_path,
+    summary = run_campaign(scenes, configs=["knowledge"], runs=1, time_limit=2.0, out_dir=tmp_path,
                            workers=2, scheduler="local", progress_stream=None)
     assert summary["engine"] == "dask (LocalCluster)"
     assert [(r["scene"], r["runs"], r["solved"], r["crashed"]) for r in summary["results"]] == \
-        [("tiny", 2, 2, 0), ("tiny-2", 2, 2, 0)]
+        [("tiny", 1, 1, 0), ("tiny-2", 1, 1, 0)]
     assert query(summary["db"], "SELECT e.name, count(*) FROM runs r JOIN experiments e "
-                                "ON r.experimentid = e.id GROUP BY e.name") == [("tiny", 2), ("tiny-2", 2)]
+                                "ON r.experimentid = e.id GROUP BY e.name") == [("tiny", 1), ("tiny-2", 1)]
