@@ -160,8 +160,7 @@ class InferenceRequest(SceneRequest):
 
 class ValidityRequest(SceneRequest):
     state = fields.Nested(StateSchema, required=True)
-    contacts = fields.List(fields.String(validate=validate.Regexp(SCENE_ID)), required=True,
-                           metadata={"description": "names of the bodies the robot touches"})
+    contacts = fields.List(fields.String(), required=True, metadata={"description": "names of the bodies the robot touches"})
 
 
 class Nonvalid(Answer):
@@ -220,10 +219,7 @@ class ValidityAnswer(Answer):
 
 
 class QueryRequest(ma.Schema):
-    goal = fields.String(required=True, validate=[
-        validate.Length(min=1, max=4000),
-        validate.Regexp(r"^[\t\n\r\x20-\x7e]*$", error="expected ASCII text (every name of the knowledge base is)")],
-        metadata={
+    goal = fields.String(required=True, validate=validate.Length(min=1, max=4000), metadata={
         "description": "a Prolog goal over the offered read predicates, e.g. "
                        "`scene_body(S, B), body_class(S, B, C)`", "example": "member(X, [a, b])"})
     limit = fields.Integer(load_default=100, validate=validate.Range(min=1, max=MAX_QUERY_ANSWERS))

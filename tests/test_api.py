@@ -145,7 +145,8 @@ def test_query_plunit_suite():
 def test_non_ascii_answers_come_back_whole(client):
     answer = client.post("/v1/query", json={"goal": "atom_codes(A, [233, 26085, 128512]), atom_length(A, N)"}).get_json()
     assert answer["answers"] == [{"A": "é日😀", "N": 3}]
-    assert problem(client.post("/v1/query", json={"goal": "X = 'é'"}), 422)["field"] == "goal"
+    answer = client.post("/v1/query", json={"goal": "atom_length('日本', N), X = \"é\""}).get_json()
+    assert answer["answers"] == [{"N": 2, "X": "é"}]
 
 
 def test_finished_jobs_are_forgotten_oldest_first(tmp_path, monkeypatch, scene_doc):

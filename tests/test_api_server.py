@@ -44,8 +44,8 @@ def test_reasoning_equals_the_in_process_knowledge_base(server, stored, scene_do
         ("/v1/evaluate", {"scene_id": stored, "formula": "F p1 | (F p2 & F p3)"}, kb.evaluate(sid, "F p1 | (F p2 & F p3)")),
         ("/v1/inference", {"scene_id": stored, "state": state, "previous": previous}, kb.inference(sid, state, previous)),
         ("/v1/validity", {"scene_id": stored, "state": state, "contacts": ["box-1"]}, kb.validity(sid, state, ["box-1"])),
-        ("/v1/validity", {"scene_id": stored, "state": state, "contacts": ["r1-side", "nobody"]},
-         kb.validity(sid, state, ["r1-side", "nobody"])),
+        ("/v1/validity", {"scene_id": stored, "state": state, "contacts": ["r1-side", "nobody", "ünïcode 日本"]},
+         kb.validity(sid, state, ["r1-side", "nobody", "ünïcode 日本"])),
     ]
     for path, body, expected in cases:
         got = requests.post(f"{server.url}{path}", json=body, timeout=30).json()
