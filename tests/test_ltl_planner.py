@@ -127,3 +127,11 @@ def test_ompl_planners_solve_a_tiny_car_problem(name):
     trace, states = replay(scene, result.controls, result.steps)
     assert trace == result.trace and states == result.states
     assert result.stats.iterations > 0 and result.stats.tree_size > 0
+
+
+def test_unknown_ompl_planner_is_refused():
+    from planner_backend.ompl_planners import solve_with_ompl
+
+    scene, _, decomposition, automaton = wall_problem()
+    with pytest.raises(ValueError, match="unknown OMPL planner 'sst'"):
+        solve_with_ompl("sst", CarSystem(scene), decomposition, automaton)
