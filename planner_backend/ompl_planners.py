@@ -68,6 +68,7 @@ class _Run:
         self.triangle: list[int] = []
         self.parent: list[int] = []
         self.pushed: list[int] = []
+        self.best_distance = float("inf")  # the least letters-to-acceptance of any row
 
         ou.setLogLevel(ou.LOG_NONE)  # OMPL complains when reseeded in one process
         ou.RNG.setSeed(seed + 1)  # OMPL refuses seed 0
@@ -119,6 +120,8 @@ class _Run:
         self.triangle.append(triangle)
         self.parent.append(parent)
         self.pushed.append(pushed)
+        if z >= 0:
+            self.best_distance = min(self.best_distance, self.graph.distance[z])
         x, y = self.system.position(snapshot)
         out[0][0], out[0][1] = x, y
         out[1][0] = len(self.z) - 1
@@ -193,9 +196,8 @@ class _Run:
                 clock["reason"] = "stopped"
             elif self.progress is not None and now >= clock["next_report"]:
                 clock["next_report"] = now + PROGRESS_PERIOD
-                best = min((self.graph.distance[z] for z in self.z if z >= 0), default=float("inf"))
                 self.progress({"elapsed": now - begin, "tree_size": len(self.z), "lead": [],
-                               "distance": best})
+                               "distance": self.best_distance})
             return clock["reason"] is not None
 
         planner.solve(ob.PlannerTerminationCondition(stop))
