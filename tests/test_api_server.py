@@ -120,6 +120,11 @@ def test_plan_job_cancelled_and_queue_bound(server, stored):
     assert problem(requests.post(url, json={"scene_id": stored}, headers=server.headers, timeout=10), 429)
     statuses = [requests.get(f"{url}/{i}", timeout=10).json()["status"] for i in ids]
     assert statuses == ["running", "queued", "queued", "queued", "queued"]
+    deadline = time.monotonic() + 60  # the running job reports live progress
+    while (progress := requests.get(f"{url}/{ids[0]}", timeout=10).json()["progress"]) is None:
+        assert time.monotonic() < deadline, "no progress reported"
+        time.sleep(0.3)
+    assert progress["elapsed"] >= 0 and progress["tree_size"] >= 1
     for i in reversed(ids):
         assert requests.delete(f"{url}/{i}", headers=server.headers, timeout=10).status_code == 200
     deadline = time.monotonic() + 30
