@@ -16,6 +16,7 @@ from http import HTTPStatus
 from flask import Flask, request
 from flask_smorest import Api
 
+from api.auth import check_token
 from api.problems import PROBLEM_MIME, Problem, register_error_handlers
 from api.schemas import ProblemSchema
 from api.store import SceneStore, default_data_dir
@@ -47,7 +48,7 @@ class ProblemApi(Api):
 def create_app(config: dict | None = None) -> Flask:
     """The service. Config: `DATA_DIR` (scenes, plan outputs), `API_TOKEN` (None: writes are
     refused), `PLAN_WORKERS`, `PLAN_QUEUE` (jobs running at once, jobs waiting at most)."""
-    app = Flask("ontoplan", instance_relative_config=False)
+    app = Flask("ontoplan")
     app.config.update(
         DATA_DIR=str(default_data_dir()),
         API_TOKEN=None,
@@ -63,7 +64,6 @@ def create_app(config: dict | None = None) -> Flask:
             "info": {"description": "Reasoning of the ontoplan rule base (contract section 4)."},
             "components": {"securitySchemes": {"bearerAuth": {"type": "http", "scheme": "bearer"}}},
         },
-        JSON_SORT_KEYS=False,
     )
     app.config.update(config or {})
     app.json.sort_keys = False
@@ -85,9 +85,12 @@ def create_app(config: dict | None = None) -> Flask:
 
     @app.before_request
     def refuse_unknown_media_types():
-        """Bodies must be of a type the endpoint reads (JSON unless the view says otherwise)."""
+        """Bodies must be of a type the endpoint reads (JSON unless the view says otherwise);
+        a request that needs the token is told so first."""
         if request.method in ("POST", "PUT", "PATCH") and request.url_rule is not None:
             view = app.view_functions.get(request.endpoint)
+            if getattr(view, "requires_token", False):
+                check_token()
             accepted = getattr(view, "accepts", ("application/json",))
             if request.mimetype not in accepted and (request.content_length or request.mimetype):
                 raise Problem(415, "unsupported-media-type",

@@ -56,6 +56,7 @@ def requires_token(view):
         check_token()
         return view(*args, **kwargs)
 
+    guarded.requires_token = True  # the app checks the token before it looks at the body
     # functools.wraps kept flask-smorest's documentation (`_apidoc`); add the token to it
     doc = guarded.__dict__.setdefault("_apidoc", {}).setdefault("manual_doc", {})
     doc["security"] = [{"bearerAuth": []}]

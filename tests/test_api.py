@@ -55,6 +55,7 @@ def test_request_fields_are_named(client):
 
 def test_writes_need_the_token(client, scene_doc, auth):
     assert problem(client.post("/v1/scenes", json=scene_doc), 401)["field"] == "Authorization"
+    assert problem(client.post("/v1/scenes", data="x", content_type="text/plain"), 401)  # the token first
     wrong = {"Authorization": "Bearer not-the-token"}
     assert problem(client.post("/v1/scenes", json=scene_doc, headers=wrong), 401)["type"].endswith("token-wrong")
     assert client.get("/v1/scenes").get_json() == {"scenes": []}
