@@ -17,6 +17,8 @@ import requests
 from kb.paths import SCENES
 
 TOKEN = "test-token-5f1c"
+#: Where tests/test_prolog.py leaves each plunit suite's closing line, for the run's summary.
+PLUNIT_REPORTS = pytest.StashKey[list]()
 ONTOPLAN = Path(sys.executable).parent / "ontoplan"
 
 
@@ -101,3 +103,12 @@ def client(app):
 @pytest.fixture
 def auth():
     return {"Authorization": f"Bearer {TOKEN}"}
+
+
+def pytest_terminal_summary(terminalreporter, config):
+    """Show the plunit suites' results (run by tests/test_prolog.py) at the end of every run."""
+    reports = config.stash.get(PLUNIT_REPORTS, [])
+    if reports:
+        terminalreporter.section("plunit")
+        for suite, line in reports:
+            terminalreporter.line(f"{suite:28} {line}")
