@@ -101,6 +101,19 @@ PL_open_foreign_frame = _fn("PL_open_foreign_frame", c_size_t)
 PL_discard_foreign_frame = _fn("PL_discard_foreign_frame", None, c_size_t)
 PL_thread_self = _fn("PL_thread_self", c_int)
 PL_thread_attach_engine = _fn("PL_thread_attach_engine", c_int, c_void_p)
+PL_thread_destroy_engine = _fn("PL_thread_destroy_engine", c_int)
+
+
+class _AttachedEngine:
+    """Held in a thread-local slot of every thread that attached a Prolog engine: when the
+    thread ends its slot is cleared and the engine released, so that SWI-Prolog's clean-up at
+    exit finds no threads left to stop."""
+
+    def __del__(self):
+        PL_thread_destroy_engine()
+
+
+_thread = threading.local()
 
 _PL_VARIABLE, _PL_ATOM, _PL_INTEGER, _PL_RATIONAL, _PL_FLOAT, _PL_STRING, _PL_TERM, _PL_NIL = range(1, 9)
 _PL_LIST_PAIR = 10
@@ -244,6 +257,7 @@ class Engine:
     def _solutions(self, module, name, args, limit):
         if PL_thread_self() == -1:  # a thread that has not called Prolog before
             PL_thread_attach_engine(None)
+            _thread.engine = _AttachedEngine()
         frame = PL_open_foreign_frame()
         try:
             t0 = PL_new_term_refs(len(args)) if args else 0
