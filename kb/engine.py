@@ -180,46 +180,52 @@ def _put(t: int, value, outputs: list) -> None:
         raise TypeError(f"cannot pass {type(value).__name__} to Prolog")
 
 
+# Out-parameters of the reading calls, allocated once: reads happen under the engine's lock.
+_atom_out, _size_out, _int_out, _float_out, _chars_out = atom_t(), c_size_t(), c_int64(), c_double(), c_char_p()
+_atom_ref, _size_ref, _int_ref, _float_ref, _chars_ref = (
+    byref(_atom_out), byref(_size_out), byref(_int_out), byref(_float_out), byref(_chars_out))
+
+
 def _get(t: int):
     """Read term ref `t` as Python values: atoms -> str, strings -> PString, lists -> list,
-    compounds -> Compound, unbound variables -> None."""
+    compounds -> Compound, unbound variables -> None. Floats, atoms and integers, the bulk of
+    every answer, are read inline: each ctypes call costs about as much as the rest together."""
     kind = PL_term_type(t)
-    if kind == _PL_ATOM:
-        a = atom_t()
-        PL_get_name_arity(t, byref(a), byref(c_size_t()))
-        return _get_atom_text(a.value)
-    if kind == _PL_INTEGER:
-        v = c_int64()
-        PL_get_int64(t, byref(v))
-        return v.value
     if kind == _PL_FLOAT:
-        d = c_double()
-        PL_get_float(t, byref(d))
-        return d.value
-    if kind == _PL_STRING:
-        s, n = c_char_p(), c_size_t()
-        PL_get_nchars(t, byref(n), byref(s), _CVT_STRING | _REP_UTF8)
-        return PString(ctypes.string_at(s, n.value).decode("utf-8"))
-    if kind == _PL_NIL:
-        return []
+        PL_get_float(t, _float_ref)
+        return _float_out.value
+    if kind == _PL_ATOM:
+        PL_get_name_arity(t, _atom_ref, _size_ref)
+        return _get_atom_text(_atom_out.value)
+    if kind == _PL_INTEGER:
+        PL_get_int64(t, _int_ref)
+        return _int_out.value
     if kind == _PL_LIST_PAIR:
         items = []
         head, tail = PL_new_term_ref(), PL_new_term_ref()
         cur = t
         while PL_get_list(cur, head, tail):
-            items.append(_get(head))
+            if PL_term_type(head) == _PL_FLOAT:
+                PL_get_float(head, _float_ref)
+                items.append(_float_out.value)
+            else:
+                items.append(_get(head))
             cur = tail
         return items
+    if kind == _PL_NIL:
+        return []
     if kind == _PL_TERM:
-        a, n = atom_t(), c_size_t()
-        PL_get_name_arity(t, byref(a), byref(n))
-        name = _get_atom_text(a.value)
+        PL_get_name_arity(t, _atom_ref, _size_ref)
+        name, arity = _get_atom_text(_atom_out.value), _size_out.value
         arg = PL_new_term_ref()
         args = []
-        for i in range(1, n.value + 1):
+        for i in range(1, arity + 1):
             PL_get_arg(i, t, arg)
             args.append(_get(arg))
         return Compound(name, *args)
+    if kind == _PL_STRING:
+        PL_get_nchars(t, _size_ref, _chars_ref, _CVT_STRING | _REP_UTF8)
+        return PString(ctypes.string_at(_chars_out, _size_out.value).decode("utf-8"))
     if kind == _PL_VARIABLE:
         return None
     if kind == _PL_RATIONAL:
