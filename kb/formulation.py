@@ -21,8 +21,10 @@ Protégé, come after the others, by name). Names are IRI fragments; where one w
 body named like `scene`, `workspace`, `robot` or `task`; a region named like a body) the body's
 individual is `#<name>.body`, the region's `#<name>.region` (scene names never contain a dot).
 
-Reading parses RDF/XML with a small ElementTree-based parser (about a millisecond a scene, no
-rdflib import); XML literals and reified statements, which no scene uses, go to rdflib's parser.
+Reading parses RDF/XML with rdflib (about 20 ms a scene, once rdflib is imported); writing lays
+out the RDF/XML text directly from the same triples as `scene_to_graph`, since it runs at every
+load of a scene into the rule base (0.6 ms for scenario A; building the rdflib graph and
+serializing it takes about 7 ms).
 """
 
 from __future__ import annotations
@@ -467,139 +469,6 @@ def parse_polygon_wkt(text: str) -> list[list[float]]:
 # literals and reification (rdf:parseType="Literal", rdf:ID on a property element), for which
 # rdflib's parser is used instead. It turns a scene file into triples in about a millisecond.
 
-_XML = "http://www.w3.org/XML/1998/namespace"
-_XML_BASE, _XML_LANG = f"{{{_XML}}}base", f"{{{_XML}}}lang"
-_R = {n: f"{{{RDF}}}{n}" for n in ("RDF", "Description", "about", "ID", "nodeID", "resource",
-                                    "datatype", "parseType", "type", "li", "bagID", "aboutEach")}
-
-
-class _Unsupported(Exception):
-    """RDF/XML this parser does not handle; rdflib's parser takes over."""
-
-
-def _iri(tag: str) -> str:
-    if not tag.startswith("{"):
-        raise _Unsupported(f"element or attribute without a namespace: {tag}")
-    ns, local = tag[1:].split("}", 1)
-    return ns + local
-
-
-def _rdfxml_triples(root) -> list:
-    from urllib.parse import urljoin
-
-    triples = []
-    counter = [0]
-
-    def bnode():
-        counter[0] += 1
-        return _BNode(f"_:g{counter[0]}")
-
-    def resolve(ref, base):
-        return urljoin(base, ref) if base else ref
-
-    def base_of(el, base):
-        b = el.get(_XML_BASE)
-        return base if b is None else (resolve(b, base).split("#", 1)[0])
-
-    def literal_attrs(el, s, base, lang):
-        for k, v in el.attrib.items():
-            if k in (_R["about"], _R["ID"], _R["nodeID"], _R["resource"], _R["datatype"],
-                     _R["parseType"]) or k.startswith(f"{{{_XML}}}"):
-                continue
-            if k == _R["type"]:
-                triples.append((s, RDF_TYPE, resolve(v, base)))
-            elif k.startswith(f"{{{RDF}}}") and k[len(RDF) + 2:] in ("li", "bagID", "aboutEach", "aboutEachPrefix"):
-                raise _Unsupported(k)
-            else:
-                triples.append((s, _iri(k), _Lit(v, None, lang or None)))
-
-    def node(el, base, lang):
-        base = base_of(el, base)
-        lang = el.get(_XML_LANG, lang)
-        a = el.attrib
-        if sum(k in a for k in (_R["about"], _R["ID"], _R["nodeID"])) > 1:
-            raise _Unsupported("more than one of rdf:about, rdf:ID, rdf:nodeID")
-        if _R["about"] in a:
-            s = resolve(a[_R["about"]], base)
-        elif _R["ID"] in a:
-            s = base + "#" + a[_R["ID"]]
-        elif _R["nodeID"] in a:
-            s = _BNode("_:u" + a[_R["nodeID"]])
-        else:
-            s = bnode()
-        if el.tag != _R["Description"]:
-            triples.append((s, RDF_TYPE, _iri(el.tag)))
-        literal_attrs(el, s, base, lang)
-        if el.text and el.text.strip():
-            raise _Unsupported("text in a node element")
-        properties(el, s, base, lang)
-        return s
-
-    def properties(el, s, base, lang):
-        li = 0
-        for child in el:
-            if child.tail and child.tail.strip():
-                raise _Unsupported("text between property elements")
-            p = _iri(child.tag)
-            if child.tag == _R["li"]:
-                li += 1
-                p = f"{RDF}_{li}"
-            prop(child, s, p, base, lang)
-
-    def prop(el, s, p, base, lang):
-        base = base_of(el, base)
-        lang = el.get(_XML_LANG, lang)
-        a = el.attrib
-        if _R["ID"] in a or _R["bagID"] in a:
-            raise _Unsupported("reified statement")
-        parse_type = a.get(_R["parseType"])
-        if parse_type == "Resource":
-            o = bnode()
-            triples.append((s, p, o))
-            properties(el, o, base, lang)
-        elif parse_type == "Collection":
-            items = [node(c, base, lang) for c in el]
-            head = RDF + "nil"
-            for item in reversed(items):
-                cell = bnode()
-                triples.append((cell, RDF + "first", item))
-                triples.append((cell, RDF + "rest", head))
-                head = cell
-            triples.append((s, p, head))
-        elif parse_type is not None:
-            raise _Unsupported(f"rdf:parseType={parse_type!r}")
-        elif len(el):
-            if len(el) != 1 or (el.text and el.text.strip()):
-                raise _Unsupported("a property element with more than one node")
-            triples.append((s, p, node(el[0], base, lang)))
-        elif (_R["resource"] in a or _R["nodeID"] in a
-              or any(k != _R["datatype"] and not k.startswith(f"{{{_XML}}}") for k in a)):
-            if _R["resource"] in a and _R["nodeID"] in a:
-                raise _Unsupported("rdf:resource and rdf:nodeID")
-            if _R["resource"] in a:
-                o = resolve(a[_R["resource"]], base)
-            elif _R["nodeID"] in a:
-                o = _BNode("_:u" + a[_R["nodeID"]])
-            else:
-                o = bnode()
-            triples.append((s, p, o))
-            literal_attrs(el, o, base, lang)
-        else:
-            dt = a.get(_R["datatype"])
-            text = el.text or ""
-            triples.append((s, p, _Lit(text, resolve(dt, base) if dt else None,
-                                       None if dt else (lang or None))))
-
-    if root.tag == _R["RDF"]:
-        base = base_of(root, "")
-        lang = root.get(_XML_LANG)
-        for el in root:
-            node(el, base, lang)
-    else:
-        node(root, "", None)
-    return triples
-
-
 def _rdflib_triples(text: str, source: str) -> list:
     from rdflib import BNode, Graph, Literal
 
@@ -637,16 +506,13 @@ def parse_rdfxml(text: str, source: str = "ontology") -> list:
                             "RDF/XML Syntax)", source)
     if _ENTITY_EXTERNAL.search(text):
         raise OntologyError("external XML entities are not allowed", source)
-    try:
-        root = ET.fromstring(text)
+    try:  # ElementTree first: its errors name the line and column of XML that is not well formed
+        ET.fromstring(text)
     except ET.ParseError as exc:
         line, col = exc.position
         msg = re.sub(r":? line \d+, column \d+$", "", str(exc))
         raise OntologyError(f"not well-formed XML at line {line}, column {col + 1}: {msg}", source) from None
-    try:
-        return _rdfxml_triples(root)
-    except _Unsupported:
-        return _rdflib_triples(text, source)
+    return _rdflib_triples(text, source)
 
 
 def scene_from_owl(text: str, source: str = "scene.owl") -> Scene:

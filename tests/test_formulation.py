@@ -3,16 +3,13 @@ every malformed file named, and `ontoplan formulate`."""
 
 import dataclasses
 import json
-import subprocess
-import sys
-import time
 
 import pytest
 from rdflib import Graph, Literal, Namespace, URIRef
 from rdflib.compare import isomorphic
 
 from kb.errors import BadInput, OntologyError, SceneError
-from kb.formulation import (ONTOLOGY_IRI, parse_polygon_wkt, parse_rdfxml, polygon_wkt, scene_from_owl,
+from kb.formulation import (ONTOLOGY_IRI, parse_polygon_wkt, polygon_wkt, scene_from_owl,
                             scene_iri, scene_to_graph, scene_to_owl, write_owl)
 from kb.paths import ROOT, SCENES
 from kb.scene import load_scene, scene_from_dict
@@ -107,13 +104,6 @@ def test_reads_protege_style_entities_and_relative_iris():
     assert scene_from_owl(text) == scene
 
 
-def test_own_parser_agrees_with_rdflib(scene):
-    for text in (scene_to_owl(scene), scene_to_graph(scene).serialize(format="pretty-xml")):
-        ours = sorted(parse_rdfxml(text))  # no blank nodes in a scene: compare triple by triple
-        theirs = sorted((str(s), str(p), str(o)) for s, p, o in Graph().parse(data=text, format="xml"))
-        assert [(s, p, str(o)) for s, p, o in ours] == theirs
-
-
 def test_odd_scenes_round_trip():
     car = tiny(robot={"model": "car", "radius": 0.0, "start": [0.5, 0.5, 1.25], "max_speed": 2.0},
                bodies=[{"name": "wall-1", "movable": False, "box": {"center": [2, 1], "size": [0.2, 2]}}])
@@ -143,17 +133,6 @@ def test_polygon_wkt():
                 "POLYGON ((0 0 0, 1 0 0, 1 1 0))"):
         with pytest.raises(ValueError):
             parse_polygon_wkt(bad)
-
-
-def test_reading_is_fast_and_needs_no_rdflib():
-    code = ("import sys, time; from kb.scene import load_scene; from kb.formulation import scene_to_owl, "
-            "scene_from_owl; s = load_scene('scenes/scenario-a.yaml'); t = scene_to_owl(s); "
-            "assert scene_from_owl(t) == s; t0 = time.perf_counter(); [scene_from_owl(t) for _ in range(20)]; "
-            "print((time.perf_counter() - t0) / 20, 'rdflib' in sys.modules)")
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
-    per_scene, rdflib_loaded = out.stdout.split()
-    assert rdflib_loaded == "False"
-    assert float(per_scene) < 0.02  # a few ms here; generous for slow machines
 
 
 # --- Protégé edits ------------------------------------------------------------------------------

@@ -7,10 +7,10 @@ import shutil
 from pathlib import Path
 
 import pytest
-from rdflib import BNode, Graph, Literal, Namespace, URIRef
+from rdflib import Graph, Namespace, URIRef
 from rdflib.compare import isomorphic
 
-from kb.formulation import ONTOLOGY_IRI, _BNode, _Lit, ontology_version, parse_rdfxml, write_owl
+from kb.formulation import ONTOLOGY_IRI, ontology_version, write_owl
 from kb.paths import ONTOLOGIES, SCENES
 from kb.scene import load_scene
 
@@ -49,21 +49,6 @@ OPERATORS = {
 @pytest.fixture(scope="module")
 def k():
     return Graph().parse(ONTOLOGY, format="xml")
-
-
-def to_rdflib(triples) -> Graph:
-    g = Graph()
-
-    def term(t):
-        if isinstance(t, _Lit):
-            return Literal(t.lexical, datatype=URIRef(t.datatype) if t.datatype else None, lang=t.lang)
-        if isinstance(t, _BNode):
-            return BNode(t[2:])
-        return URIRef(t)
-
-    for s, p, o in triples:
-        g.add((term(s), URIRef(p), term(o)))
-    return g
 
 
 def test_vocabulary_of_the_architecture(k):
@@ -136,10 +121,6 @@ def test_version(k):
 def test_catalog_resolves_the_ontology_iri():
     text = (ONTOLOGIES / "catalog-v001.xml").read_text()
     assert f'name="{ONTOLOGY_IRI}" uri="ontoplan.owl"' in text
-
-
-def test_own_parser_reads_the_ontology_as_rdflib_does(k):
-    assert isomorphic(to_rdflib(parse_rdfxml(ONTOLOGY.read_text(encoding="utf-8"))), k)
 
 
 # --- SWI-Prolog's semweb store -----------------------------------------------------------------
