@@ -49,7 +49,7 @@ class Knowledge:
         return self.kb.load(scene)
 
     def ask(self, question: str, scene: Scene, *args, **kwargs):
-        """The knowledge base's answer to `question` (evaluate, inference, validity) on `scene`."""
+        """The knowledge base's answer to `question` (evaluate, inference, validity, validity_batch) on `scene`."""
         return getattr(self.kb, question)(self.load(scene), *args, **kwargs)
 
     def query(self, goal: str, *, limit: int, time_limit: float, scene: Scene | None = None):

@@ -8,7 +8,7 @@ from flask_smorest import Blueprint
 
 from api.app import get_knowledge
 from api.schemas import (EvaluateAnswer, EvaluateRequest, InferenceAnswer, InferenceRequest,
-                         ValidityAnswer, ValidityRequest)
+                         ValidityAnswer, ValidityBatchAnswer, ValidityBatchRequest, ValidityRequest)
 from kb.scene import scene_from_dict
 
 blp = Blueprint("reasoning", __name__, url_prefix="/v1", description="reasoning (Algorithm 2, INFERENCE, VALIDITYCHECKER)")
@@ -41,3 +41,14 @@ def validity(body):
     """The knowledge part of VALIDITYCHECKER for the robot touching the bodies `contacts`."""
     k = get_knowledge()
     return jsonify(k.ask("validity", k.stored_scene(body["scene_id"]), body["state"], body["contacts"]))
+
+
+@blp.route("/validity/batch", methods=["POST"])
+@blp.arguments(ValidityBatchRequest)
+@blp.response(200, ValidityBatchAnswer)
+def validity_batch(body):
+    """`/v1/validity` for several `checks` at once, answered in order: what a planner asks for
+    the steps of one propagation, in one round trip."""
+    k = get_knowledge()
+    checks = [(c["state"], c["contacts"]) for c in body["checks"]]
+    return jsonify({"results": k.ask("validity_batch", k.stored_scene(body["scene_id"]), checks)})

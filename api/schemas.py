@@ -18,6 +18,7 @@ MAX_PLAN_TIME = 600.0
 #: Answer and time limits of `/v1/query`.
 MAX_QUERY_ANSWERS = 1000
 MAX_QUERY_SECONDS = 10.0
+MAX_VALIDITY_CHECKS = 1000
 SCENE_ID = r"^[a-z0-9-]+$"
 
 
@@ -163,6 +164,17 @@ class ValidityRequest(SceneRequest):
     contacts = fields.List(fields.String(), required=True, metadata={"description": "names of the bodies the robot touches"})
 
 
+class ValidityCheck(ma.Schema):
+    state = fields.Nested(StateSchema, required=True)
+    contacts = fields.List(fields.String(), required=True, metadata={"description": "names of the bodies the robot touches"})
+
+
+class ValidityBatchRequest(SceneRequest):
+    checks = fields.List(fields.Nested(ValidityCheck), required=True,
+                         validate=validate.Length(min=1, max=MAX_VALIDITY_CHECKS),
+                         metadata={"description": "several contact checks, answered in order in one query"})
+
+
 class Nonvalid(Answer):
     proposition = fields.String(required=True)
     reason = fields.String(required=True)
@@ -213,6 +225,10 @@ class Violation(Answer):
 class ValidityAnswer(Answer):
     valid = fields.Boolean(required=True)
     violations = fields.List(fields.Nested(Violation), required=True)
+
+
+class ValidityBatchAnswer(Answer):
+    results = fields.List(fields.Nested(ValidityAnswer), required=True)
 
 
 # --- query ----------------------------------------------------------------------------------

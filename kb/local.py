@@ -122,22 +122,22 @@ class LocalKnowledgeBase:
 
     def validity(self, scene_id: str, state: dict, contacts: Sequence[str]) -> dict:
         """The knowledge part of VALIDITYCHECKER for the robot touching the bodies `contacts`."""
+        return self.validity_batch(scene_id, [(state, contacts)])[0]
+
+    def validity_batch(self, scene_id: str, checks: Sequence[tuple[dict, Sequence[str]]]) -> list[dict]:
+        """`validity` for each `(state, contacts)` of `checks`, in one rule-base query."""
         scene = self.scene(scene_id)
-        if isinstance(contacts, str) or not isinstance(contacts, (list, tuple)):
-            raise BadInput("expected a list of body names", "contacts")
-        for i, name in enumerate(contacts):
-            if not isinstance(name, str):
-                raise BadInput(f"expected a body name, got {name!r}", f"contacts[{i}]")
-        (verdict,) = self._ask("inference", "validity", scene_id, _state_term(scene, state),
-                               list(contacts), Var())
-        valid, violations = verdict.args
-        out = []
-        for body, reason, detail in (v.args for v in violations):
-            entry = {"reason": reason, "detail": str(detail)}
-            if body != "none":
-                entry = {"body": body, **entry}
-            out.append(entry)
-        return {"valid": valid == "true", "violations": out}
+        terms = []
+        for i, (state, contacts) in enumerate(checks):
+            where = "contacts" if len(checks) == 1 else f"checks[{i}].contacts"
+            if isinstance(contacts, str) or not isinstance(contacts, (list, tuple)):
+                raise BadInput("expected a list of body names", where)
+            for j, name in enumerate(contacts):
+                if not isinstance(name, str):
+                    raise BadInput(f"expected a body name, got {name!r}", f"{where}[{j}]")
+            terms.append(Compound("check", _state_term(scene, state), list(contacts)))
+        (verdicts,) = self._ask("inference", "validities", scene_id, terms, Var())
+        return [_validity_json(v) for v in verdicts]
 
     # --- beyond the protocol ------------------------------------------------------------------
 
@@ -235,6 +235,17 @@ def _body_entry(cls: str, immovable: bool, directions: list, mregions: list) -> 
     if immovable:
         entry["immovable"] = True
     return entry
+
+
+def _validity_json(verdict: Compound) -> dict:
+    valid, violations = verdict.args
+    out = []
+    for body, reason, detail in (v.args for v in violations):
+        entry = {"reason": reason, "detail": str(detail)}
+        if body != "none":
+            entry = {"body": body, **entry}
+        out.append(entry)
+    return {"valid": valid == "true", "violations": out}
 
 
 def _mregion_json(term: Compound) -> dict:

@@ -68,6 +68,11 @@ class RemoteKnowledgeBase:
         return self._request("POST", "/v1/validity",
                              json={"scene_id": scene_id, "state": state, "contacts": list(contacts)})
 
+    def validity_batch(self, scene_id: str, checks) -> list[dict]:
+        body = {"scene_id": scene_id,
+                "checks": [{"state": state, "contacts": list(contacts)} for state, contacts in checks]}
+        return self._request("POST", "/v1/validity/batch", json=body)["results"]
+
     # --- HTTP -----------------------------------------------------------------------------------
 
     def _request(self, method: str, path: str, *, missing_ok: bool = False, **kwargs):

@@ -125,10 +125,16 @@ class PushSystem:
         return None
 
     def propagate(self, state, control: Control, steps: int) -> StepResult:
+        """PROPAGATOR for all steps first (physics alone ends at a fixed-body contact or at the
+        workspace's edge), then VALIDITYCHECKER's knowledge part for every step with a contact in
+        one batched query, and the result cut before the first invalid step. Propagation is pure,
+        so this is exactly what checking step by step gives, in one knowledge query per control
+        instead of one per step (one HTTP round trip with `--kb-url`)."""
         world = self.world
         x0, y0, x1, y1 = self.workspace
+        queries_before, stopped = self.kb_queries, None
+        states, moved, contacts = [], [], []  # per step: the state, whether a body moved, (κ_j key, touched)
         key = self.body_key(state) if self.knowledge else None
-        queries_before, states, pushes, stopped = self.kb_queries, [], 0, None
         previous = state
         for _ in range(steps):
             outcome = world.step(previous, control, self.substeps)
@@ -139,15 +145,19 @@ class PushSystem:
             if not (x0 <= new[0] <= x1 and y0 <= new[1] <= y1):
                 stopped = "outside-workspace"
                 break
-            if self.knowledge and outcome.touched and not self._contacts_valid(new, key, outcome.touched):
-                stopped = "not-in-active-mregion"
-                break
-            if self._bodies_moved(previous, new):
-                pushes += 1
-                if self.knowledge:
-                    key = self.body_key(new)
             states.append(new)
+            moved.append(self._bodies_moved(previous, new))
+            if self.knowledge:
+                contacts.append((key, outcome.touched))
+                if moved[-1]:
+                    key = self.body_key(new)
             previous = new
+        if self.knowledge:
+            first_invalid = self._first_invalid_contact(states, contacts)
+            if first_invalid is not None:
+                del states[first_invalid:], moved[first_invalid:]
+                stopped = "not-in-active-mregion"
+        pushes = sum(moved)
         self.pushes += pushes
         return StepResult(states, stopped, pushes, self.kb_queries - queries_before)
 
@@ -175,17 +185,26 @@ class PushSystem:
             self._kappa[key] = kappa
         return kappa
 
-    def _contacts_valid(self, new, key: tuple, touched) -> bool:
+    def _first_invalid_contact(self, states, contacts) -> int | None:
+        """The index of the first step whose contacts κ_j does not allow, or None. Answers are
+        memoised by (κ_j key, robot point rounded, bodies touched); the unknown ones are asked in
+        one `validity_batch` query."""
         qp = POSE_QUANTUM[0]
-        robot = (_rounded(new[0], qp), _rounded(new[1], qp))
-        names = tuple(sorted(self._name_of[i] for i in touched))
-        memo = (key, robot, names)
-        valid = self._validity.get(memo)
-        if valid is None:
-            answer = self.kb.validity(self.scene_id, self.kb_state(key, robot), list(names))
+        memos = []
+        for new, (key, touched) in zip(states, contacts):
+            if not touched:
+                memos.append(None)
+                continue
+            robot = (_rounded(new[0], qp), _rounded(new[1], qp))
+            memos.append((key, robot, tuple(sorted(self._name_of[i] for i in touched))))
+        unknown = list(dict.fromkeys(m for m in memos if m is not None and m not in self._validity))
+        if unknown:
+            answers = self.kb.validity_batch(
+                self.scene_id, [(self.kb_state(key, robot), list(names)) for key, robot, names in unknown])
             self.kb_queries += 1
-            valid = self._validity[memo] = bool(answer["valid"])
-        return valid
+            for memo, answer in zip(unknown, answers):
+                self._validity[memo] = bool(answer["valid"])
+        return next((i for i, m in enumerate(memos) if m is not None and not self._validity[m]), None)
 
     @staticmethod
     def _bodies_moved(before, after) -> bool:

@@ -70,6 +70,9 @@ class KnowledgeBase(Protocol):
     def validity(self, scene_id: str, state: dict, contacts: Sequence[str]) -> dict:
         """The knowledge part of VALIDITYCHECKER: `{"valid": bool, "violations": [...]}`."""
 
+    def validity_batch(self, scene_id: str, checks: Sequence[tuple[dict, Sequence[str]]]) -> list[dict]:
+        """`validity` for each `(state, contacts)`, answered at once (one query, one round trip)."""
+
 
 @dataclass
 class PlanStats:

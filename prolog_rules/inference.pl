@@ -4,6 +4,7 @@
       static_kappa/2,          % +Scene, -Bodies
       inference/4,             % +Scene, +State, +Previous, -Kappa
       validity/4,              % +Scene, +State, +Contacts, -Validity
+      validities/3,            % +Scene, +Checks, -Validities
       evaluate/3,              % +Scene, +Formula, -Evaluation
       initial_state/2          % +Scene, -State
     ]).
@@ -110,6 +111,17 @@ validity(Scene, State, Contacts, validity(Valid, Violations)) :-
         append(ContactViolations, [violation(none, 'outside-workspace', D)], Violations)
     ),
     ( Violations == [] -> Valid = true ; Valid = false ).
+
+%! validities(+Scene, +Checks:list, -Validities:list) is det.
+%
+%  validity/4 for each `check(State, Contacts)` of Checks, in order: the contact checks of one
+%  propagation in one query (a planner asks for all steps of a control at once, and over HTTP
+%  one round trip serves them all).
+validities(Scene, Checks, Validities) :-
+    maplist(check_validity(Scene), Checks, Validities).
+
+check_validity(Scene, check(State, Contacts), Validity) :-
+    validity(Scene, State, Contacts, Validity).
 
 contact_violation(Scene, _, _, _, Body, violation(Body, 'unknown-body', D)) :-
     \+ body(Scene, Body, _), !,

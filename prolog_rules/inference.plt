@@ -87,6 +87,15 @@ test(no_contacts_inside_is_valid) :-
     state(robot(1.0, 1.0, 0.0), [], S),
     validity(in, S, [], validity(true, [])).
 
+test(validities_answer_each_check_as_validity) :-
+    state(robot(4.1, 2.0, 0.0), [], Inside),
+    state(robot(4.15, 2.35, 0.0), [], Corner),
+    Checks = [check(Inside, ['free-box']), check(Corner, ['free-box']), check(Inside, [])],
+    validities(in, Checks, Batch),
+    findall(V, ( member(check(S, C), Checks), validity(in, S, C, V) ), One),
+    Batch == One,
+    Batch = [validity(true, _), validity(false, _), validity(true, [])].
+
 test(evaluate_simplifies_away_a_nonvalid_disjunct,
      [true(Psi-Props == eventually(prop(p2))-[p1])]) :-
     set_region_access(in, [access(p1, true, false, false, false, false),

@@ -46,6 +46,9 @@ def test_reasoning_equals_the_in_process_knowledge_base(server, stored, scene_do
         ("/v1/validity", {"scene_id": stored, "state": state, "contacts": ["box-1"]}, kb.validity(sid, state, ["box-1"])),
         ("/v1/validity", {"scene_id": stored, "state": state, "contacts": ["r1-side", "nobody", "ünïcode 日本"]},
          kb.validity(sid, state, ["r1-side", "nobody", "ünïcode 日本"])),
+        ("/v1/validity/batch", {"scene_id": stored, "checks": [{"state": state, "contacts": ["box-1"]},
+                                                               {"state": previous, "contacts": ["r1-side"]}]},
+         {"results": kb.validity_batch(sid, [(state, ["box-1"]), (previous, ["r1-side"])])}),
     ]
     for path, body, expected in cases:
         got = requests.post(f"{server.url}{path}", json=body, timeout=30).json()

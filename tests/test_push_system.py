@@ -124,8 +124,8 @@ def test_inference_only_for_moved_configurations(kb_and_scene):
             self.inferences += 1
             return kb.inference(*args, **kwargs)
 
-        def validity(self, *args, **kwargs):
-            return kb.validity(*args, **kwargs)
+        def validity_batch(self, *args, **kwargs):
+            return kb.validity_batch(*args, **kwargs)
 
     counting = CountingKB()
     system = PushSystem(scene, counting, scene_id)

@@ -313,3 +313,18 @@ def test_separating_axes_agree_with_shapely(a, b):
         assert overlap
     elif pa.distance(pb) > 1e-3:
         assert not overlap
+
+
+def test_validity_batch_answers_each_check_as_validity():
+    kb = LocalKnowledgeBase()
+    scene = load_scene(SCENES / "scenario-a.yaml")
+    sid = kb.load(scene)
+    checks = [({"robot": [1.5, 4.2, 0.0]}, ["box-1"]),   # beside box-1's +y face: allowed
+              ({"robot": [2.0, 3.5, 0.0]}, ["box-1"]),   # its walled-in side: refused
+              ({"robot": [5.0, 5.0, 0.0]}, [])]
+    batch = kb.validity_batch(sid, checks)
+    assert batch == [kb.validity(sid, state, contacts) for state, contacts in checks]
+    assert [answer["valid"] for answer in batch] == [True, False, True]
+    with pytest.raises(BadInput) as err:
+        kb.validity_batch(sid, [({"robot": [5.0, 5.0, 0.0]}, []), ({"robot": [5.0, 5.0, 0.0]}, "box-1")])
+    assert err.value.where == "checks[1].contacts"

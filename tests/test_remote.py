@@ -54,6 +54,8 @@ def test_remote_answers_as_in_process(server):
     assert remote.inference(rid, start) == local.inference(lid, start)
     body = scene.movable_bodies[0].name
     assert remote.validity(rid, start, [body]) == local.validity(lid, start, [body])
+    checks = [(start, [body]), ({"robot": [3.0, 3.45, 0.0]}, [body])]  # far away; below box-1
+    assert remote.validity_batch(rid, checks) == local.validity_batch(lid, checks)
     with pytest.raises(FormulaError) as err:
         remote.evaluate(rid, "F (")
     assert err.value.position is not None
