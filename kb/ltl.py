@@ -20,7 +20,7 @@ from __future__ import annotations
 import re
 
 from kb.engine import Compound, Var, get_engine
-from kb.errors import FormulaError
+from kb.errors import BadInput, FormulaError
 from kb.scene import LTL_KEYWORDS, PROPOSITION_RE
 
 UNARY = ("not", "next", "eventually", "always")
@@ -58,6 +58,19 @@ _ASCII = {"not": "!", "and": "&", "or": "|", "implies": "->", "iff": "<->", "nex
 def is_proposition(word: str) -> bool:
     """Whether `word` can name a proposition (a region): `[a-z_][a-z0-9_]*`, not a keyword."""
     return bool(PROPOSITION_RE.match(word)) and word not in LTL_KEYWORDS
+
+
+def region_letters(text: str, option: str, *, none_allowed: bool) -> list[str]:
+    """The comma-separated region names of a command-line option (`--props`, `--trace`), each
+    checked to be a proposition; with `none_allowed`, an empty item is the letter "" (no region),
+    otherwise empty items are dropped. BadInput names the option and the item."""
+    items = [item.strip() for item in text.split(",")]
+    letters = items if none_allowed else [item for item in items if item]
+    for i, letter in enumerate(letters):
+        if (letter or not none_allowed) and not is_proposition(letter):
+            raise BadInput(f"{letter!r} is not a region name ([a-z_][a-z0-9_]*, not a keyword)"
+                           + (" nor empty" if none_allowed else ""), f"{option} item {i + 1}")
+    return letters
 
 
 # --- lexer -----------------------------------------------------------------------------------

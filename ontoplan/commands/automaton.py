@@ -9,8 +9,6 @@ without --json).
 
 from __future__ import annotations
 
-from kb.errors import BadInput
-
 
 def register(sub):
     cmd = sub.add_parser("automaton", help="the deterministic automaton of a co-safe formula",
@@ -23,23 +21,11 @@ def register(sub):
     return cmd
 
 
-def parse_props(text: str) -> list[str]:
-    """The comma-separated region names of --props, each checked to be a proposition."""
-    from kb.ltl import is_proposition
-
-    names = [name.strip() for name in text.split(",") if name.strip()]
-    for i, name in enumerate(names):
-        if not is_proposition(name):
-            raise BadInput(f"{name!r} is not a proposition name ([a-z_][a-z0-9_]*, not a keyword)",
-                           f"--props item {i + 1}")
-    return names
-
-
 def run(args):
     from kb import ltl
     from planner_backend.automaton import build_automaton
 
-    props = parse_props(args.props)
+    props = ltl.region_letters(args.props, "--props", none_allowed=False)
     nnf = ltl.normalize(args.formula)
     automaton = build_automaton(nnf, props)
     result = {"formula": ltl.to_text(nnf), **automaton.to_json()}

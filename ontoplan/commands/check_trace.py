@@ -8,8 +8,6 @@ semantics of contract section 2. JSON: `{"satisfied": bool, "formula": φ in NNF
 
 from __future__ import annotations
 
-from kb.errors import BadInput
-
 
 def register(sub):
     cmd = sub.add_parser("check-trace", help="check a region trace against a formula",
@@ -21,22 +19,10 @@ def register(sub):
     return cmd
 
 
-def parse_trace(text: str) -> list[str]:
-    """The letters of --trace, each "" or a proposition name."""
-    from kb.ltl import is_proposition
-
-    letters = [item.strip() for item in text.split(",")]
-    for i, letter in enumerate(letters):
-        if letter and not is_proposition(letter):
-            raise BadInput(f"{letter!r} is not a region name ([a-z_][a-z0-9_]*) nor empty",
-                           f"--trace item {i + 1}")
-    return letters
-
-
 def run(args):
     from kb import ltl
 
-    letters = parse_trace(args.trace)
+    letters = ltl.region_letters(args.trace, "--trace", none_allowed=True)
     nnf = ltl.normalize(args.formula)
     satisfied = ltl.satisfies(letters, nnf)
     return {"satisfied": satisfied, "formula": ltl.to_text(nnf), "trace": letters}, 0
