@@ -181,9 +181,19 @@ bboxes_overlap(bbox(AX0, AY0, AX1, AY1), bbox(BX0, BY0, BX1, BY1)) :-
 %  The rectangles overlap with positive area (more than the tolerance along every separating
 %  axis); rectangles that only touch do not.
 rectangles_overlap(A, B) :-
+    axis_aligned(A), axis_aligned(B), !,  % walls, doors and unturned boxes: the boxes decide
+    bbox(A, BoxA), bbox(B, BoxB),
+    bboxes_overlap(BoxA, BoxB).
+rectangles_overlap(A, B) :-
     edge_axis(A, 1, AxisA1), edge_axis(A, 2, AxisA2),
     edge_axis(B, 1, AxisB1), edge_axis(B, 2, AxisB2),
     forall(member(Axis, [AxisA1, AxisA2, AxisB1, AxisB2]), projections_overlap(Axis, A, B)).
+
+%  axis_aligned(+Corners): the rectangle's edges run along the world axes, so it equals its
+%  bounding box.
+axis_aligned([[X0, Y0], [X1, Y1]|_]) :-
+    eps(E),
+    ( abs(X1 - X0) =< E -> true ; abs(Y1 - Y0) =< E ).
 
 edge_axis([P0, P1, P2|_], I, [NX, NY]) :-
     ( I =:= 1 -> [X0, Y0] = P0, [X1, Y1] = P1 ; [X0, Y0] = P1, [X1, Y1] = P2 ),

@@ -2,6 +2,8 @@
 scenarios and on small scenes built for one reason each; bad input and input that looks like code;
 the rules' separating-axis test against shapely."""
 
+import math
+
 import pytest
 from hypothesis import given, settings, strategies as st
 from shapely.geometry import Polygon
@@ -297,7 +299,8 @@ def test_names_that_look_like_code_are_data(kb, scenario_a):
 coordinate = st.floats(-2, 2, allow_nan=False)
 rectangle = st.builds(lambda x, y, w, h, yaw: BoxShape((x, y), (w, h), 1.0, yaw),
                       coordinate, coordinate, st.floats(0.05, 2), st.floats(0.05, 2),
-                      st.floats(-3.2, 3.2, allow_nan=False))
+                      st.floats(-3.2, 3.2, allow_nan=False)
+                      | st.sampled_from([0.0, math.pi / 2, -math.pi, 3 * math.pi / 2]))  # axis-aligned too
 
 
 def corners(shape: BoxShape) -> list:
