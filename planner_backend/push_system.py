@@ -6,8 +6,9 @@ INFERENCE around it. Per step of `dt` (several physics sub-steps):
 - invalid when the robot touches a fixed body or the workspace wall in any sub-step, or its
   reference point leaves the workspace;
 - in knowledge mode, invalid when it touches a movable body from outside that body's active
-  mRegions: asked as `kb.validity` with the robot's new pose and the body poses of κ_j, the
-  knowledge the step started from (paper: VALIDITYCHECKER(E_new, κ_j));
+  mRegions: asked as `kb.validity_batch` with the robot's new pose and the body poses of κ_j,
+  the knowledge the step started from (paper: VALIDITYCHECKER(E_new, κ_j)), for all the contact
+  steps of one control at once;
 - INFERENCE: when a body moved in the step, κ_{j+1} is the knowledge of the new body poses,
   rounded to `POSE_QUANTUM`; the validity checks of the next steps use those poses. κ itself
   (the rule base's `inference` answer) is asked once per rounded configuration, when it is
