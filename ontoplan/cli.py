@@ -13,7 +13,11 @@ from ontoplan.commands import MODULES
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="ontoplan", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="ontoplan",
+        description="Physics-based co-safe LTL motion planning with ontological knowledge.",
+        epilog="Exit codes: 0 success, 1 no plan within the time limit, 2 formula infeasible for "
+               "the scene, 3 bad input, 4 knowledge service unreachable.")
     parser.add_argument("--version", action="version", version=f"ontoplan {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name in MODULES:
