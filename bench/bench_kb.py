@@ -4,7 +4,8 @@
 
 Every call is a real query to the rule base: LocalKnowledgeBase keeps no answers between calls
 (it keeps only what does not depend on the state: the scene and the knowledge of its fixed and
-immovable bodies, computed by the rules on load). Targets: evaluate <= 5 ms, inference <= 0.5 ms.
+immovable bodies, computed by the rules on load; and, in kb.ltl, the normal form of a formula
+text already seen). Targets: evaluate <= 5 ms, inference <= 0.5 ms.
 """
 
 from __future__ import annotations

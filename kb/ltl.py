@@ -18,6 +18,7 @@ lives in the Prolog module `prolog_rules/ltl.pl`; `normalize` calls it.
 from __future__ import annotations
 
 import re
+from functools import lru_cache
 
 from kb.engine import Compound, Var, get_engine
 from kb.errors import BadInput, FormulaError
@@ -285,6 +286,13 @@ def normalize(text: str, known_props=None) -> tuple:
     """Parse `text`, check its propositions against `known_props` (when given) and its co-safety,
     and return its negation normal form. Raises FormulaError naming the position in `text` of an
     unknown proposition or of the operator that breaks co-safety."""
+    return _normalize(text, None if known_props is None else frozenset(known_props))
+
+
+@lru_cache(maxsize=1024)
+def _normalize(text: str, known_props: frozenset | None) -> tuple:
+    """`normalize`, remembered: it depends on its arguments alone (the AST is immutable), and a
+    service asked for the same task over and over parses it once."""
     ast, positions = parse_with_positions(text)
     if known_props is not None:
         known = set(known_props)
