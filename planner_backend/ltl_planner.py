@@ -15,12 +15,15 @@ Departures from OMPL, and why:
   way, so every high-level state a propagation passed through can be extended later, while the
   tree (and the world snapshots it holds) stays small. The solution merges nodes of one
   propagation back into one control.
-- Directed sampling. With probability `directed_probability` (0.9) the control is sampled
-  toward the centroid of the next triangle on the lead after the selected high-level state
+- Directed sampling. With probability `directed_probability` the control is sampled toward the
+  centroid of the next triangle on the lead after the selected high-level state
   (`System.sample_control(..., toward=...)`), otherwise uniformly, as OMPL always does.
   Following the lead is what the lead is for; uniform controls alone make slow progress with
-  few, expensive propagations (physics), and the uniform tenth keeps every control reachable.
-  The probability was chosen by measurement on the car demo and on scenario A (bench/README.md).
+  few, expensive propagations (physics), and the uniform share keeps every control reachable.
+  The probability is the system's (`System.directed_probability`), chosen by measurement
+  (BENCHMARKS.md): 0.9 for the kinematic car, whose lead is a reliable straight-line guide, 0.3
+  for the pushing robot, where a box in the way needs exploration around it more than a greedy
+  push (scenario B: median 0.93 s at 0.3 against 1.67 s at 0.9 with knowledge; A unchanged).
 """
 
 from __future__ import annotations
@@ -38,7 +41,6 @@ from planner_backend.system import PlanStats
 ROUND_EXPANSIONS = 200
 #: Seconds between two progress reports.
 PROGRESS_PERIOD = 0.5
-DIRECTED_PROBABILITY = 0.9
 
 
 @dataclass
@@ -70,14 +72,15 @@ class LTLPlanner:
     def __init__(self, system, decomposition, automaton, rng: np.random.Generator | None = None,
                  seed: int = 0, progress: Callable[[dict], None] | None = None,
                  should_stop: Callable[[], bool] | None = None,
-                 directed_probability: float = DIRECTED_PROBABILITY):
+                 directed_probability: float | None = None):
         self.system = system
         self.decomposition = decomposition
         self.graph = ProductGraph(decomposition, automaton)
         self.rng = rng if rng is not None else np.random.default_rng(seed)
         self.progress = progress
         self.should_stop = should_stop
-        self.directed_probability = directed_probability
+        self.directed_probability = (system.directed_probability if directed_probability is None
+                                     else directed_probability)
         self.stats = PlanStats()
         # the tree, one entry per node in each list
         self.node_state: list = []

@@ -55,6 +55,8 @@ def _rounded(value: float, quantum: float) -> float:
 class PushSystem:
     """`System` of a sphere-robot scene; counts knowledge-base queries and pushing steps."""
 
+    directed_probability = 0.3  # boxes in the way: explore around them, not only push ahead
+
     def __init__(self, scene: Scene, kb: KnowledgeBase | None, scene_id: str | None, *,
                  knowledge: bool = True, dt: float = 0.1, min_steps: int = 1, max_steps: int = 10):
         if knowledge and (kb is None or scene_id is None):
