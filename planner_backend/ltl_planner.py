@@ -21,9 +21,10 @@ Departures from OMPL, and why:
   Following the lead is what the lead is for; uniform controls alone make slow progress with
   few, expensive propagations (physics), and the uniform share keeps every control reachable.
   The probability is the system's (`System.directed_probability`), chosen by measurement
-  (BENCHMARKS.md): 0.9 for the kinematic car, whose lead is a reliable straight-line guide, 0.3
-  for the pushing robot, where a box in the way needs exploration around it more than a greedy
-  push (scenario B: median 0.93 s at 0.3 against 1.67 s at 0.9 with knowledge; A unchanged).
+  (BENCHMARKS.md §1): 0.9 for the kinematic car, whose lead is a reliable straight-line guide;
+  0.5 for the pushing robot, where a box in the way needs exploration around it as much as a
+  push ahead (with knowledge, medians at 0.9 / 0.5: A 4.4 / 3.0 s, B 1.7 / 0.8 s, 16 rooms
+  68 / 65 s; 0.3 was slower on the generated scenes).
 """
 
 from __future__ import annotations

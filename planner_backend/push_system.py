@@ -55,7 +55,7 @@ def _rounded(value: float, quantum: float) -> float:
 class PushSystem:
     """`System` of a sphere-robot scene; counts knowledge-base queries and pushing steps."""
 
-    directed_probability = 0.3  # boxes in the way: explore around them, not only push ahead
+    directed_probability = 0.5  # boxes in the way: explore around them as much as push ahead
 
     def __init__(self, scene: Scene, kb: KnowledgeBase | None, scene_id: str | None, *,
                  knowledge: bool = True, dt: float = 0.1, min_steps: int = 1, max_steps: int = 10):
