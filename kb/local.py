@@ -84,14 +84,15 @@ class LocalKnowledgeBase:
         text = formula if formula is not None else scene.formula
         nnf = None if text is None else ltl.normalize(text, scene.proposition_names)
         term = "none" if nnf is None else ltl.to_term(nnf)
-        psi, nonvalid, bodies = self._ask("inference", "evaluate", scene_id, term, Var())[0].args
+        psi, text = self._ask("answers", "evaluate_answer", scene_id, term, Var(), Var())
+        nonvalid, bodies = _json(text, "evaluate_answer")
         feasible = psi not in ("null", "false")
         return {
             "formula": None if nnf is None else ltl.to_text(nnf),
             "feasible": feasible,
             "simplified": ltl.to_text(ltl.from_term(psi)) if feasible and psi != "none" else None,
-            "nonvalid": [{"proposition": p, "reason": reason, "detail": str(detail)}
-                         for p, reason, detail in (n.args for n in nonvalid)],
+            "nonvalid": [{"proposition": p, "reason": reason, "detail": detail}
+                         for p, reason, detail in nonvalid],
             "bodies": _bodies_json(bodies),
         }
 
@@ -102,9 +103,9 @@ class LocalKnowledgeBase:
         loaded = self._loaded(scene_id)
         scene = loaded.scene
         before = "none" if previous is None else _state_term(scene, previous, "previous")
-        (kappa,) = self._ask("inference", "inference", scene_id, _state_term(scene, state),
-                             before, Var())
-        movable, changes = kappa.args
+        (text,) = self._ask("answers", "inference_answer", scene_id, _state_term(scene, state),
+                            before, Var())
+        movable, changes = _json(text, "inference_answer")
         pushed = _bodies_json(movable)
         bodies = {}
         for body in scene.bodies:
@@ -114,10 +115,10 @@ class LocalKnowledgeBase:
             else:
                 bodies[body.name] = pushed[body.name]
         result = {"bodies": bodies}
-        if changes != "none":
+        if changes is not None:
             result["changes"] = [
                 {"body": b, "from": c0, "to": c1, "activated": on, "deactivated": off}
-                for b, c0, c1, on, off in (c.args for c in changes)]
+                for b, c0, c1, on, off in changes]
         return result
 
     def validity(self, scene_id: str, state: dict, contacts: Sequence[str]) -> dict:
@@ -225,9 +226,17 @@ def _state_term(scene: Scene, state, where: str = "state") -> Compound:
     return Compound("state", Compound("robot", *robot), poses)
 
 
-def _bodies_json(bodies) -> dict:
-    return {name: _body_entry(cls, immovable == "true", directions, [_mregion_json(m) for m in mregions])
-            for name, cls, immovable, directions, mregions in (b.args for b in bodies)}
+def _json(text: str, predicate: str):
+    """The JSON answer of `answers:<predicate>` (prolog_rules/answers.pl gives its shapes)."""
+    try:
+        return json.loads(text)
+    except ValueError as exc:
+        raise TypeError(f"answers:{predicate} gave a text that is not JSON ({exc}): {text[:200]!r}") from None
+
+
+def _bodies_json(bodies: list) -> dict:
+    return {name: _body_entry(cls, immovable, directions, [_mregion_json(m) for m in mregions])
+            for name, cls, immovable, directions, mregions in bodies}
 
 
 def _body_entry(cls: str, immovable: bool, directions: list, mregions: list) -> dict:
@@ -248,12 +257,11 @@ def _validity_json(verdict: Compound) -> dict:
     return {"valid": valid == "true", "violations": out}
 
 
-def _mregion_json(term: Compound) -> dict:
-    direction, reason, by, (x0, y0, x1, y1, x2, y2, x3, y3) = term.args
-    entry = {"direction": direction, "polygon": [[x0, y0], [x1, y1], [x2, y2], [x3, y3]],
-             "active": reason == "none"}
-    if reason != "none":
+def _mregion_json(mregion: list) -> dict:
+    direction, reason, by, polygon = mregion
+    entry = {"direction": direction, "polygon": polygon, "active": reason is None}
+    if reason is not None:
         entry["reason"] = reason
-    if by != "none":
+    if by is not None:
         entry["by"] = by
     return entry

@@ -6,7 +6,8 @@ Loaded once per process by kb.engine.get_engine(). One module per concern:
   - mregions: manipulation regions in a state;
   - accessibility: nonvalid propositions, F(K, Pi) -> M_p;
   - ltl: negation normal form, co-safety, simplification (Algorithm 1), trace satisfaction;
-  - inference: INFERENCE, the knowledge part of VALIDITYCHECKER, Evaluate (Algorithm 2).
+  - inference: INFERENCE, the knowledge part of VALIDITYCHECKER, Evaluate (Algorithm 2);
+  - answers: those answers as JSON text, the way they cross to Python.
 */
 
 :- use_module(scene_kb).
@@ -15,3 +16,4 @@ Loaded once per process by kb.engine.get_engine(). One module per concern:
 :- use_module(accessibility).
 :- use_module(ltl).
 :- use_module(inference).
+:- use_module(answers).
