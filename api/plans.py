@@ -18,7 +18,7 @@ FILES = {"picture": ("plan.png", "image/png"), "animation": ("plan.gif", "image/
 
 @blp.route("", methods=["POST"])
 @requires_token
-@blp.arguments(PlanRequest)
+@blp.arguments(PlanRequest())
 @blp.response(202, PlanCreated)
 @blp.alt_response(429, "TOO_MANY_REQUESTS")
 def plan_start(body):

@@ -34,7 +34,7 @@ class PredicateList(ma.Schema):
 
 
 @blp.route("", methods=["POST"])
-@blp.arguments(ScopedQueryRequest)
+@blp.arguments(ScopedQueryRequest())
 @blp.response(200, QueryAnswer)
 @blp.alt_response(403, "FORBIDDEN")
 def query(body):

@@ -15,7 +15,7 @@ blp = Blueprint("reasoning", __name__, url_prefix="/v1", description="reasoning 
 
 
 @blp.route("/evaluate", methods=["POST"])
-@blp.arguments(EvaluateRequest)
+@blp.arguments(EvaluateRequest())
 @blp.response(200, EvaluateAnswer)
 def evaluate(body):
     """Algorithm 2 on a stored scene (`scene_id`) or one sent along (`scene`, not stored). An
@@ -26,7 +26,7 @@ def evaluate(body):
 
 
 @blp.route("/inference", methods=["POST"])
-@blp.arguments(InferenceRequest)
+@blp.arguments(InferenceRequest())
 @blp.response(200, InferenceAnswer)
 def inference(body):
     """INFERENCE: the instantiated knowledge κ in `state` (with `changes` since `previous`)."""
@@ -35,7 +35,7 @@ def inference(body):
 
 
 @blp.route("/validity", methods=["POST"])
-@blp.arguments(ValidityRequest)
+@blp.arguments(ValidityRequest())
 @blp.response(200, ValidityAnswer)
 def validity(body):
     """The knowledge part of VALIDITYCHECKER for the robot touching the bodies `contacts`."""
@@ -44,7 +44,7 @@ def validity(body):
 
 
 @blp.route("/validity/batch", methods=["POST"])
-@blp.arguments(ValidityBatchRequest)
+@blp.arguments(ValidityBatchRequest())
 @blp.response(200, ValidityBatchAnswer)
 def validity_batch(body):
     """`/v1/validity` for several `checks` at once, answered in order: what a planner asks for

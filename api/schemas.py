@@ -5,10 +5,14 @@ published description can never disagree.
 Request schemas refuse unknown fields (`additionalProperties: false` in the document); answer
 schemas allow them (the knowledge base may add fields; clients must ignore what they do not know).
 Scene documents are checked twice: here for their shape, then by `kb.scene.scene_from_dict` for
-what a schema cannot say (overlapping regions, LTL keywords as names, …).
+what a schema cannot say (overlapping regions, LTL keywords as names, …). Views take request
+schemas as instances made once (`@blp.arguments(Schema())`): given the class, webargs builds the
+schema and every nested one anew for each request, a third of the service's time per question.
 """
 
 from __future__ import annotations
+
+import math
 
 import marshmallow as ma
 from marshmallow import fields, validate
@@ -26,8 +30,34 @@ def number(**kw):
     return fields.Float(allow_nan=False, **kw)
 
 
-def vector(n: int, **kw):
-    return fields.List(number(), validate=validate.Length(equal=n), **kw)
+class Vector(fields.List):
+    """A list of `n` finite numbers (a pose, a point, a size), documented as the list of numbers
+    it is and read in one pass: a Float field per item made up most of the time of reading a
+    planner's request, which holds a few poses per contact check."""
+
+    def __init__(self, n: int, **kw):
+        super().__init__(number(), validate=validate.Length(equal=n), **kw)
+
+    def _deserialize(self, value, attr, data, **kwargs):
+        if not isinstance(value, list):
+            raise self.make_error("invalid")
+        numbers, errors = [], {}
+        for i, item in enumerate(value):
+            try:
+                number_ = float(item)
+            except (TypeError, ValueError, OverflowError):
+                number_ = math.nan
+            if isinstance(item, (bool, str)) or not math.isfinite(number_):
+                errors[i] = ["Not a valid finite number."]
+            else:
+                numbers.append(number_)
+        if errors:
+            raise ma.ValidationError(errors, valid_data=numbers)
+        return numbers
+
+
+def vector(n: int, **kw) -> Vector:
+    return Vector(n, **kw)
 
 
 class Answer(ma.Schema):
