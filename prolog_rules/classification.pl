@@ -21,16 +21,27 @@ op:FixedBody.
 :- use_module(mregions).
 
 %! body_kind(?Scene, ?Body, ?Kind) is nondet.
-%  Kind is `fixed`, `immovable` or `movable` (see the module header).
+%  Kind is `fixed`, `immovable` or `movable` (see the module header), in the scene's body order;
+%  the kinds are found once per load of the scene (body_kinds/2).
 body_kind(Scene, Body, Kind) :-
-    body(Scene, Body, Declared),
-    (   Declared == fixed -> Kind = fixed
-    ;   friction_force(Scene, Body, F),
-        robot_max_force(Scene, Max),
-        F > Max
-    ->  Kind = immovable
-    ;   Kind = movable
+    scene_derived(Scene, body_kinds, Kinds),
+    (   nonvar(Body)
+    ->  memberchk(Body-Kind, Kinds)
+    ;   member(Body-Kind, Kinds)
     ).
+
+%  body_kinds(+Scene, -Kinds): Body-Kind for every body of Scene, in the scene's order.
+body_kinds(Scene, Kinds) :-
+    findall(Body-Kind,
+            ( body(Scene, Body, Declared),
+              (   Declared == fixed -> Kind = fixed
+              ;   friction_force(Scene, Body, F),
+                  robot_max_force(Scene, Max),
+                  F > Max
+              ->  Kind = immovable
+              ;   Kind = movable
+              ) ),
+            Kinds).
 
 %! friction_force(+Scene, +Body, -Newtons) is semidet.
 %  The floor friction force mu m g that a push of movable Body must overcome.
@@ -51,9 +62,8 @@ classify(Scene, Footprints, Body, Class, knowledge(Immovable, Directions, MRegio
     (   Kind == movable
     ->  Immovable = false,
         body_mregions(Scene, Footprints, Body, MRegions),
-        include(active, MRegions, Active),
-        maplist(direction, Active, Directions),
-        (   length(Directions, 4)
+        active_directions(MRegions, Directions),
+        (   Directions = [_, _, _, _]
         ->  Class = 'FreelyMovableBody'
         ;   Class = 'ConstraintOrientedMovableBody'
         )
@@ -63,6 +73,11 @@ classify(Scene, Footprints, Body, Class, knowledge(Immovable, Directions, MRegio
         MRegions = []
     ).
 
-active(mregion(_, _, true, _, _)).
-
-direction(mregion(D, _, _, _, _), D).
+%  active_directions(+MRegions, -Directions): the directions of the active mRegions, in order.
+active_directions([], []).
+active_directions([mregion(D, _, Active, _, _)|MRegions], Directions) :-
+    (   Active == true
+    ->  Directions = [D|Directions1]
+    ;   Directions = Directions1
+    ),
+    active_directions(MRegions, Directions1).

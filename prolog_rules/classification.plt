@@ -12,6 +12,9 @@ test(kinds, [true(Kinds == [cart-movable, 'edge-box'-movable, 'free-box'-movable
                             'heavy-box'-immovable, wall-fixed, 'wall-box'-movable])]) :-
     findall(B-K, body_kind(cl, B, K), Kinds).
 
+test(kind_of_an_unknown_body, [fail]) :-
+    body_kind(cl, nobody, _).
+
 test(friction_force, [true(abs(F - 49.05) < 1.0e-9)]) :-
     friction_force(cl, 'heavy-box', F).
 
@@ -44,3 +47,14 @@ test(rotated_quarter_turn_against_the_wall) :-
              knowledge(false, ['+x', '-x', '+y'], _)).
 
 :- end_tests(classification).
+
+%  Its own unit: a scene loaded and unloaded beside cl leaves erased clauses in scene_kb's facts,
+%  on which the tests above would report choicepoints.
+:- begin_tests(classification_reload, [setup(load_fixture(classes, cl_r)), cleanup(unload_scene(cl_r))]).
+
+test(kinds_follow_a_reload, [true(Kinds == [crate-immovable])]) :-
+    body_kind(cl_r, wall, fixed),
+    load_fixture(regions, cl_r),
+    findall(B-K, body_kind(cl_r, B, K), Kinds).
+
+:- end_tests(classification_reload).

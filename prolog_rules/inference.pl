@@ -57,12 +57,12 @@ pushable(Scene, body(B, _, _, _, _)) :-
 %  bodies_knowledge(+Scene, +State, ?Kind, -Bodies): kappa of the bodies of Kind (any if unbound).
 bodies_knowledge(Scene, State, Kind, Bodies) :-
     footprints(Scene, State, Footprints),
-    findall(body(B, Class, Immovable, Directions, MRegions),
-            ( member(fp(B, _, _, _), Footprints),
-              once(body_kind(Scene, B, Kind)),
-              classify(Scene, Footprints, B, Class, knowledge(Immovable, Directions, Found)),
-              maplist(answer_mregion, Found, MRegions) ),
-            Bodies).
+    findall(B, body_kind(Scene, B, Kind), Selected),
+    maplist(body_knowledge(Scene, Footprints), Selected, Bodies).
+
+body_knowledge(Scene, Footprints, B, body(B, Class, Immovable, Directions, MRegions)) :-
+    classify(Scene, Footprints, B, Class, knowledge(Immovable, Directions, Found)),
+    maplist(answer_mregion, Found, MRegions).
 
 answer_mregion(mregion(D, [[X0, Y0], [X1, Y1], [X2, Y2], [X3, Y3]], _, Reason, By),
                mregion(D, Reason, By, [X0, Y0, X1, Y1, X2, Y2, X3, Y3])).

@@ -29,60 +29,67 @@ counter-clockwise.
 
 %! push_direction(?Direction) is nondet.
 %  The four push directions in the body frame, in the order answers list them.
-push_direction('+x').
-push_direction('-x').
-push_direction('+y').
-push_direction('-y').
+push_direction(D) :-
+    push_directions(Ds),
+    member(D, Ds).
+
+push_directions(['+x', '-x', '+y', '-y']).
 
 direction_axis('+x', x).
 direction_axis('-x', x).
 direction_axis('+y', y).
 direction_axis('-y', y).
 
-%  Tolerance (metres) below which overlaps and protrusions count as touching.
+%  eps(-Tolerance): the tolerance (metres) below which overlaps and protrusions count as
+%  touching. Its calls are compiled to the constant (the geometry below asks for it some hundred
+%  thousand times a second).
 eps(1.0e-6).
+
+goal_expansion(eps(E), E = Tolerance) :-
+    eps(Tolerance).
 
 %! footprints(+Scene, +State, -Footprints:list) is det.
 %
 %  Every body's pose and rectangle in State: `fp(Body, Pose, Corners, bbox(MinX, MinY, MaxX,
 %  MaxY))`, in the scene's body order. Fixed bodies stand at their scene pose whatever State
-%  says; their rectangles are computed once per load of the scene.
+%  says; their rectangles are computed once per load of the scene (layout/2).
 footprints(Scene, state(_, Poses), Footprints) :-
-    fixed_footprints(Scene, Fixed),
-    findall(Footprint,
+    scene_derived(Scene, layout, Layout),
+    state_footprints(Layout, Poses, Footprints).
+
+%  layout(+Scene, -Layout): for every body in the scene's order, `fixed(Footprint)` or
+%  `loose(Body, Box, ScenePose)`, Box the body's rectangle in its own frame (see footprint/4).
+layout(Scene, Layout) :-
+    findall(Entry,
             ( body(Scene, Body, Kind),
+              body_size(Scene, Body, SX, SY),
+              XMin is -SX/2, XMax is SX/2, YMin is -SY/2, YMax is SY/2,
+              Box = box(XMin, XMax, YMin, YMax),
+              body_scene_pose(Scene, Body, X, Y, Yaw),
               (   Kind == fixed
-              ->  Footprint = fp(Body, _, _, _),
-                  memberchk(Footprint, Fixed)
-              ;   state_pose(Scene, Poses, Body, Pose),
-                  footprint(Scene, Body, Pose, Footprint)
+              ->  footprint(Body, Box, pose(X, Y, Yaw), Footprint),
+                  Entry = fixed(Footprint)
+              ;   Entry = loose(Body, Box, pose(X, Y, Yaw))
               ) ),
-            Footprints).
+            Layout).
 
-:- dynamic fixed_footprints_/3.
+state_footprints([], _, []).
+state_footprints([Entry|Entries], Poses, [Footprint|Footprints]) :-
+    entry_footprint(Entry, Poses, Footprint),
+    state_footprints(Entries, Poses, Footprints).
 
-fixed_footprints(Scene, Fixed) :-
-    scene_loaded(Scene, Generation),
-    (   fixed_footprints_(Scene, Generation, Fixed0)
-    ->  Fixed = Fixed0
-    ;   findall(Footprint,
-                ( body(Scene, Body, fixed),
-                  body_scene_pose(Scene, Body, X, Y, Yaw),
-                  footprint(Scene, Body, pose(X, Y, Yaw), Footprint) ),
-                Fixed),
-        retractall(fixed_footprints_(Scene, _, _)),
-        assertz(fixed_footprints_(Scene, Generation, Fixed))
-    ).
+entry_footprint(fixed(Footprint), _, Footprint).
+entry_footprint(loose(Body, Box, ScenePose), Poses, Footprint) :-
+    (   memberchk(pose(Body, X, Y, Yaw), Poses)
+    ->  Pose = pose(X, Y, Yaw)
+    ;   Pose = ScenePose
+    ),
+    footprint(Body, Box, Pose, Footprint).
 
-footprint(Scene, Body, Pose, fp(Body, Pose, Corners, BBox)) :-
-    body_size(Scene, Body, SX, SY),
-    rectangle(Pose, [-SX/2, SX/2, -SY/2, SY/2], Corners),
+footprint(Body, box(XMin, XMax, YMin, YMax), Pose, fp(Body, Pose, Corners, BBox)) :-
+    pose_frame(Pose, Frame),
+    frame_rectangle(Frame, XMin, XMax, YMin, YMax, Corners),
     bbox(Corners, BBox).
-
-state_pose(_, Poses, Body, pose(X, Y, Yaw)) :-
-    memberchk(pose(Body, X, Y, Yaw), Poses), !.
-state_pose(Scene, _, Body, pose(X, Y, Yaw)) :-
-    body_scene_pose(Scene, Body, X, Y, Yaw).
 
 %! body_mregions(+Scene, +Footprints, +Body, -MRegions:list) is det.
 %
@@ -94,26 +101,34 @@ body_mregions(Scene, Footprints, Body, MRegions) :-
     memberchk(fp(Body, Pose, _, bbox(X0, Y0, X1, Y1)), Footprints),
     body_size(Scene, Body, SX, SY),
     robot_radius(Scene, Radius),
-    Reach is 2 * Radius,
-    neighbours(Footprints, Body, bbox(X0-Reach, Y0-Reach, X1+Reach, Y1+Reach), Near),
-    findall(mregion(D, Corners, Active, Reason, By),
-            ( push_direction(D),
-              mregion_polygon(Pose, size(SX, SY), Radius, D, Corners, _),
-              bbox(Corners, BBox),
-              mregion_status(Scene, Near, Body, D, Corners, BBox, Reason, By),
-              ( Reason == none -> Active = true ; Active = false ) ),
-            MRegions).
+    Depth is 2 * Radius,
+    AX0 is X0-Depth, AY0 is Y0-Depth, AX1 is X1+Depth, AY1 is Y1+Depth,
+    neighbours(Footprints, Body, bbox(AX0, AY0, AX1, AY1), Near),
+    pose_frame(Pose, Frame),
+    HX is SX / 2, HY is SY / 2,
+    push_directions(Directions),
+    maplist(mregion(Scene, Body, Near, Frame, HX, HY, Depth), Directions, MRegions).
+
+%  mregion(+Scene, +Body, +Near, +Frame, +HX, +HY, +Depth, +Direction, -MRegion): the mRegion
+%  along Direction of Body (half sizes HX, HY, in Frame), Near its neighbours.
+mregion(Scene, Body, Near, Frame, HX, HY, Depth, D, mregion(D, Corners, Active, Reason, By)) :-
+    frame_mregion(Frame, HX, HY, Depth, D, Corners, _),
+    bbox(Corners, BBox),
+    mregion_status(Scene, Near, Body, D, Corners, BBox, Reason, By),
+    ( Reason == none -> Active = true ; Active = false ).
 
 %  neighbours(+Footprints, +Body, +Around, -Near): the footprints of the other bodies whose
 %  bounding boxes meet Around (the body's, grown by the mRegions' depth): the only bodies that
 %  can occupy one of its mRegions.
-neighbours(Footprints, Body, bbox(AX0, AY0, AX1, AY1), Near) :-
-    X0 is AX0, Y0 is AY0, X1 is AX1, Y1 is AY1,
-    include(near(Body, bbox(X0, Y0, X1, Y1)), Footprints, Near).
-
-near(Body, Around, fp(Other, _, _, BBox)) :-
-    Other \== Body,
-    bboxes_overlap(Around, BBox).
+neighbours([], _, _, []).
+neighbours([Footprint|Footprints], Body, Around, Near) :-
+    Footprint = fp(Other, _, _, BBox),
+    (   Other \== Body,
+        bboxes_overlap(Around, BBox)
+    ->  Near = [Footprint|Near1]
+    ;   Near = Near1
+    ),
+    neighbours(Footprints, Body, Around, Near1).
 
 mregion_status(Scene, _, Body, D, _, _, 'axis-not-allowed', none) :-
     direction_axis(D, Axis),
@@ -121,14 +136,21 @@ mregion_status(Scene, _, Body, D, _, _, 'axis-not-allowed', none) :-
 mregion_status(Scene, _, _, _, _, BBox, 'outside-workspace', none) :-
     \+ bbox_inside_workspace(Scene, BBox), !.
 mregion_status(_, Near, _, _, Corners, BBox, occupied, By) :-
-    findall(Other-OtherBBox,
-            ( member(fp(Other, _, OtherCorners, OtherBBox), Near),
-              bboxes_overlap(BBox, OtherBBox),
-              rectangles_overlap(Corners, OtherCorners) ),
-            Occupants),
+    occupants(Near, Corners, BBox, Occupants),
     Occupants \== [], !,
     main_occupant(BBox, Occupants, By).
 mregion_status(_, _, _, _, _, _, none, none).
+
+%  occupants(+Near, +Corners, +BBox, -Occupants): `Body-BBox` of the footprints of Near that
+%  overlap the mRegion of Corners and BBox, in the order of Near.
+occupants([], _, _, []).
+occupants([fp(Other, _, OtherCorners, OtherBBox)|Near], Corners, BBox, Occupants) :-
+    (   bboxes_overlap(BBox, OtherBBox),
+        rectangles_overlap(Corners, OtherCorners)
+    ->  Occupants = [Other-OtherBBox|Occupants1]
+    ;   Occupants = Occupants1
+    ),
+    occupants(Near, Corners, BBox, Occupants1).
 
 %  main_occupant(+BBox, +Occupants, -By): of the bodies that overlap the mRegion, the one whose
 %  bounding box covers most of the mRegion's (exact for bodies aligned with it, which is what
@@ -148,24 +170,37 @@ larger_overlap(bbox(X0, Y0, X1, Y1), Other-bbox(OX0, OY0, OX1, OY1), Best-Found,
 %  along Direction, for a robot of Radius; Face names the body face it lies beside.
 mregion_polygon(Pose, size(SX, SY), Radius, D, Corners, Face) :-
     HX is SX / 2, HY is SY / 2, Depth is 2 * Radius,
-    local_mregion(D, HX, HY, Depth, Box, Face),
-    rectangle(Pose, Box, Corners).
+    pose_frame(Pose, Frame),
+    frame_mregion(Frame, HX, HY, Depth, D, Corners, Face).
 
-local_mregion('+x', HX, HY, D, [-HX-D, -HX, -HY, HY], '-x').
-local_mregion('-x', HX, HY, D, [HX, HX+D, -HY, HY], '+x').
-local_mregion('+y', HX, HY, D, [-HX, HX, -HY-D, -HY], '-y').
-local_mregion('-y', HX, HY, D, [-HX, HX, HY, HY+D], '+y').
+%  frame_mregion(+Frame, +HX, +HY, +Depth, +Direction, -Corners, -Face): the mRegion along
+%  Direction of a body of half sizes HX, HY in Frame, Depth deep, beside the body's face Face.
+frame_mregion(Frame, HX, HY, Depth, D, Corners, Face) :-
+    local_mregion(D, HX, HY, Depth, XMin, XMax, YMin, YMax, Face),
+    frame_rectangle(Frame, XMin, XMax, YMin, YMax, Corners).
 
-%  rectangle(+Pose, +[XMin, XMax, YMin, YMax], -Corners): a rectangle of the body frame in
-%  world coordinates, counter-clockwise from the body frame's (XMin, YMin) corner.
-rectangle(pose(X, Y, Yaw), [A0, A1, B0, B1], Corners) :-
-    C is cos(Yaw), S is sin(Yaw),
-    XMin is A0, XMax is A1, YMin is B0, YMax is B1,
-    maplist(to_world(X, Y, C, S), [XMin-YMin, XMax-YMin, XMax-YMax, XMin-YMax], Corners).
+local_mregion('+x', HX, HY, D, XMin, XMax, YMin, YMax, '-x') :-
+    XMin is -HX-D, XMax is -HX, YMin is -HY, YMax is HY.
+local_mregion('-x', HX, HY, D, XMin, XMax, YMin, YMax, '+x') :-
+    XMin is HX, XMax is HX+D, YMin is -HY, YMax is HY.
+local_mregion('+y', HX, HY, D, XMin, XMax, YMin, YMax, '-y') :-
+    XMin is -HX, XMax is HX, YMin is -HY-D, YMax is -HY.
+local_mregion('-y', HX, HY, D, XMin, XMax, YMin, YMax, '+y') :-
+    XMin is -HX, XMax is HX, YMin is HY, YMax is HY+D.
 
-to_world(X, Y, C, S, LX-LY, [WX, WY]) :-
-    WX is X + C*LX - S*LY,
-    WY is Y + S*LX + C*LY.
+%  pose_frame(+Pose, -Frame): `frame(X, Y, Cos, Sin)` of a body at Pose = pose(X, Y, Yaw), so
+%  that the rectangles of one body share one cos and sin.
+pose_frame(pose(X, Y, Yaw), frame(X, Y, C, S)) :-
+    C is cos(Yaw), S is sin(Yaw).
+
+%  frame_rectangle(+Frame, +XMin, +XMax, +YMin, +YMax, -Corners): a rectangle of the body frame
+%  in world coordinates, counter-clockwise from the body frame's (XMin, YMin) corner.
+frame_rectangle(frame(X, Y, C, S), XMin, XMax, YMin, YMax,
+                [[X0, Y0], [X1, Y1], [X2, Y2], [X3, Y3]]) :-
+    X0 is X + C*XMin - S*YMin, Y0 is Y + S*XMin + C*YMin,
+    X1 is X + C*XMax - S*YMin, Y1 is Y + S*XMax + C*YMin,
+    X2 is X + C*XMax - S*YMax, Y2 is Y + S*XMax + C*YMax,
+    X3 is X + C*XMin - S*YMax, Y3 is Y + S*XMin + C*YMax.
 
 bbox([[X0, Y0], [X1, Y1], [X2, Y2], [X3, Y3]], bbox(MinX, MinY, MaxX, MaxY)) :-
     MinX is min(min(X0, X1), min(X2, X3)), MaxX is max(max(X0, X1), max(X2, X3)),

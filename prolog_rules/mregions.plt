@@ -70,6 +70,19 @@ test(point_in_rectangle) :-
     point_in_rectangle(2, 1, R),
     \+ point_in_rectangle(2.1, 0.5, R).
 
+test(footprints_in_body_order_and_state_poses,
+     [true(Bodies-Pose == [cart, 'edge-box', 'free-box', 'heavy-box', wall, 'wall-box']-pose(4.0, 1.0, 0.5))]) :-
+    footprints(mr, state(robot(0.5, 0.5, 0.0), [pose(cart, 4.0, 1.0, 0.5)]), Footprints),
+    findall(B, member(fp(B, _, _, _), Footprints), Bodies),
+    memberchk(fp(cart, Pose, _, _), Footprints).
+
+test(fixed_footprints_follow_a_reload, [setup(load_fixture(classes, mr_r)), cleanup(unload_scene(mr_r)),
+                                        true(Bodies == [crate])]) :-
+    footprints(mr_r, state(robot(0.5, 0.5, 0.0), []), [_|_]),
+    load_fixture(regions, mr_r),
+    footprints(mr_r, state(robot(0.5, 0.5, 0.0), []), Footprints),
+    findall(B, member(fp(B, _, _, _), Footprints), Bodies).
+
 test(fixed_bodies_stay_where_the_scene_put_them) :-
     status('wall-box', [pose(wall, 0.5, 0.5, 0.0)], '+x', false, occupied, wall).
 

@@ -2,6 +2,7 @@
     [ load_scene/2,            % +Scene, +RdfXml
       unload_scene/1,          % +Scene
       scene_loaded/2,          % ?Scene, ?Generation
+      scene_derived/3,         % ?Scene, :Derive, -Value
       workspace/5,             % ?Scene, -XMin, -YMin, -XMax, -YMax
       robot_radius/2,          % ?Scene, -Radius
       robot_max_force/2,       % ?Scene, -Newtons
@@ -20,7 +21,9 @@
 A scene (RDF/XML written by OntologyFormulation) is loaded into its own named graph, the
 project ontology (ontologies/ontoplan.owl) once into the graph `ontoplan`. On load, the scene's
 individuals are read once into facts indexed by the scene's graph name, because the planner asks
-for the same numbers thousands of times per second and must not pay RDF lookups for each.
+for the same numbers thousands of times per second and must not pay RDF lookups for each. What
+other modules derive from those facts alone (kinds of the bodies, fixed footprints) they keep with
+scene_derived/3, computed once per load of the scene.
 
 Bodies, regions and the robot are individuals `<scene-iri>#<name>`; their names are the IRI
 fragments. Kinds: `fixed` (op:FixedBody) or `movable` (op:MovableBody).
@@ -37,10 +40,12 @@ fragments. Kinds: `fixed` (op:FixedBody) or `movable` (op:MovableBody).
     individual_of(+, r, r),
     listed(+, r, r, -).
 
+:- meta_predicate scene_derived(?, 2, -).
+
 :- dynamic
     workspace/5, robot_radius/2, robot_max_force/2, robot_start/4, gravity/2,
     body/3, body_size/4, body_scene_pose/5, body_mass/3, body_friction/3, body_push_axis/3,
-    region/2, scene_loaded/2.
+    region/2, scene_loaded/2, derived_/4.
 
 :- prolog_load_context(directory, Dir),
    directory_file_path(Dir, '../ontologies/ontoplan.owl', File),
@@ -69,14 +74,30 @@ load_scene(Scene, RdfXml) :-
 %  Scene is loaded; Generation changes with every load, so that what other modules derive from a
 %  scene can be kept until the scene is loaded again.
 
+%! scene_derived(?Scene, :Derive, -Value) is nondet.
+%
+%  Value is what call(Derive, Scene, Value) finds for loaded Scene, computed on the first call
+%  after each load of the scene and kept until the next (one term per Scene and Derive, so that a
+%  reader never sees a part of it). Derive must depend on the scene's facts only, not on a state.
+scene_derived(Scene, Derive, Value) :-
+    scene_loaded(Scene, Generation),
+    (   derived_(Scene, Generation, Derive, Kept)
+    ->  Value = Kept
+    ;   call(Derive, Scene, Derived)
+    ->  retractall(derived_(Scene, _, Derive, _)),
+        assertz(derived_(Scene, Generation, Derive, Derived)),
+        Value = Derived
+    ).
+
 %! unload_scene(+Scene:atom) is det.
 %
-%  Remove the scene's graph and everything read from it (no-op for an unknown scene).
+%  Remove the scene's graph and everything read from it or derived from it (no-op for an unknown
+%  scene).
 unload_scene(Scene) :-
     ( rdf_graph(Scene) -> rdf_unload_graph(Scene) ; true ),
     forall(member(P/N, [workspace/5, robot_radius/2, robot_max_force/2, robot_start/4, gravity/2,
                         body/3, body_size/4, body_scene_pose/5, body_mass/3, body_friction/3,
-                        body_push_axis/3, region/2, scene_loaded/2]),
+                        body_push_axis/3, region/2, scene_loaded/2, derived_/4]),
            ( functor(Head, P, N), arg(1, Head, Scene), retractall(Head) )).
 
 ensure_ontology :-

@@ -75,6 +75,28 @@ test(unload_forgets, [setup(load_fixture(classes, kb_c))]) :-
     \+ body(kb_c, _, _),
     \+ rdf_graph(kb_c).
 
+test(derived_once_per_load, [setup(load_fixture(classes, kb_c)), cleanup(unload_scene(kb_c))]) :-
+    flag(kb_derivations, _, 0),
+    scene_derived(kb_c, counted_bodies, Before),
+    scene_derived(kb_c, counted_bodies, Before),
+    flag(kb_derivations, 1, 1),                     % the second call kept the first answer
+    load_fixture(regions, kb_c),
+    scene_derived(kb_c, counted_bodies, After),
+    flag(kb_derivations, 2, 2),                     % a new load derives again
+    Before == [cart, 'edge-box', 'free-box', 'heavy-box', wall, 'wall-box'],
+    After == [crate].
+
+test(derived_forgotten_at_unload, [setup(load_fixture(classes, kb_c))]) :-
+    scene_derived(kb_c, counted_bodies, _),
+    unload_scene(kb_c),
+    \+ scene_derived(kb_c, counted_bodies, _),
+    \+ scene_kb:derived_(kb_c, _, _, _).
+
+%  counted_bodies(+Scene, -Bodies): the scene's bodies, counting the calls in flag kb_derivations.
+counted_bodies(Scene, Bodies) :-
+    flag(kb_derivations, N, N + 1),
+    findall(B, body(Scene, B, _), Bodies).
+
 test(not_rdf, [throws(ontoplan(bad_scene(_)))]) :-
     load_scene(kb_bad, "this is not RDF/XML").
 
