@@ -1,5 +1,6 @@
-"""`kb.remote.RemoteKnowledgeBase`: the same answers as in-process, and exit 4 (never a hang)
-against a closed port and against a service that accepts connections but never answers."""
+"""`kb.remote.RemoteKnowledgeBase`: the same answers as in-process, one kept-alive connection
+opened again when the service closed it, and exit 4 (never a hang) against a closed port and
+against a service that accepts connections but never answers."""
 
 import socket
 import subprocess
@@ -11,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from conftest import ONTOPLAN, free_port
-from kb.errors import FormulaError, ServiceUnavailable
+from kb.errors import BadInput, FormulaError, ServiceUnavailable
 from kb.local import LocalKnowledgeBase
 from kb.paths import SCENES
 from kb.remote import RemoteKnowledgeBase
@@ -59,6 +60,50 @@ def test_remote_answers_as_in_process(server):
     with pytest.raises(FormulaError) as err:
         remote.evaluate(rid, "F (")
     assert err.value.position is not None
+
+
+@pytest.fixture
+def forgetful_server():
+    """An HTTP/1.1 service that answers each connection's first request with keep-alive, then
+    closes the connection without a word: what a service restarting between two questions
+    looks like to a client. Yields its URL and the number of connections it accepted."""
+    listener = socket.socket()
+    listener.bind(("127.0.0.1", 0))
+    listener.listen(8)
+    accepted = []
+
+    def serve():
+        while True:
+            try:
+                conn, _ = listener.accept()
+            except OSError:
+                return
+            accepted.append(conn)
+            with conn:
+                request = b""
+                while b"\r\n\r\n" not in request:
+                    request += conn.recv(65536)
+                body = b'{"status": "ok"}'
+                conn.sendall(b"HTTP/1.1 200 OK\r\nContent-Type: application/json\r\n"
+                             b"Content-Length: %d\r\n\r\n%s" % (len(body), body))
+
+    thread = threading.Thread(target=serve, daemon=True)
+    thread.start()
+    yield f"http://127.0.0.1:{listener.getsockname()[1]}", accepted
+    listener.close()
+
+
+def test_a_connection_the_service_closed_is_opened_again(forgetful_server):
+    url, accepted = forgetful_server
+    remote = RemoteKnowledgeBase(url, timeout=2)
+    answers = [remote._request("GET", "/health") for _ in range(3)]
+    assert answers == [{"status": "ok"}] * 3
+    assert len(accepted) == 3
+
+
+def test_not_an_http_url_is_bad_input():
+    with pytest.raises(BadInput, match="http"):
+        RemoteKnowledgeBase("localhost:8000")
 
 
 def test_closed_port_raises_service_unavailable():
