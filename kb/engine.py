@@ -144,8 +144,29 @@ def _functor(name: str, arity: int) -> int:
 
 
 def _put(t: int, value, outputs: list) -> None:
-    """Write a Python value into term ref `t`; `Var()` placeholders are recorded in `outputs`."""
-    if isinstance(value, bool):
+    """Write a Python value into term ref `t`; `Var()` placeholders are recorded in `outputs`.
+    Floats and atoms, most of what a state holds, are tested first, by exact type."""
+    kind = type(value)
+    if kind is float:
+        PL_put_float(t, value)
+    elif kind is str:
+        PL_put_atom(t, _atom(value))
+    elif kind is Compound:
+        n = len(value.args)
+        if n:
+            args = PL_new_term_refs(n)
+            for i, a in enumerate(value.args):
+                _put(args + i, a, outputs)
+            PL_cons_functor_v(t, _functor(value.name, n), args)
+        else:
+            PL_put_atom(t, _atom(value.name))
+    elif kind is list or kind is tuple:
+        PL_put_nil(t)
+        head = PL_new_term_ref()
+        for item in reversed(value):
+            _put(head, item, outputs)
+            PL_cons_list(t, head, t)
+    elif isinstance(value, bool):
         PL_put_atom(t, _atom("true" if value else "false"))
     elif isinstance(value, PString):
         raw = value.encode("utf-8")
@@ -156,21 +177,8 @@ def _put(t: int, value, outputs: list) -> None:
         PL_put_int64(t, value)
     elif isinstance(value, float):
         PL_put_float(t, value)
-    elif isinstance(value, Compound):
-        n = len(value.args)
-        args = PL_new_term_refs(n) if n else 0
-        for i, a in enumerate(value.args):
-            _put(args + i, a, outputs)
-        if n:
-            PL_cons_functor_v(t, _functor(value.name, n), args)
-        else:
-            PL_put_atom(t, _atom(value.name))
     elif isinstance(value, (list, tuple)):
-        PL_put_nil(t)
-        head = PL_new_term_ref()
-        for item in reversed(value):
-            _put(head, item, outputs)
-            PL_cons_list(t, head, t)
+        _put(t, list(value), outputs)
     elif isinstance(value, Var):
         PL_put_variable(t)
         outputs.append(t)

@@ -15,7 +15,6 @@ of its content, so loading the same scene again is free and an edited scene gets
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import threading
@@ -45,8 +44,7 @@ _LOAD_LOCK = threading.Lock()
 
 def scene_id_of(scene: Scene) -> str:
     """`<name>-<10 hex digits of the SHA-256 of the scene's contract document>`."""
-    doc = json.dumps(scene.to_dict(), sort_keys=True, separators=(",", ":"))
-    return f"{scene.name}-{hashlib.sha256(doc.encode()).hexdigest()[:10]}"
+    return f"{scene.name}-{scene.digest[:10]}"
 
 
 class LocalKnowledgeBase:

@@ -7,10 +7,12 @@ Scenes are immutable; a state of the world during planning is kept elsewhere (po
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import re
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import yaml
@@ -105,6 +107,13 @@ class Scene:
     @property
     def movable_bodies(self) -> tuple[Body, ...]:
         return tuple(b for b in self.bodies if b.movable)
+
+    @cached_property
+    def digest(self) -> str:
+        """SHA-256 (hex) of the scene's contract document: equal for equal scenes. Kept once
+        computed (a scene is immutable): the service asks for it with every question."""
+        doc = json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(doc.encode()).hexdigest()
 
     def to_dict(self) -> dict:
         """The scene as a contract document (what `scene_from_dict` reads back)."""
