@@ -5,9 +5,10 @@ with 1, 4 and 8 concurrent clients.
     .venv/bin/python bench/bench_http.py --servers 2      # clients spread over 2 server processes
     .venv/bin/python bench/bench_http.py --url http://127.0.0.1:8000 --json
 
-Each client is a thread with its own `requests.Session` (kept-alive connection) asking
-`evaluate` on scenario A in a loop; every answer is checked (status 200, the expected simplified
-formula). Latency: median and 90th percentile over `--calls` sequential calls, repeated `--runs`
+Each client is a thread with its own `kb.remote.RemoteKnowledgeBase` (the project's client, one
+kept-alive connection) asking `evaluate` on scenario A in a loop; every answer is checked (the
+expected simplified formula). The clients share the server's two cores: a heavier client (requests
+cost 2 ms of CPU a call here, this one 0.5 ms) leaves the server less. Latency: median and 90th percentile over `--calls` sequential calls, repeated `--runs`
 times (the median of the run medians is reported). Throughput: answers per second over
 `--seconds` per concurrency level. `--servers K` starts K independent server processes (each
 with its own SWI-Prolog engine) and gives client i the server i mod K: the measurement behind
@@ -28,12 +29,15 @@ import sys
 import tempfile
 import threading
 import time
+import urllib.request
 from pathlib import Path
 
-import requests
-import yaml
-
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from kb.remote import RemoteKnowledgeBase  # noqa: E402
+from kb.scene import load_scene  # noqa: E402
+
 SCENE = ROOT / "scenes" / "scenario-a.yaml"
 EXPECTED = "F (p1 & F (p2 & F p4))"
 TOKEN = "bench-token"
@@ -54,29 +58,30 @@ def start_server(data_dir: str, threads: int) -> tuple[subprocess.Popen, str]:
     url = f"http://127.0.0.1:{port}"
     for _ in range(300):
         try:
-            if requests.get(f"{url}/health", timeout=2).ok:
-                return proc, url
-        except requests.ConnectionError:
+            with urllib.request.urlopen(f"{url}/health", timeout=2) as answer:
+                if answer.status == 200:
+                    return proc, url
+        except OSError:
             time.sleep(0.2)
     proc.kill()
     raise RuntimeError("the server did not start")
 
 
-def evaluate_once(session: requests.Session, url: str) -> None:
-    r = session.post(f"{url}/v1/evaluate", json={"scene_id": "scenario-a"}, timeout=30)
-    if r.status_code != 200 or r.json()["simplified"] != EXPECTED:
-        raise RuntimeError(f"bad answer {r.status_code}: {r.text[:200]}")
+def evaluate_once(client: RemoteKnowledgeBase) -> None:
+    answer = client.evaluate("scenario-a")
+    if answer["simplified"] != EXPECTED:
+        raise RuntimeError(f"bad answer: {answer!r:.200}")
 
 
 def latency(url: str, calls: int, runs: int) -> dict:
     medians, p90s = [], []
-    session = requests.Session()
-    evaluate_once(session, url)  # warm: connection, scene loaded
+    client = RemoteKnowledgeBase(url)
+    evaluate_once(client)  # warm: connection, scene loaded
     for _ in range(runs):
         times = []
         for _ in range(calls):
             t0 = time.perf_counter()
-            evaluate_once(session, url)
+            evaluate_once(client)
             times.append(time.perf_counter() - t0)
         medians.append(statistics.median(times))
         p90s.append(statistics.quantiles(times, n=10)[-1])
@@ -98,10 +103,10 @@ def throughput(urls: list[str], clients: int, seconds: float, pids: list[int]) -
     stop = threading.Event()
 
     def client(i):
-        session, url = requests.Session(), urls[i % len(urls)]
+        remote = RemoteKnowledgeBase(urls[i % len(urls)])
         while not stop.is_set():
             try:
-                evaluate_once(session, url)
+                evaluate_once(remote)
                 counts[i] += 1
             except Exception as exc:  # noqa: BLE001 - counted and reported
                 errors.append(repr(exc))
@@ -146,11 +151,10 @@ def main(argv=None) -> int:
                     proc, url = start_server(data_dir, args.threads)
                     procs.append(proc)
                     urls.append(url)
-            doc = yaml.safe_load(SCENE.read_text())
+            scene = load_scene(SCENE)
             for url in urls:
-                requests.put(f"{url}/v1/scenes/scenario-a", json=doc, timeout=60,
-                             headers={"Authorization": f"Bearer {args.token}"}).raise_for_status()
-                evaluate_once(requests.Session(), url)
+                RemoteKnowledgeBase(url, token=args.token).load(scene)
+                evaluate_once(RemoteKnowledgeBase(url))
             result = {"servers": len(urls), "threads": args.threads,
                       "latency": latency(urls[0], args.calls, args.runs),
                       "throughput": [throughput(urls, int(c), args.seconds, [p.pid for p in procs])
