@@ -64,8 +64,15 @@ functor_t = c_size_t
 qid_t = c_size_t
 
 
-def _fn(name, restype, *argtypes):
-    f = getattr(_lib, name)
+#: The same library through ctypes.PyDLL, whose calls keep the GIL: building and reading terms
+#: is a few hundred calls of well under a microsecond per question, and releasing the GIL around
+#: each of them let every other Python thread of the process (the HTTP server's) take it in
+#: between, a thread switch per call. Only the calls that run Prolog goals release it.
+_gil_lib = ctypes.PyDLL(_lib._name)
+
+
+def _fn(name, restype, *argtypes, runs_prolog=False):
+    f = getattr(_lib if runs_prolog else _gil_lib, name)
     f.restype = restype
     f.argtypes = list(argtypes)
     return f
@@ -94,14 +101,14 @@ PL_get_list = _fn("PL_get_list", c_int, term_t, term_t, term_t)
 PL_atom_mbchars = _fn("PL_atom_mbchars", c_int, atom_t, POINTER(c_size_t), POINTER(c_char_p), ctypes.c_uint)
 PL_predicate = _fn("PL_predicate", c_void_p, c_char_p, c_int, c_char_p)
 PL_open_query = _fn("PL_open_query", qid_t, c_void_p, c_int, c_void_p, term_t)
-PL_next_solution = _fn("PL_next_solution", c_int, qid_t)
-PL_cut_query = _fn("PL_cut_query", c_int, qid_t)
+PL_next_solution = _fn("PL_next_solution", c_int, qid_t, runs_prolog=True)
+PL_cut_query = _fn("PL_cut_query", c_int, qid_t, runs_prolog=True)
 PL_exception = _fn("PL_exception", term_t, qid_t)
 PL_open_foreign_frame = _fn("PL_open_foreign_frame", c_size_t)
 PL_discard_foreign_frame = _fn("PL_discard_foreign_frame", None, c_size_t)
 PL_thread_self = _fn("PL_thread_self", c_int)
-PL_thread_attach_engine = _fn("PL_thread_attach_engine", c_int, c_void_p)
-PL_thread_destroy_engine = _fn("PL_thread_destroy_engine", c_int)
+PL_thread_attach_engine = _fn("PL_thread_attach_engine", c_int, c_void_p, runs_prolog=True)
+PL_thread_destroy_engine = _fn("PL_thread_destroy_engine", c_int, runs_prolog=True)
 
 
 class _AttachedEngine:
