@@ -96,6 +96,21 @@ test(validities_answer_each_check_as_validity) :-
     Batch == One,
     Batch = [validity(true, _), validity(false, _), validity(true, [])].
 
+test(validities_whose_body_poses_change_within_the_batch) :-
+    % the knowledge kept between checks of the same body poses must not leak into the next
+    % poses: pushed off the wall, the wall box's +x mRegion is active and allows the contact
+    state(robot(2.9, 2.0, 0.0), [], AgainstWall),
+    state(robot(2.65, 2.0, 0.0), [pose('wall-box', 3.0, 2.0, 0.0)], OffWall),
+    state(robot(1.0, 2.0, 0.0), [pose('wall-box', 3.0, 2.0, 0.0)], AtWall),
+    Checks = [check(AgainstWall, ['wall-box']), check(AgainstWall, ['wall-box', wall]),
+              check(OffWall, ['wall-box']), check(AtWall, [wall, ghost]),
+              check(AgainstWall, ['wall-box'])],
+    validities(in, Checks, Batch),
+    findall(V, ( member(check(S, C), Checks), validity(in, S, C, V) ), One),
+    Batch == One,
+    Batch = [_, _, validity(Valid, _)|_],
+    Valid == true.
+
 test(evaluate_simplifies_away_a_nonvalid_disjunct,
      [true(Psi-Props == eventually(prop(p2))-[p1])]) :-
     set_region_access(in, [access(p1, true, false, false, false, false),
