@@ -152,13 +152,16 @@ def _functor(name: str, arity: int) -> int:
 
 def _put(t: int, value, outputs: list) -> None:
     """Write a Python value into term ref `t`; `Var()` placeholders are recorded in `outputs`.
-    Floats and atoms, most of what a state holds, are tested first, by exact type."""
-    kind = type(value)
-    if kind is float:
+    Floats and atoms, most of what a state holds, are tested first."""
+    if isinstance(value, float):
         PL_put_float(t, value)
-    elif kind is str:
-        PL_put_atom(t, _atom(value))
-    elif kind is Compound:
+    elif isinstance(value, str):
+        if isinstance(value, PString):
+            raw = value.encode("utf-8")
+            PL_put_chars(t, _PL_STRING_TYPE | _REP_UTF8, len(raw), raw)
+        else:
+            PL_put_atom(t, _atom(value))
+    elif isinstance(value, Compound):
         n = len(value.args)
         if n:
             args = PL_new_term_refs(n)
@@ -167,7 +170,7 @@ def _put(t: int, value, outputs: list) -> None:
             PL_cons_functor_v(t, _functor(value.name, n), args)
         else:
             PL_put_atom(t, _atom(value.name))
-    elif kind is list or kind is tuple:
+    elif isinstance(value, (list, tuple)):
         PL_put_nil(t)
         head = PL_new_term_ref()
         for item in reversed(value):
@@ -175,17 +178,8 @@ def _put(t: int, value, outputs: list) -> None:
             PL_cons_list(t, head, t)
     elif isinstance(value, bool):
         PL_put_atom(t, _atom("true" if value else "false"))
-    elif isinstance(value, PString):
-        raw = value.encode("utf-8")
-        PL_put_chars(t, _PL_STRING_TYPE | _REP_UTF8, len(raw), raw)
-    elif isinstance(value, str):
-        PL_put_atom(t, _atom(value))
     elif isinstance(value, int):
         PL_put_int64(t, value)
-    elif isinstance(value, float):
-        PL_put_float(t, value)
-    elif isinstance(value, (list, tuple)):
-        _put(t, list(value), outputs)
     elif isinstance(value, Var):
         PL_put_variable(t)
         outputs.append(t)
