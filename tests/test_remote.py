@@ -130,3 +130,13 @@ def test_plan_with_an_unreachable_service_exits_4(service, silent_server, tmp_pa
         env={"ONTOPLAN_KB_TIMEOUT": "1", "PATH": str(Path(sys.executable).parent)})
     assert done.returncode == 4, done.stderr
     assert url in done.stderr
+
+
+def test_plan_with_a_url_that_is_not_http_exits_3(tmp_path):
+    out = tmp_path / "out"
+    done = subprocess.run(
+        [str(ONTOPLAN), "plan", str(SCENES / "scenario-b.yaml"), "--kb-url", "localhost:8000",
+         "--out", str(out)], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 3, done.stderr
+    assert "--kb-url" in done.stderr and "localhost:8000" in done.stderr
+    assert not out.exists()

@@ -66,9 +66,13 @@ class ProgressLine:
 def _knowledge_base(url: str | None):
     if url is None:
         return None  # run_plan builds the in-process one
+    from kb.errors import BadInput
     from kb.remote import RemoteKnowledgeBase  # lazily: only this option needs the HTTP client
 
-    return RemoteKnowledgeBase(url)
+    try:
+        return RemoteKnowledgeBase(url)
+    except BadInput as exc:
+        raise BadInput(exc.reason, "--kb-url") from None
 
 
 def run(args):
