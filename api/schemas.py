@@ -56,10 +56,6 @@ class Vector(fields.List):
         return numbers
 
 
-def vector(n: int, **kw) -> Vector:
-    return Vector(n, **kw)
-
-
 class Answer(ma.Schema):
     """An answer schema: unknown fields are allowed (and documented as allowed)."""
 
@@ -103,7 +99,7 @@ class HealthSchema(Answer):
 
 
 class BoxSchema(ma.Schema):
-    center = vector(2, required=True)
+    center = Vector(2, required=True)
     size = fields.List(number(validate=validate.Range(min=0, min_inclusive=False)),
                        validate=validate.Length(equal=2), required=True)
     height = number(validate=validate.Range(min=0, min_inclusive=False))
@@ -124,21 +120,21 @@ class RobotSchema(ma.Schema):
     model = fields.String(required=True, validate=validate.OneOf(["sphere", "car"]))
     radius = number(required=True, validate=validate.Range(min=0))
     mass = number(validate=validate.Range(min=0, min_inclusive=False))
-    start = vector(3, required=True)
+    start = Vector(3, required=True)
     max_force = number(validate=validate.Range(min=0, min_inclusive=False))
     max_speed = number(required=True, validate=validate.Range(min=0, min_inclusive=False))
 
 
 class RegionSchema(ma.Schema):
     name = fields.String(required=True, validate=validate.Regexp(r"^[a-z_][a-z0-9_]*$"))
-    polygon = fields.List(vector(2), required=True, validate=validate.Length(min=3))
+    polygon = fields.List(Vector(2), required=True, validate=validate.Length(min=3))
 
 
 class SceneSchema(ma.Schema):
     """A scene document (contract section 1)."""
 
     name = fields.String(required=True, validate=validate.Regexp(SCENE_ID))
-    workspace = vector(4, required=True, metadata={"description": "xmin, ymin, xmax, ymax"})
+    workspace = Vector(4, required=True, metadata={"description": "xmin, ymin, xmax, ymax"})
     robot = fields.Nested(RobotSchema, required=True)
     bodies = fields.List(fields.Nested(BodySchema))
     regions = fields.List(fields.Nested(RegionSchema), required=True)
@@ -163,8 +159,8 @@ class SceneList(Answer):
 
 
 class StateSchema(ma.Schema):
-    robot = vector(3, required=True, metadata={"description": "x, y, yaw", "example": [5.0, 5.0, 0.0]})
-    bodies = fields.Dict(keys=fields.String(), values=vector(3), metadata={
+    robot = Vector(3, required=True, metadata={"description": "x, y, yaw", "example": [5.0, 5.0, 0.0]})
+    bodies = fields.Dict(keys=fields.String(), values=Vector(3), metadata={
         "description": "body name -> [x, y, yaw]; bodies left out stay at their scene pose"})
 
 

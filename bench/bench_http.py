@@ -7,9 +7,10 @@ with 1, 4 and 8 concurrent clients.
 
 Each client is a thread with its own `kb.remote.RemoteKnowledgeBase` (the project's client, one
 kept-alive connection) asking `evaluate` on scenario A in a loop; every answer is checked (the
-expected simplified formula). The clients share the server's two cores: a heavier client (requests
-cost 2 ms of CPU a call here, this one 0.5 ms) leaves the server less. Latency: median and 90th percentile over `--calls` sequential calls, repeated `--runs`
-times (the median of the run medians is reported). Throughput: answers per second over
+expected simplified formula). The clients share the server's two cores: a heavier client
+(requests cost 2 ms of CPU a call here, this one 0.5 ms) leaves the server less. Latency: median
+and 90th percentile over `--calls` sequential calls, repeated `--runs` times (the median of the
+run medians is reported). Throughput: answers per second over
 `--seconds` per concurrency level. `--servers K` starts K independent server processes (each
 with its own SWI-Prolog engine) and gives client i the server i mod K: the measurement behind
 the choice between threads on one engine and several processes (api/README.md). For servers it

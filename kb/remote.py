@@ -8,8 +8,9 @@ The standard library's http.client rather than requests or urllib3: a planner's 
 small JSON body on one connection, which needs none of their pooling, retries or sessions, and
 they cost the client 2.0 and 0.65 ms of CPU a round trip on loopback here, http.client 0.33 ms
 (with a service answering in about 3 ms, that is the difference between 1.5 and 2 times the
-in-process planning time). The service's problems come back as the errors they were raised as (`FormulaError` with its
-position, `SceneError`/`BadInput` with the field), so the CLI reports them the same way.
+in-process planning time). The service's problems come back as the errors they were raised as
+(`FormulaError` with its position, `SceneError`/`BadInput` with the field), so the CLI reports
+them the same way.
 
     kb = RemoteKnowledgeBase("http://127.0.0.1:8000", timeout=10)
     sid = kb.load(scene)                 # stores the scene unless the service has it already
@@ -19,7 +20,7 @@ position, `SceneError`/`BadInput` with the field), so the CLI reports them the s
 from __future__ import annotations
 
 import http.client
-import json as _json
+import json
 import os
 import threading
 from typing import Sequence
@@ -63,38 +64,38 @@ class RemoteKnowledgeBase:
         if found is not None and found == scene.to_dict():
             return scene.name
         headers = {"Authorization": f"Bearer {self.token}"} if self.token else {}
-        return self._request("PUT", f"/v1/scenes/{scene.name}", json=scene.to_dict(), headers=headers)["id"]
+        return self._request("PUT", f"/v1/scenes/{scene.name}", payload=scene.to_dict(), headers=headers)["id"]
 
     def evaluate(self, scene_id: str, formula: str | None = None) -> dict:
         body = {"scene_id": scene_id}
         if formula is not None:
             body["formula"] = formula
-        return self._request("POST", "/v1/evaluate", json=body)
+        return self._request("POST", "/v1/evaluate", payload=body)
 
     def inference(self, scene_id: str, state: dict, previous: dict | None = None) -> dict:
         body = {"scene_id": scene_id, "state": state}
         if previous is not None:
             body["previous"] = previous
-        return self._request("POST", "/v1/inference", json=body)
+        return self._request("POST", "/v1/inference", payload=body)
 
     def validity(self, scene_id: str, state: dict, contacts: Sequence[str]) -> dict:
         return self._request("POST", "/v1/validity",
-                             json={"scene_id": scene_id, "state": state, "contacts": list(contacts)})
+                             payload={"scene_id": scene_id, "state": state, "contacts": list(contacts)})
 
     def validity_batch(self, scene_id: str, checks) -> list[dict]:
         body = {"scene_id": scene_id,
                 "checks": [{"state": state, "contacts": list(contacts)} for state, contacts in checks]}
-        return self._request("POST", "/v1/validity/batch", json=body)["results"]
+        return self._request("POST", "/v1/validity/batch", payload=body)["results"]
 
     # --- HTTP -----------------------------------------------------------------------------------
 
-    def _request(self, method: str, path: str, *, json: dict | None = None, headers: dict | None = None,
-                 missing_ok: bool = False):
+    def _request(self, method: str, path: str, *, payload: dict | None = None,
+                 headers: dict | None = None, missing_ok: bool = False):
         self.query_count += 1
         headers = dict(headers or {})
         body = None
-        if json is not None:
-            body = _json.dumps(json).encode("utf-8")
+        if payload is not None:
+            body = json.dumps(payload).encode("utf-8")
             headers["Content-Type"] = "application/json"
         with self._lock:
             status, reason, data = self._exchange(method, path, body, headers)
@@ -103,7 +104,7 @@ class RemoteKnowledgeBase:
         if status >= 400:
             raise self._error(status, reason, data)
         try:
-            return _json.loads(data)
+            return json.loads(data)
         except ValueError:
             raise ServiceUnavailable(f"the service at {self.url} answered {method} {path} with "
                                      "something that is not JSON (is it an ontoplan service?)") from None
@@ -160,7 +161,7 @@ class RemoteKnowledgeBase:
     def _error(self, status: int, reason: str, data: bytes) -> Exception:
         """The exception a problem+json answer stands for."""
         try:
-            problem = _json.loads(data)
+            problem = json.loads(data)
         except ValueError:
             problem = {}
         if not isinstance(problem, dict):
