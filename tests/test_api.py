@@ -44,6 +44,14 @@ def test_body_too_large_is_413(client):
     problem(client.post("/v1/evaluate", data=big, content_type="application/json"), 413)
 
 
+@pytest.mark.parametrize("robot, field", [
+    ([1, True, 0], "state.robot[1]"), ([1, 2, 1e400], "state.robot[2]"), (["1", 2, 0], "state.robot[0]"),
+    ([1, 2], "state.robot"), ({"x": 1}, "state.robot")])
+def test_poses_must_be_three_finite_numbers(client, robot, field):
+    body = {"scene_id": "a", "checks": [{"state": {"robot": robot}, "contacts": []}]}
+    assert problem(client.post("/v1/validity/batch", json=body), 422)["field"] == f"checks[0].{field}"
+
+
 def test_request_fields_are_named(client):
     body = problem(client.post("/v1/inference", json={"scene_id": "a", "state": {"robot": [1, "x", 0]}}), 422)
     assert body["field"] == "state.robot[1]"
