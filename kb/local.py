@@ -234,7 +234,7 @@ def _json(text: str, predicate: str):
 
 def _bodies_json(bodies: list) -> dict:
     return {name: _body_entry(cls, immovable, directions, [_mregion_json(m) for m in mregions])
-            for name, cls, immovable, directions, mregions in bodies}
+            for name, cls, immovable, directions, *mregions in bodies}
 
 
 def _body_entry(cls: str, immovable: bool, directions: list, mregions: list) -> dict:
@@ -256,8 +256,9 @@ def _validity_json(verdict: Compound) -> dict:
 
 
 def _mregion_json(mregion: list) -> dict:
-    direction, reason, by, polygon = mregion
-    entry = {"direction": direction, "polygon": polygon, "active": reason is None}
+    direction, reason, by, x0, y0, x1, y1, x2, y2, x3, y3 = mregion
+    entry = {"direction": direction, "polygon": [[x0, y0], [x1, y1], [x2, y2], [x3, y3]],
+             "active": reason is None}
     if reason is not None:
         entry["reason"] = reason
     if by is not None:

@@ -12,9 +12,13 @@ strings and the atoms true, false and null) they cross the bridge in one call an
 Python's C JSON reader. The shapes are arrays, mapped to the JSON of ARCHITECTURE.md
 ("Knowledge answers") by kb/local.py:
 
-  - body: `[Name, Class, Immovable, PushDirections, MRegions]`, Immovable a boolean;
-  - mRegion: `[Direction, Reason, By, [[X0, Y0], [X1, Y1], [X2, Y2], [X3, Y3]]]`, Reason and By
-    null when the mRegion is active and nothing occupies it;
+  - body: `[Name, Class, Immovable, PushDirections, MRegion...]`, Immovable a boolean, its
+    mRegions (none for a fixed body) the rest of the row;
+  - mRegion: `[Direction, Reason, By, X0, Y0, X1, Y1, X2, Y2, X3, Y3]`, Reason and By null when
+    the mRegion is active and nothing occupies it, the corners as in inference:kappa/3.
+
+Flat rows, because the writer's cost is per list cell (about as much for `[` and `]` as for a
+number): nested corner pairs made a fifth of the text's cells.
   - change: `[Body, FromClass, ToClass, Activated, Deactivated]`.
 
 writeq writes a string as JSON only while it holds no control characters: these answers are
@@ -57,17 +61,16 @@ evaluate_answer(Scene, Formula, Psi, Text) :-
 %  is not JSON, naming the predicate, so a term of another shape is a clear error, not a wrong
 %  answer.)
 json_text(Json, Text) :-
-    format(string(Text), "~q", [Json]).
+    term_string(Json, Text).     % quoted, as writeq; half the time of format/3's ~q
 
 body_json(body(Name, Class, Immovable, Directions, MRegions),
-          [NameS, ClassS, Immovable, DirectionsS, MRegionsJson]) :-
+          [NameS, ClassS, Immovable, DirectionsS|MRegionsJson]) :-
     atom_string(Name, NameS),
     atom_string(Class, ClassS),
     maplist(atom_string, Directions, DirectionsS),
     maplist(mregion_json, MRegions, MRegionsJson).
 
-mregion_json(mregion(Direction, Reason, By, [X0, Y0, X1, Y1, X2, Y2, X3, Y3]),
-             [DirectionS, ReasonJ, ByJ, [[X0, Y0], [X1, Y1], [X2, Y2], [X3, Y3]]]) :-
+mregion_json(mregion(Direction, Reason, By, Corners), [DirectionS, ReasonJ, ByJ|Corners]) :-
     atom_string(Direction, DirectionS),
     name_or_null(Reason, ReasonJ),
     name_or_null(By, ByJ).

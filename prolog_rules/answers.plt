@@ -15,19 +15,19 @@ test(inference_answer_is_the_kappa_as_json) :-
     read_json(Text, [BodiesJson, null]),
     length(Bodies, N), length(BodiesJson, N),
     Bodies = [body(Name, Class, false, Directions, [mregion(D, Reason, By, Corners)|_])|_],
-    BodiesJson = [[NameS, ClassS, false, DirectionsS, [[DS, ReasonJ, ByJ, Polygon]|_]]|_],
+    BodiesJson = [[NameS, ClassS, false, DirectionsS, [DS, ReasonJ, ByJ|Corners1]|_]|_],
     atom_string(Name, NameS), atom_string(Class, ClassS), atom_string(D, DS),
     maplist(atom_string, Directions, DirectionsS),
     ( Reason == none -> ReasonJ == null ; atom_string(Reason, ReasonJ) ),
     ( By == none -> ByJ == null ; atom_string(By, ByJ) ),
-    flatten(Polygon, Corners).                   % the same floats, to the last bit
+    Corners1 == Corners.                         % the same floats, to the last bit
 
 test(occupied_mregion_names_its_occupant) :-
     initial_state(an, State),
     inference_answer(an, State, none, Text),
     read_json(Text, [Bodies, _]),
-    member(["wall-box", _, _, _, MRegions], Bodies),
-    memberchk(["+x", "occupied", "wall", _], MRegions).
+    member(["wall-box", _, _, _|MRegions], Bodies),
+    memberchk(["+x", "occupied", "wall"|_], MRegions).
 
 test(changes_as_json, [true(Changes == [["wall-box", "ConstraintOrientedMovableBody",
                                           "FreelyMovableBody", ["+x"], []]])]) :-
