@@ -22,6 +22,7 @@ from __future__ import annotations
 import http.client
 import json
 import os
+import socket
 import threading
 from typing import Sequence
 from urllib.parse import urlsplit
@@ -146,6 +147,11 @@ class RemoteKnowledgeBase:
         except OSError as exc:
             raise self._unreachable(exc) from None
         connection.sock.settimeout(self.timeout)
+        # http.client writes a request's head and body with two sends: with Nagle's algorithm the
+        # body then waits for the ACK of the head, which the service delays (it has nothing to
+        # answer before the body comes), 40 ms a question here once the planner pauses between
+        # questions. urllib3 sets the same option.
+        connection.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self._connection = connection
         return connection
 

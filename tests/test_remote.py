@@ -101,6 +101,15 @@ def test_a_connection_the_service_closed_is_opened_again(forgetful_server):
     assert len(accepted) == 3
 
 
+def test_requests_are_not_held_back_by_nagle(forgetful_server):
+    """http.client sends a request's head and body apart: without TCP_NODELAY the body would wait
+    for the service's delayed ACK of the head (40 ms on Linux)."""
+    url, _ = forgetful_server
+    remote = RemoteKnowledgeBase(url, timeout=2)
+    remote._request("GET", "/health")
+    assert remote._connection.sock.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY)
+
+
 def test_not_an_http_url_is_bad_input():
     with pytest.raises(BadInput, match="http"):
         RemoteKnowledgeBase("localhost:8000")
