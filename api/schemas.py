@@ -164,6 +164,73 @@ class StateSchema(ma.Schema):
         "description": "body name -> [x, y, yaw]; bodies left out stay at their scene pose"})
 
 
+class Quick(fields.Nested):
+    """`Nested(schema)`, documented as that schema, whose well-formed values are read by `quick`
+    in one pass: a planner sends thousands of states, and marshmallow's load of the nested
+    schemas was a third of the service's time per question. `quick(value)` returns what the
+    schema's load would, or None for anything it does not recognise as plainly valid; that goes
+    to the schema, which gives the messages. So `quick` may only accept less than the schema."""
+
+    def __init__(self, schema, quick, **kw):
+        super().__init__(schema, **kw)
+        self.quick = quick
+
+    def _deserialize(self, value, attr, data, partial=None, **kwargs):
+        found = self.quick(value)
+        if found is not None:
+            return found
+        return super()._deserialize(value, attr, data, partial=partial, **kwargs)
+
+
+def quick_vector(value, n: int) -> list[float] | None:
+    """What Vector(n) loads from `value`, if it is plainly a list of n finite numbers."""
+    if type(value) is not list or len(value) != n:
+        return None
+    out = []
+    for item in value:
+        if type(item) is not float and type(item) is not int:
+            return None
+        try:
+            number_ = float(item)
+        except OverflowError:
+            return None
+        if not math.isfinite(number_):
+            return None
+        out.append(number_)
+    return out
+
+
+def quick_state(value) -> dict | None:
+    """What StateSchema loads from a plainly valid state."""
+    if type(value) is not dict or "robot" not in value or not value.keys() <= {"robot", "bodies"}:
+        return None
+    robot = quick_vector(value["robot"], 3)
+    if robot is None:
+        return None
+    if "bodies" not in value:
+        return {"robot": robot}
+    bodies = value["bodies"]
+    if type(bodies) is not dict:
+        return None
+    poses = {}
+    for name, pose in bodies.items():
+        pose = quick_vector(pose, 3)
+        if type(name) is not str or pose is None:
+            return None
+        poses[name] = pose
+    return {"robot": robot, "bodies": poses}
+
+
+def quick_check(value) -> dict | None:
+    """What ValidityCheck loads from a plainly valid contact check."""
+    if type(value) is not dict or value.keys() != {"state", "contacts"}:
+        return None
+    state, contacts = quick_state(value["state"]), value["contacts"]
+    if state is None or type(contacts) is not list or not all(type(c) is str for c in contacts):
+        return None
+    return {"state": state, "contacts": list(contacts)}
+
+
 class EvaluateRequest(ma.Schema):
     scene_id = fields.String(validate=validate.Regexp(SCENE_ID), metadata={"description": "a stored scene",
                                                                            "example": "scenario-a"})
@@ -181,12 +248,12 @@ class SceneRequest(ma.Schema):
 
 
 class InferenceRequest(SceneRequest):
-    state = fields.Nested(StateSchema, required=True)
-    previous = fields.Nested(StateSchema, metadata={"description": "the state before; the answer then lists `changes`"})
+    state = Quick(StateSchema, quick_state, required=True)
+    previous = Quick(StateSchema, quick_state, metadata={"description": "the state before; the answer then lists `changes`"})
 
 
 class ValidityRequest(SceneRequest):
-    state = fields.Nested(StateSchema, required=True)
+    state = Quick(StateSchema, quick_state, required=True)
     contacts = fields.List(fields.String(), required=True, metadata={"description": "names of the bodies the robot touches"})
 
 
@@ -196,7 +263,7 @@ class ValidityCheck(ma.Schema):
 
 
 class ValidityBatchRequest(SceneRequest):
-    checks = fields.List(fields.Nested(ValidityCheck), required=True,
+    checks = fields.List(Quick(ValidityCheck, quick_check), required=True,
                          validate=validate.Length(min=1, max=MAX_VALIDITY_CHECKS),
                          metadata={"description": "several contact checks, answered in order in one query"})
 

@@ -172,3 +172,58 @@ def test_finished_jobs_are_forgotten_oldest_first(tmp_path, monkeypatch, scene_d
         assert jobs.cancel(job.id).status == "cancelled"
         ids.append(job.id)
     assert [i in jobs._jobs for i in ids] == [False, False, False, True, True, True]
+
+
+# --- the one-pass readers of states and checks (api/schemas.py, Quick) --------------------------
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+import marshmallow as ma  # noqa: E402
+
+from api.schemas import StateSchema, ValidityCheck, quick_check, quick_state  # noqa: E402
+
+_numbers = st.one_of(st.floats(), st.integers(min_value=-10**400, max_value=10**400), st.booleans(),
+                     st.text(max_size=2), st.none())
+_poses = st.one_of(st.lists(_numbers, min_size=2, max_size=4),
+                   st.lists(st.floats(allow_nan=False, allow_infinity=False), min_size=3, max_size=3),
+                   st.lists(st.one_of(st.floats(), st.integers(), st.booleans()), min_size=3, max_size=3),
+                   st.dictionaries(st.text(max_size=2), _numbers, max_size=2), _numbers)
+_states = st.one_of(
+    st.fixed_dictionaries({"robot": _poses}, optional={"bodies": st.one_of(
+        st.dictionaries(st.text(max_size=4), _poses, max_size=3), _numbers)}),
+    st.dictionaries(st.sampled_from(["robot", "bodies", "yaw"]), _poses, max_size=3), _numbers)
+_checks = st.one_of(
+    st.fixed_dictionaries({"state": _states, "contacts": st.one_of(
+        st.lists(st.one_of(st.text(max_size=4), _numbers), max_size=3), _numbers)}),
+    st.dictionaries(st.sampled_from(["state", "contacts", "robot"]), _states, max_size=3))
+
+
+def _agree(quick, schema, value):
+    """`quick` reads `value` exactly as the schema loads it, or leaves it to the schema."""
+    found = quick(value)
+    try:
+        loaded = schema.load(value)
+    except ma.ValidationError:
+        assert found is None, value
+        return
+    if found is not None:
+        assert found == loaded and all(type(v) is float for v in found.get("robot", [])), value
+
+
+@settings(max_examples=400, deadline=None)
+@given(_states)
+def test_quick_state_reads_what_the_schema_loads(value):
+    _agree(quick_state, StateSchema(), value)
+
+
+@settings(max_examples=400, deadline=None)
+@given(_checks)
+def test_quick_check_reads_what_the_schema_loads(value):
+    _agree(quick_check, ValidityCheck(), value)
+
+
+def test_quick_readers_take_the_plain_cases():
+    state = {"robot": [1, 2.5, 0], "bodies": {"box-1": [1.0, 2.0, -0.5]}}
+    assert quick_state(state) == {"robot": [1.0, 2.5, 0.0], "bodies": {"box-1": [1.0, 2.0, -0.5]}}
+    assert quick_check({"state": state, "contacts": ["box-1"]})["contacts"] == ["box-1"]
+    assert quick_state({"robot": [1, True, 0]}) is None      # left to the schema, which names the field
