@@ -79,14 +79,42 @@ load_scene(Scene, RdfXml) :-
 %  Value is what call(Derive, Scene, Value) finds for loaded Scene, computed on the first call
 %  after each load of the scene and kept until the next (one term per Scene and Derive, so that a
 %  reader never sees a part of it). Derive must depend on the scene's facts only, not on a state.
+%
+%  The kept term is shared by all threads as a clause of derived_/4, and each thread also keeps
+%  it in its global variable `ontoplan_derived`, which is read without copying: reading the
+%  clause builds the term anew on every call, and the layout of scenario A's sixteen bodies took
+%  a tenth of an inference to build.
 scene_derived(Scene, Derive, Value) :-
     scene_loaded(Scene, Generation),
+    (   nb_current(ontoplan_derived, Kept),
+        memberchk(derived(Scene, Derive, Generation, Found), Kept)
+    ->  Value = Found
+    ;   shared_derived(Scene, Generation, Derive, Found)
+    ->  keep_in_thread(derived(Scene, Derive, Generation, Found)),
+        Value = Found
+    ).
+
+shared_derived(Scene, Generation, Derive, Value) :-
     (   derived_(Scene, Generation, Derive, Kept)
     ->  Value = Kept
     ;   call(Derive, Scene, Derived)
     ->  retractall(derived_(Scene, _, Derive, _)),
         assertz(derived_(Scene, Generation, Derive, Derived)),
         Value = Derived
+    ).
+
+%  keep_in_thread(+Entry): add Entry to this thread's `ontoplan_derived`, dropping what it
+%  replaces and what belongs to scenes no longer loaded in that generation.
+keep_in_thread(Entry) :-
+    Entry = derived(Scene, Derive, _, _),
+    ( nb_current(ontoplan_derived, Kept) -> true ; Kept = [] ),
+    exclude(stale_or_replaced(Scene, Derive), Kept, Current),
+    nb_setval(ontoplan_derived, [Entry|Current]).
+
+stale_or_replaced(Scene, Derive, derived(S, D, G, _)) :-
+    (   S == Scene, D == Derive
+    ->  true
+    ;   \+ scene_loaded(S, G)
     ).
 
 %! unload_scene(+Scene:atom) is det.

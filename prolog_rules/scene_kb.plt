@@ -92,6 +92,26 @@ test(derived_forgotten_at_unload, [setup(load_fixture(classes, kb_c))]) :-
     \+ scene_derived(kb_c, counted_bodies, _),
     \+ scene_kb:derived_(kb_c, _, _, _).
 
+test(derived_once_for_all_threads, [setup(load_fixture(classes, kb_c)), cleanup(unload_scene(kb_c))]) :-
+    flag(kb_derivations, _, 0),
+    scene_derived(kb_c, counted_bodies, Here),
+    thread_create(scene_derived(kb_c, counted_bodies, There), Id, []),
+    thread_join(Id, Status),
+    Status == true,
+    flag(kb_derivations, 1, 1),                     % the other thread read the shared term
+    var(There),                                     % (thread_create copies the goal)
+    Here == [cart, 'edge-box', 'free-box', 'heavy-box', wall, 'wall-box'].
+
+test(thread_copy_drops_unloaded_scenes, [setup(load_fixture(classes, kb_c)),
+                                         cleanup(unload_scene(kb_d))]) :-
+    scene_derived(kb_c, counted_bodies, _),
+    unload_scene(kb_c),
+    load_fixture(regions, kb_d),
+    scene_derived(kb_d, counted_bodies, _),
+    nb_getval(ontoplan_derived, Kept),
+    \+ memberchk(derived(kb_c, _, _, _), Kept),
+    memberchk(derived(kb_d, _, _, [crate]), Kept).
+
 %  counted_bodies(+Scene, -Bodies): the scene's bodies, counting the calls in flag kb_derivations.
 counted_bodies(Scene, Bodies) :-
     flag(kb_derivations, N, N + 1),
