@@ -146,7 +146,10 @@ mregion_status(_, _, _, _, _, _, none, none).
 occupants([], _, _, []).
 occupants([fp(Other, _, OtherCorners, OtherBBox)|Near], Corners, BBox, Occupants) :-
     (   bboxes_overlap(BBox, OtherBBox),
-        rectangles_overlap(Corners, OtherCorners)
+        (   axis_aligned(Corners), axis_aligned(OtherCorners)
+        ->  true                              % the boxes are the rectangles: decided
+        ;   edge_axes_overlap(Corners, OtherCorners)
+        )
     ->  Occupants = [Other-OtherBBox|Occupants1]
     ;   Occupants = Occupants1
     ),
@@ -220,6 +223,11 @@ rectangles_overlap(A, B) :-
     bbox(A, BoxA), bbox(B, BoxB),
     bboxes_overlap(BoxA, BoxB).
 rectangles_overlap(A, B) :-
+    edge_axes_overlap(A, B).
+
+%  edge_axes_overlap(+A, +B): the projections of the rectangles overlap (by more than the
+%  tolerance) on the four axes normal to their edges: no separating axis.
+edge_axes_overlap(A, B) :-
     edge_axis(A, 1, AxisA1), edge_axis(A, 2, AxisA2),
     edge_axis(B, 1, AxisB1), edge_axis(B, 2, AxisB2),
     forall(member(Axis, [AxisA1, AxisA2, AxisB1, AxisB2]), projections_overlap(Axis, A, B)).
