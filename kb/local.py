@@ -30,11 +30,13 @@ from kb.scene import Scene
 
 @dataclass(frozen=True)
 class _Loaded:
-    """A scene in the rule base: the scene, and the knowledge of its fixed and immovable
-    bodies, which is the same in every state (class and immovability, by name)."""
+    """A scene in the rule base: the scene, the knowledge of its fixed and immovable bodies,
+    which is the same in every state (class and immovability, by name), and whether each body
+    is movable, by name (what reading a state needs)."""
 
     scene: Scene
     static: dict[str, tuple[str, bool]]
+    movable: dict[str, bool]
 
 
 #: Scenes loaded into this process's rule base, by id; shared by every instance, as the engine is.
@@ -72,7 +74,8 @@ class LocalKnowledgeBase:
             self._ask("accessibility", "set_region_access", scene_id, facts)
             (static,) = self._ask("inference", "static_kappa", scene_id, Var())
             _SCENES[scene_id] = _Loaded(scene, {b.args[0]: (b.args[1], b.args[2] == "true")
-                                                for b in static})
+                                                for b in static},
+                                        {b.name: b.movable for b in scene.bodies})
         return scene_id
 
     def evaluate(self, scene_id: str, formula: str | None = None) -> dict:
@@ -99,19 +102,18 @@ class LocalKnowledgeBase:
         state `previous` when one is given. The query answers for the bodies the robot can push;
         the fixed and immovable ones, the same in every state, come from the load."""
         loaded = self._loaded(scene_id)
-        scene = loaded.scene
-        before = "none" if previous is None else _state_term(scene, previous, "previous")
-        (text,) = self._ask("answers", "inference_answer", scene_id, _state_term(scene, state),
+        before = "none" if previous is None else _state_term(loaded, previous, "previous")
+        (text,) = self._ask("answers", "inference_answer", scene_id, _state_term(loaded, state),
                             before, Var())
         movable, changes = _json(text, "inference_answer")
         pushed = _bodies_json(movable)
         bodies = {}
-        for body in scene.bodies:
-            if body.name in loaded.static:
-                cls, immovable = loaded.static[body.name]
-                bodies[body.name] = _body_entry(cls, immovable, [], [])
-            else:
-                bodies[body.name] = pushed[body.name]
+        for name in loaded.movable:  # the scene's order
+            entry = pushed.get(name)
+            if entry is None:
+                cls, immovable = loaded.static[name]
+                entry = _body_entry(cls, immovable, [], [])
+            bodies[name] = entry
         result = {"bodies": bodies}
         if changes is not None:
             result["changes"] = [
@@ -125,7 +127,7 @@ class LocalKnowledgeBase:
 
     def validity_batch(self, scene_id: str, checks: Sequence[tuple[dict, Sequence[str]]]) -> list[dict]:
         """`validity` for each `(state, contacts)` of `checks`, in one rule-base query."""
-        scene = self.scene(scene_id)
+        loaded = self._loaded(scene_id)
         terms = []
         for i, (state, contacts) in enumerate(checks):
             where = "contacts" if len(checks) == 1 else f"checks[{i}].contacts"
@@ -134,7 +136,7 @@ class LocalKnowledgeBase:
             for j, name in enumerate(contacts):
                 if not isinstance(name, str):
                     raise BadInput(f"expected a body name, got {name!r}", f"{where}[{j}]")
-            terms.append(Compound("check", _state_term(scene, state), list(contacts)))
+            terms.append(Compound("check", _state_term(loaded, state), list(contacts)))
         (verdicts,) = self._ask("inference", "validities", scene_id, terms, Var())
         return [_validity_json(v) for v in verdicts]
 
@@ -199,7 +201,7 @@ def _pose(value, where: str, length=(3,)) -> tuple[float, ...]:
     return (*out, 0.0) if len(out) == 2 else tuple(out)
 
 
-def _state_term(scene: Scene, state, where: str = "state") -> Compound:
+def _state_term(loaded: _Loaded, state, where: str = "state") -> Compound:
     """`state(robot(X, Y, Yaw), [pose(Body, X, Y, Yaw), ...])` of a JSON state. Poses of fixed
     bodies are dropped: fixed bodies stand where the scene put them."""
     if not isinstance(state, dict):
@@ -213,7 +215,7 @@ def _state_term(scene: Scene, state, where: str = "state") -> Compound:
     bodies = state.get("bodies") or {}
     if not isinstance(bodies, dict):
         raise BadInput("expected a mapping from body names to [x, y, yaw]", f"{where}.bodies")
-    movable = {b.name: b.movable for b in scene.bodies}
+    movable = loaded.movable
     poses = []
     for name, pose in bodies.items():
         if name not in movable:
