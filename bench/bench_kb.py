@@ -54,6 +54,31 @@ def machine() -> str:
     return f"{model}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
+def kb_calls(scene, kb, scene_id) -> dict:
+    """The measured calls, by name, each a function of no arguments. The inference states take
+    turns among 7 of them, every movable body nudged a little, the robot at the start."""
+    movable = [b for b in scene.bodies if b.movable]
+    states = [{"robot": list(scene.robot.start),
+               "bodies": {b.name: [b.box.center[0] + 0.001 * (i % 7), b.box.center[1], b.box.yaw]
+                          for b in movable}} for i in range(7)]
+    cycle = iter(range(10**9))
+
+    def inference():
+        kb.inference(scene_id, states[next(cycle) % len(states)])
+
+    def inference_with_previous():
+        i = next(cycle)
+        kb.inference(scene_id, states[i % len(states)], previous=states[(i + 1) % len(states)])
+
+    contact = movable[0].name if movable else None
+
+    def validity():
+        kb.validity(scene_id, states[next(cycle) % len(states)], [contact] if contact else [])
+
+    return {"evaluate": lambda: kb.evaluate(scene_id), "inference": inference,
+            "inference_with_previous": inference_with_previous, "validity": validity}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--calls", type=int, default=1000)
@@ -67,33 +92,12 @@ def main(argv=None) -> int:
     scene_id = kb.load(scene)
     load_ms = (time.perf_counter() - start) * 1000.0
 
-    movable = [b for b in scene.bodies if b.movable]
-    # each call a different state: every movable body nudged a little, the robot at the start
-    states = [{"robot": list(scene.robot.start),
-               "bodies": {b.name: [b.box.center[0] + 0.001 * (i % 7), b.box.center[1], b.box.yaw]
-                          for b in movable}} for i in range(7)]
-    cycle = iter(range(10**9))
-
-    def inference():
-        kb.inference(scene_id, states[next(cycle) % len(states)])
-
-    def inference_with_changes():
-        i = next(cycle)
-        kb.inference(scene_id, states[i % len(states)], previous=states[(i + 1) % len(states)])
-
-    contact = movable[0].name if movable else None
-
-    def validity():
-        kb.validity(scene_id, states[next(cycle) % len(states)], [contact] if contact else [])
-
+    calls = kb_calls(scene, kb, scene_id)
     results = {
         "scene": scene.name,
         "machine": machine(),
         "load_ms": load_ms,
-        "evaluate": timed(lambda: kb.evaluate(scene_id), args.calls),
-        "inference": timed(inference, args.calls),
-        "inference_with_previous": timed(inference_with_changes, args.calls),
-        "validity": timed(validity, args.calls),
+        **{name: timed(call, args.calls) for name, call in calls.items()},
     }
     if args.json:
         print(json.dumps(results, indent=2))
