@@ -15,11 +15,11 @@ Python's C JSON reader. The shapes are arrays, mapped to the JSON of ARCHITECTUR
   - body: `[Name, Class, Immovable, PushDirections, MRegion...]`, Immovable a boolean, its
     mRegions (none for a fixed body) the rest of the row;
   - mRegion: `[Direction, Reason, By, X0, Y0, X1, Y1, X2, Y2, X3, Y3]`, Reason and By null when
-    the mRegion is active and nothing occupies it, the corners as in inference:kappa/3.
+    the mRegion is active and nothing occupies it, the corners as in inference:kappa/3;
+  - change: `[Body, FromClass, ToClass, Activated, Deactivated]`.
 
 Flat rows, because the writer's cost is per list cell (about as much for `[` and `]` as for a
 number): nested corner pairs made a fifth of the text's cells.
-  - change: `[Body, FromClass, ToClass, Activated, Deactivated]`.
 
 writeq writes a string as JSON only while it holds no control characters: these answers are
 made of numbers, the rules' own words and the scene's names, which kb/scene.py restricts to
