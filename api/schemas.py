@@ -41,19 +41,25 @@ class Vector(fields.List):
     def _deserialize(self, value, attr, data, **kwargs):
         if not isinstance(value, list):
             raise self.make_error("invalid")
-        numbers, errors = [], {}
-        for i, item in enumerate(value):
-            try:
-                number_ = float(item)
-            except (TypeError, ValueError, OverflowError):
-                number_ = math.nan
-            if isinstance(item, (bool, str)) or not math.isfinite(number_):
-                errors[i] = ["Not a valid finite number."]
-            else:
-                numbers.append(number_)
+        numbers, errors = finite_numbers(value)
         if errors:
             raise ma.ValidationError(errors, valid_data=numbers)
         return numbers
+
+
+def finite_numbers(items: list) -> tuple[list[float], dict[int, list[str]]]:
+    """The finite numbers among `items` as floats, and the messages of the other positions."""
+    numbers, errors = [], {}
+    for i, item in enumerate(items):
+        try:
+            number_ = float(item)
+        except (TypeError, ValueError, OverflowError):
+            number_ = math.nan
+        if isinstance(item, (bool, str)) or not math.isfinite(number_):
+            errors[i] = ["Not a valid finite number."]
+        else:
+            numbers.append(number_)
+    return numbers, errors
 
 
 class Answer(ma.Schema):
@@ -186,18 +192,8 @@ def quick_vector(value, n: int) -> list[float] | None:
     """What Vector(n) loads from `value`, if it is plainly a list of n finite numbers."""
     if type(value) is not list or len(value) != n:
         return None
-    out = []
-    for item in value:
-        if type(item) is not float and type(item) is not int:
-            return None
-        try:
-            number_ = float(item)
-        except OverflowError:
-            return None
-        if not math.isfinite(number_):
-            return None
-        out.append(number_)
-    return out
+    numbers, errors = finite_numbers(value)
+    return None if errors else numbers
 
 
 def quick_state(value) -> dict | None:
