@@ -13,21 +13,28 @@ class OntoplanError(Exception):
 
 
 class BadInput(OntoplanError):
-    """Input that breaks the contract: exit 3, HTTP 400/422. `where` names the field or position."""
+    """Input that breaks the contract: exit 3, HTTP 400/422. `where` names the field or position;
+    `position` is a 0-based offset in a text (a formula, a document), when one is known."""
 
     exit_code = 3
     status = 422
     kind = "bad-input"
 
-    def __init__(self, message, where=None):
-        super().__init__(f"{where}: {message}" if where else message)
+    def __init__(self, message, where=None, *, position=None):
+        if where is None and position is not None:
+            where = f"position {position}"
+        said = position is not None and where in message  # the message names the position already
+        super().__init__(f"{where}: {message}" if where and not said else message)
         self.where = where
         self.reason = message
+        self.position = position
 
     def to_dict(self):
         d = super().to_dict()
         if self.where is not None:
             d["where"] = self.where
+        if self.position is not None:
+            d["position"] = self.position
         return d
 
 
@@ -43,23 +50,40 @@ class FormulaError(BadInput):
     kind = "bad-formula"
 
     def __init__(self, message, position=None, formula=None):
-        super().__init__(message, None if position is None else f"position {position}")
-        if position is not None and f"position {position}" in message:
-            self.args = (message,)  # the message names the position already: say it once
-        self.position = position
+        super().__init__(message, position=position)
         self.formula = formula
-
-    def to_dict(self):
-        d = super().to_dict()
-        if self.position is not None:
-            d["position"] = self.position
-        return d
 
 
 class OntologyError(BadInput):
     """An OWL file that does not parse or does not describe a scene of the project's ontology."""
 
     kind = "bad-ontology"
+
+
+class LimitExceeded(BadInput):
+    """Input beyond one of the limits of kb.limits (docs/CONTRACT.md, "Limits"), refused before
+    the work it would cost; `limit` is the bound it broke."""
+
+    kind = "limit-exceeded"
+
+    def __init__(self, message, where=None, *, limit=None, position=None):
+        super().__init__(message, where, position=position)
+        self.limit = limit
+
+    def to_dict(self):
+        d = super().to_dict()
+        if self.limit is not None:
+            d["limit"] = self.limit
+        return d
+
+
+class ReasoningTimeout(OntoplanError):
+    """The reasoning of one request ran past its time limit and was stopped: HTTP 503 (try
+    again later, or ask less), exit code 1 on the command line, where no limit is set."""
+
+    exit_code = 1
+    status = 503
+    kind = "reasoning-time-limit"
 
 
 class ServiceUnavailable(OntoplanError):

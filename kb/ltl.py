@@ -21,7 +21,8 @@ import re
 from functools import lru_cache
 
 from kb.engine import Compound, Var, get_engine
-from kb.errors import BadInput, FormulaError
+from kb.errors import BadInput, FormulaError, LimitExceeded
+from kb.limits import MAX_FORMULA_DEPTH, MAX_FORMULA_LENGTH, MAX_REGIONS, check_length, shown
 from kb.scene import LTL_KEYWORDS, PROPOSITION_RE
 
 UNARY = ("not", "next", "eventually", "always")
@@ -67,9 +68,11 @@ def region_letters(text: str, option: str, *, none_allowed: bool) -> list[str]:
     otherwise empty items are dropped. BadInput names the option and the item."""
     items = [item.strip() for item in text.split(",")]
     letters = items if none_allowed else [item for item in items if item]
+    if not none_allowed:
+        check_length(letters, MAX_REGIONS, option, "region names")
     for i, letter in enumerate(letters):
         if (letter or not none_allowed) and not is_proposition(letter):
-            raise BadInput(f"{letter!r} is not a region name ([a-z_][a-z0-9_]*, not a keyword)"
+            raise BadInput(f"{shown(letter)} is not a region name ([a-z_][a-z0-9_]*, not a keyword)"
                            + (" nor empty" if none_allowed else ""), f"{option} item {i + 1}")
     return letters
 
@@ -131,13 +134,20 @@ def _word_tokens(word: str, offset: int, text: str):
 
 
 class _Parser:
-    """Precedence climbing over the token list; records each node's offset by its path."""
+    """Precedence climbing over the token list; records each node's offset by its path.
+
+    Chains of a left-associative operator (`p1 | p2 | ...`) are read in a loop; parentheses,
+    unary operators and right-associative operands recurse, one level each. Both the recursion
+    and the depth of the tree built are held to MAX_FORMULA_DEPTH, so that neither this parser
+    nor any recursive walk of the tree after it (the printer, the terms, the automaton) can go
+    deeper than that."""
 
     def __init__(self, text: str):
         self.text = text
         self.tokens = _tokens(text)
         self.index = 0
         self.offsets: dict[int, int] = {}  # id(node) -> offset; turned into paths at the end
+        self.depths: dict[int, int] = {}  # id(node) -> levels of operators down to its leaves
 
     def peek(self):
         return self.tokens[self.index] if self.index < len(self.tokens) else None
@@ -148,13 +158,23 @@ class _Parser:
         raise FormulaError(f"expected {expected} at position {position}, found {_describe(token)}",
                            position, self.text)
 
+    def too_deep(self, offset: int):
+        raise LimitExceeded(f"the formula nests deeper than {MAX_FORMULA_DEPTH} levels at "
+                            f"position {offset} (every operator is a level, also each of a chain "
+                            "such as `p1 | p2 | p3`)", position=offset, limit=MAX_FORMULA_DEPTH)
+
     def node(self, offset, *parts):
         n = tuple(parts)
+        depth = 1 + max((self.depths[id(child)] for child in parts[1:] if isinstance(child, tuple)),
+                        default=0)
+        if depth > MAX_FORMULA_DEPTH:
+            self.too_deep(offset)
         self.offsets.setdefault(id(n), offset)
+        self.depths.setdefault(id(n), depth)
         return n
 
-    def formula(self, min_precedence=1):
-        left = self.unary()
+    def formula(self, min_precedence=1, level=0):
+        left = self.unary(level)
         while True:
             token = self.peek()
             op = token and token[0]
@@ -162,17 +182,20 @@ class _Parser:
             if precedence is None or precedence < min_precedence:
                 return left
             self.index += 1
-            right = self.formula(precedence if op in _RIGHT_ASSOCIATIVE else precedence + 1)
+            right = self.formula(precedence if op in _RIGHT_ASSOCIATIVE else precedence + 1,
+                                 level + 1)
             left = self.node(token[1], op, left, right)
 
-    def unary(self):
+    def unary(self, level):
         token = self.peek()
         if token is None:
             self.fail("a proposition or '('")
         kind, offset, _ = token
+        if level > MAX_FORMULA_DEPTH:
+            self.too_deep(offset)
         if kind in UNARY:
             self.index += 1
-            return self.node(offset, kind, self.unary())
+            return self.node(offset, kind, self.unary(level + 1))
         if kind in CONSTANTS:
             self.index += 1
             return self.node(offset, kind)
@@ -181,7 +204,7 @@ class _Parser:
             return self.node(offset, "prop", token[2])
         if kind == "(":
             self.index += 1
-            inner = self.formula()
+            inner = self.formula(1, level + 1)
             if self.peek() is None or self.peek()[0] != ")":
                 self.fail("')'")
             self.index += 1
@@ -202,6 +225,10 @@ def parse_with_positions(text: str) -> tuple[tuple, dict[tuple, int]]:
     or constant) token, keyed by its path of argument numbers from the root (`()` is the root)."""
     if not isinstance(text, str):
         raise FormulaError("a formula must be a string")
+    if len(text) > MAX_FORMULA_LENGTH:
+        raise LimitExceeded(f"a formula of {len(text)} characters, more than the "
+                            f"{MAX_FORMULA_LENGTH} allowed", position=MAX_FORMULA_LENGTH,
+                            limit=MAX_FORMULA_LENGTH)
     return _Parser(text).parse()
 
 
@@ -289,17 +316,20 @@ def normalize(text: str, known_props=None) -> tuple:
     return _normalize(text, None if known_props is None else frozenset(known_props))
 
 
-@lru_cache(maxsize=1024)
+@lru_cache(maxsize=256)
 def _normalize(text: str, known_props: frozenset | None) -> tuple:
     """`normalize`, remembered: it depends on its arguments alone (the AST is immutable), and a
-    service asked for the same task over and over parses it once."""
+    service asked for the same task over and over parses it once. A few hundred entries: one
+    may hold a formula of MAX_FORMULA_LENGTH and the names of MAX_REGIONS regions."""
     ast, positions = parse_with_positions(text)
     if known_props is not None:
         known = set(known_props)
         for path, node in _nodes(ast):
             if node[0] == "prop" and node[1] not in known:
                 offset = positions[path]
-                names = ", ".join(sorted(known)) or "none"
+                names = ", ".join(sorted(known)[:20]) or "none"
+                if len(known) > 20:
+                    names += f", … ({len(known)} in all)"
                 raise FormulaError(f"unknown proposition {node[1]!r} at position {offset} (the "
                                    f"scene's regions: {names})", offset, text)
     engine = get_engine()

@@ -16,16 +16,22 @@ from functools import cached_property
 from pathlib import Path
 
 import yaml
+from shapely import STRtree
 from shapely.geometry import Polygon, box as shapely_box
-from shapely import affinity
 
-from kb.errors import SceneError
+from kb.errors import LimitExceeded, SceneError
+from kb.limits import (MAX_BODIES, MAX_FORMULA_LENGTH, MAX_MAGNITUDE, MAX_NAME_LENGTH,
+                       MAX_POLYGON_POINTS, MAX_REGIONS, MAX_SCENE_FILE_BYTES, check_length,
+                       read_json, read_yaml, shown)
 
 NAME_RE = re.compile(r"^[a-z0-9-]+$")
 #: Region names are LTL propositions: lower-case identifiers that are not operator words.
 PROPOSITION_RE = re.compile(r"^[a-z_][a-z0-9_]*$")
 LTL_KEYWORDS = frozenset({"true", "false", "not", "and", "or", "xor", "implies", "iff"})
 ROBOT_MODELS = ("sphere", "car")
+#: Distances (m) and areas (m²) below these count as zero where positions are checked.
+TOLERANCE = 1e-9
+AREA_TOLERANCE = 1e-12
 PUSH_AXES = ("x", "y")
 
 
@@ -38,10 +44,26 @@ class BoxShape:
 
     def footprint(self, pose: tuple[float, float, float] | None = None) -> Polygon:
         """The box's rectangle in the plane, at its scene pose or at `pose` (x, y, yaw)."""
+        return Polygon(self.corners(pose))
+
+    def corners(self, pose: tuple[float, float, float] | None = None) -> list[tuple[float, float]]:
+        """The rectangle's corners, counter-clockwise from the body frame's (+x, -y) corner (the
+        order of shapely's box), computed as shapely's rotate and translate compute them but
+        without building the geometries in between: scenes of 10⁴ bodies need them all."""
         x, y, yaw = pose if pose is not None else (*self.center, self.yaw)
-        sx, sy = self.size
-        rect = shapely_box(-sx / 2, -sy / 2, sx / 2, sy / 2)
-        return affinity.translate(affinity.rotate(rect, yaw, use_radians=True, origin=(0, 0)), x, y)
+        c, s = math.cos(yaw), math.sin(yaw)
+        c = 0.0 if abs(c) < 2.5e-16 else c  # shapely.affinity.rotate's rounding
+        s = 0.0 if abs(s) < 2.5e-16 else s
+        hx, hy = self.size[0] / 2, self.size[1] / 2
+        return [(c * px - s * py + 0.0 + x, s * px + c * py + 0.0 + y)
+                for px, py in ((hx, -hy), (hx, hy), (-hx, hy), (-hx, -hy))]
+
+    def contains_point(self, px: float, py: float) -> bool:
+        """Whether (px, py) lies strictly inside the rectangle at its scene pose."""
+        dx, dy = px - self.center[0], py - self.center[1]
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return (abs(c * dx + s * dy) < self.size[0] / 2 - TOLERANCE
+                and abs(-s * dx + c * dy) < self.size[1] / 2 - TOLERANCE)
 
 
 @dataclass(frozen=True)
@@ -159,10 +181,13 @@ def _require(doc: dict, key: str, where: str):
 
 def _number(value, where: str, *, positive=False, nonnegative=False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise SceneError(f"expected a number, got {value!r}", where)
-    v = float(value)
-    if not math.isfinite(v):
+        raise SceneError(f"expected a number, got {shown(value)}", where)
+    if isinstance(value, float) and not math.isfinite(value):
         raise SceneError(f"expected a finite number, got {value!r}", where)
+    if abs(value) > MAX_MAGNITUDE:  # before float(): an integer may be too large for one
+        raise LimitExceeded(f"{shown(value)} is beyond ±{MAX_MAGNITUDE:g}, the largest magnitude "
+                            "a scene's numbers may have", where, limit=MAX_MAGNITUDE)
+    v = float(value)
     if positive and v <= 0:
         raise SceneError(f"must be > 0, got {v}", where)
     if nonnegative and v < 0:
@@ -172,13 +197,16 @@ def _number(value, where: str, *, positive=False, nonnegative=False) -> float:
 
 def _vector(value, n: int, where: str, **kw) -> tuple[float, ...]:
     if not isinstance(value, (list, tuple)) or len(value) != n:
-        raise SceneError(f"expected a list of {n} numbers, got {value!r}", where)
+        raise SceneError(f"expected a list of {n} numbers, got {shown(value)}", where)
     return tuple(_number(v, f"{where}[{i}]", **kw) for i, v in enumerate(value))
 
 
 def _name(value, where: str, pattern=NAME_RE, what="[a-z0-9-]+") -> str:
     if not isinstance(value, str) or not pattern.match(value):
-        raise SceneError(f"expected a name matching {what}, got {value!r}", where)
+        raise SceneError(f"expected a name matching {what}, got {shown(value)}", where)
+    if len(value) > MAX_NAME_LENGTH:
+        raise LimitExceeded(f"a name of {len(value)} characters, more than the {MAX_NAME_LENGTH} "
+                            "allowed", where, limit=MAX_NAME_LENGTH)
     return value
 
 
@@ -195,7 +223,8 @@ def _robot(doc, where="robot") -> Robot:
     _unknown_keys(doc, {"model", "radius", "mass", "start", "max_force", "max_speed"}, where)
     model = _require(doc, "model", where)
     if model not in ROBOT_MODELS:
-        raise SceneError(f"unknown robot model {model!r} (known: {', '.join(ROBOT_MODELS)})", f"{where}.model")
+        raise SceneError(f"unknown robot model {shown(model)} (known: {', '.join(ROBOT_MODELS)})",
+                         f"{where}.model")
     car = model == "car"
     radius = _number(_require(doc, "radius", where), f"{where}.radius", nonnegative=car, positive=not car)
     mass = _number(doc.get("mass", 1.0), f"{where}.mass", positive=True)
@@ -213,7 +242,7 @@ def _body(doc, where: str) -> Body:
     name = _name(_require(doc, "name", where), f"{where}.name")
     movable = _require(doc, "movable", where)
     if not isinstance(movable, bool):
-        raise SceneError(f"expected true or false, got {movable!r}", f"{where}.movable")
+        raise SceneError(f"expected true or false, got {shown(movable)}", f"{where}.movable")
     bdoc = _require(doc, "box", where)
     bw = f"{where}.box"
     if not isinstance(bdoc, dict):
@@ -235,8 +264,8 @@ def _body(doc, where: str) -> Body:
     axes = doc.get("push_axes", list(PUSH_AXES))
     if (not isinstance(axes, list) or not axes or any(a not in PUSH_AXES for a in axes)
             or len(set(axes)) != len(axes)):
-        raise SceneError(f"expected a non-empty list of distinct axes from {list(PUSH_AXES)}, got {axes!r}",
-                         f"{where}.push_axes")
+        raise SceneError(f"expected a non-empty list of distinct axes from {list(PUSH_AXES)}, "
+                         f"got {shown(axes)}", f"{where}.push_axes")
     return Body(name, True, shape, mass, friction, tuple(a for a in PUSH_AXES if a in axes))
 
 
@@ -250,6 +279,7 @@ def _region(doc, where: str) -> Region:
     pts = _require(doc, "polygon", where)
     if not isinstance(pts, list) or len(pts) < 3:
         raise SceneError("expected a list of at least 3 points", f"{where}.polygon")
+    check_length(pts, MAX_POLYGON_POINTS, f"{where}.polygon", "points")
     poly = tuple(_vector(p, 2, f"{where}.polygon[{i}]") for i, p in enumerate(pts))
     shape = Polygon(poly)
     if not shape.is_valid or shape.area <= 0:
@@ -260,7 +290,8 @@ def _region(doc, where: str) -> Region:
 
 
 def scene_from_dict(doc, source: str | None = None) -> Scene:
-    """Validate a contract scene document; raise SceneError naming the first bad field."""
+    """Validate a contract scene document; raise SceneError naming the first bad field (or
+    LimitExceeded, for a scene beyond the limits of kb.limits: counted before it is read)."""
     if not isinstance(doc, dict):
         raise SceneError("a scene must be a mapping", "scene")
     _unknown_keys(doc, {"name", "workspace", "robot", "bodies", "regions", "formula"}, "")
@@ -272,26 +303,62 @@ def scene_from_dict(doc, source: str | None = None) -> Scene:
     bodies_doc = doc.get("bodies", [])
     if not isinstance(bodies_doc, list):
         raise SceneError("expected a list", "bodies")
-    bodies = tuple(_body(b, f"bodies[{i}]") for i, b in enumerate(bodies_doc))
+    check_length(bodies_doc, MAX_BODIES, "bodies", "bodies")
     regions_doc = _require(doc, "regions", "")
     if not isinstance(regions_doc, list):
         raise SceneError("expected a list", "regions")
+    check_length(regions_doc, MAX_REGIONS, "regions", "regions")
+    formula = doc.get("formula")
+    if formula is not None and not isinstance(formula, str):
+        raise SceneError("expected a string", "formula")
+    if formula is not None and len(formula) > MAX_FORMULA_LENGTH:
+        raise LimitExceeded(f"a formula of {len(formula)} characters, more than the "
+                            f"{MAX_FORMULA_LENGTH} allowed", "formula", limit=MAX_FORMULA_LENGTH)
+    bodies = tuple(_body(b, f"bodies[{i}]") for i, b in enumerate(bodies_doc))
     regions = tuple(_region(r, f"regions[{i}]") for i, r in enumerate(regions_doc))
     _unique([b.name for b in bodies], "bodies")
     _unique([r.name for r in regions], "regions")
-    for i, a in enumerate(regions):
-        for j in range(i):
-            if a.shape.intersection(regions[j].shape).area > 1e-9:
-                raise SceneError(f"region {a.name!r} overlaps region {regions[j].name!r}",
-                                 f"regions[{i}].polygon")
+    _disjoint(regions)
+    _placed(ws, robot, bodies)
     if robot.model == "car":
         for i, b in enumerate(bodies):
             if b.movable:
                 raise SceneError("a car scene has fixed bodies only", f"bodies[{i}].movable")
-    formula = doc.get("formula")
-    if formula is not None and not isinstance(formula, str):
-        raise SceneError("expected a string", "formula")
     return Scene(name, ws, robot, bodies, regions, formula, source)
+
+
+def _disjoint(regions: tuple[Region, ...]) -> None:
+    """Refuse regions that overlap (by more than a sliver), naming the later one of the first
+    such pair in list order. The candidate pairs come from a spatial index (shapely's STRtree),
+    so that a thousand regions cost about a thousand tests instead of half a million."""
+    shapes = [r.shape for r in regions]
+    later, earlier = STRtree(shapes).query(shapes, predicate="intersects")
+    pairs = sorted((int(i), int(j)) for i, j in zip(later, earlier) if j < i)
+    for i, j in pairs:
+        if shapes[i].intersection(shapes[j]).area > 1e-9:
+            raise SceneError(f"region {regions[i].name!r} overlaps region {regions[j].name!r}",
+                             f"regions[{i}].polygon")
+
+
+def _placed(workspace, robot: Robot, bodies: tuple[Body, ...]) -> None:
+    """Refuse a body that lies outside the workspace (a body across its border is cut by it),
+    and a robot that starts outside it or inside a body: a scene that cannot be, rather than a
+    task that cannot be done."""
+    x0, y0, x1, y1 = workspace
+    for i, b in enumerate(bodies):
+        xs, ys = zip(*b.box.corners())
+        inside = min(xs) >= x0 and max(xs) <= x1 and min(ys) >= y0 and max(ys) <= y1
+        if not inside and b.box.footprint().intersection(shapely_box(*workspace)).area <= AREA_TOLERANCE:
+            raise SceneError(f"body {b.name!r} lies outside the workspace "
+                             f"[{x0:g}, {y0:g}, {x1:g}, {y1:g}]", f"bodies[{i}].box")
+    sx, sy = robot.start[:2]
+    if not (x0 <= sx <= x1 and y0 <= sy <= y1):
+        raise SceneError(f"the robot starts at ({sx:g}, {sy:g}), outside the workspace "
+                         f"[{x0:g}, {y0:g}, {x1:g}, {y1:g}]", "robot.start")
+    for b in bodies:
+        if b.box.contains_point(sx, sy):
+            raise SceneError(f"the robot starts at ({sx:g}, {sy:g}), inside body {b.name!r}",
+                             "robot.start")
 
 
 def _unique(names, where):
@@ -306,6 +373,10 @@ def load_scene(path: str | Path) -> Scene:
     """Read a scene from YAML, JSON or OWL (RDF/XML written by `ontoplan formulate`)."""
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_SCENE_FILE_BYTES:
+            raise LimitExceeded(f"a file of {size} bytes, more than the {MAX_SCENE_FILE_BYTES} a "
+                                "scene file may have", str(path), limit=MAX_SCENE_FILE_BYTES)
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise SceneError("no such file", str(path)) from None
@@ -322,7 +393,7 @@ def parse_scene_text(text: str, source: str = "scene") -> Scene:
 
         return scene_from_owl(text, source)
     try:
-        doc = json.loads(text) if head.startswith("{") else yaml.safe_load(text)
+        doc = read_json(text) if head.startswith("{") else read_yaml(text)
     except (json.JSONDecodeError, yaml.YAMLError) as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else (

@@ -30,6 +30,9 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass, field
 
+from kb.errors import LimitExceeded
+from kb.limits import MAX_AUTOMATON_CLAUSES, MAX_AUTOMATON_STATES, MAX_AUTOMATON_TRANSITIONS
+
 TRUE, FALSE = 0, 1
 #: A state's formula is a disjunction of clauses, each a conjunction of obligations (ids of
 #: sub-formulas that are neither `and`, `or` nor a constant), kept minimal: no clause contains
@@ -41,6 +44,7 @@ FALSE_DNF = frozenset()
 def _minimal(clauses) -> frozenset:
     """The clauses without those that contain another one (x | (x & y) = x)."""
     clauses = set(clauses)
+    _check_clauses(len(clauses))
     if len(clauses) <= 1:
         return frozenset(clauses)
     kept: list[frozenset] = []
@@ -61,7 +65,16 @@ def _and(a: frozenset, b: frozenset) -> frozenset:
         return a
     if len(a) == 1 and len(b) == 1:  # one clause is minimal
         return frozenset({next(iter(a)) | next(iter(b))})
+    _check_clauses(len(a) * len(b))
     return _minimal(x | y for x in a for y in b)
+
+
+def _check_clauses(count: int) -> None:
+    """Refuse a formula whose states need more than MAX_AUTOMATON_CLAUSES clauses (a
+    conjunction of n disjunctions has 2^n), before they are built."""
+    if count > MAX_AUTOMATON_CLAUSES:
+        raise LimitExceeded(f"a state of this formula's automaton needs more than "
+                            f"{MAX_AUTOMATON_CLAUSES} clauses", "formula", limit=MAX_AUTOMATON_CLAUSES)
 
 
 class _Formulas:
@@ -247,7 +260,14 @@ def _alphabet(ast, letters) -> tuple:
 
 def _explore(formulas: _Formulas, root: frozenset, letters: tuple, remember_last: bool):
     """The complete DFA reachable from the initial state: (delta rows, accepting flags).
-    State keys are (formula, last letter or None); key None is the initial state."""
+    State keys are (formula, last letter or None); key None is the initial state. A letter the
+    formula does not mention progresses as "" does (every atom false), so it is progressed as "":
+    a scene of a thousand regions does not cost a thousand progressions per state. Refuses a
+    formula of more than MAX_AUTOMATON_STATES state formulas, or of more than
+    MAX_AUTOMATON_TRANSITIONS transitions to explore, as soon as it finds one more."""
+    mentioned = {node[1] for node in formulas.nodes if node[0] in ("prop", "nprop")}
+    most_keys = MAX_AUTOMATON_TRANSITIONS // len(letters)
+    state_formulas = set()
     keys: list = [None]
     index = {None: 0}
     rows: list[list[int]] = []
@@ -259,9 +279,19 @@ def _explore(formulas: _Formulas, root: frozenset, letters: tuple, remember_last
             if key is not None and remember_last and key[1] == letter:
                 row.append(index[key])
                 continue
-            f = formulas.progress(root if key is None else key[0], letter)
+            f = formulas.progress(root if key is None else key[0],
+                                  letter if letter in mentioned else "")
             target = (f, letter if remember_last and f else None)
             if target not in index:
+                state_formulas.add(f)
+                if len(state_formulas) > MAX_AUTOMATON_STATES:
+                    raise LimitExceeded(f"this formula's automaton has more than "
+                                        f"{MAX_AUTOMATON_STATES} states", "formula",
+                                        limit=MAX_AUTOMATON_STATES)
+                if len(keys) >= most_keys:
+                    raise LimitExceeded(f"this formula's automaton over {len(letters)} letters "
+                                        f"has more than {MAX_AUTOMATON_TRANSITIONS} transitions",
+                                        "formula", limit=MAX_AUTOMATON_TRANSITIONS)
                 index[target] = len(keys)
                 keys.append(target)
                 queue.append(target)
