@@ -16,9 +16,10 @@ from http import HTTPStatus
 from flask import Flask, request
 from flask_smorest import Api
 
+from api import admission, bodies
 from api.auth import check_token
 from api.problems import PROBLEM_MIME, Problem, register_error_handlers
-from api.schemas import ProblemSchema
+from api.schemas import ProblemSchema, exclusive_bounds, object_sizes, variants_property
 from api.store import SceneStore, default_data_dir
 from ontoplan import __version__
 
@@ -47,13 +48,17 @@ class ProblemApi(Api):
 
 def create_app(config: dict | None = None) -> Flask:
     """The service. Config: `DATA_DIR` (scenes, plan outputs), `API_TOKEN` (None: writes are
-    refused), `PLAN_WORKERS`, `PLAN_QUEUE` (jobs running at once, jobs waiting at most)."""
+    refused), `PLAN_WORKERS`, `PLAN_QUEUE` (jobs running at once, jobs waiting at most),
+    `REASONING_TIME_LIMIT` (seconds a request's reasoning may take), `HEAVY_REQUESTS` (expensive
+    requests without the token answered at once, api/admission.py)."""
     app = Flask("ontoplan")
     app.config.update(
         DATA_DIR=str(default_data_dir()),
         API_TOKEN=None,
         PLAN_WORKERS=1,
         PLAN_QUEUE=4,
+        REASONING_TIME_LIMIT=10.0,
+        HEAVY_REQUESTS=2,
         MAX_CONTENT_LENGTH=MAX_BODY,
         API_TITLE="ontoplan knowledge service",
         API_VERSION=__version__,
@@ -66,18 +71,22 @@ def create_app(config: dict | None = None) -> Flask:
         },
     )
     app.config.update(config or {})
-    app.json.sort_keys = False
 
     from api.jobs import PlanJobs
     from api.knowledge import Knowledge
 
     store = SceneStore(app.config["DATA_DIR"])
-    app.extensions["ontoplan.knowledge"] = Knowledge(store)
+    app.extensions["ontoplan.knowledge"] = Knowledge(store, app.config["REASONING_TIME_LIMIT"])
     app.extensions["ontoplan.jobs"] = PlanJobs(store, app.config["DATA_DIR"],
                                                workers=app.config["PLAN_WORKERS"],
                                                queue=app.config["PLAN_QUEUE"])
 
     api = ProblemApi(app)
+    bodies.register(app, api)
+    admission.register(app, app.config["HEAVY_REQUESTS"])
+    for attribute in (exclusive_bounds, object_sizes, variants_property):
+        api.ma_plugin.converter.add_attribute_function(attribute)
+    app.json.sort_keys = False
     from api import health, plans, query, reasoning, scenes
 
     for module in (health, scenes, reasoning, query, plans):

@@ -29,6 +29,14 @@ def load_token(token_file: str | Path | None = None) -> str | None:
     return os.environ.get(TOKEN_ENV) or None
 
 
+def has_token() -> bool:
+    """Whether the request carries the configured bearer token."""
+    configured = current_app.config.get("API_TOKEN")
+    scheme, _, given = request.headers.get("Authorization", "").partition(" ")
+    return bool(configured) and scheme.lower() == "bearer" and hmac.compare_digest(
+        given.strip().encode("utf-8"), configured.encode("utf-8"))
+
+
 def check_token() -> None:
     """Raise a Problem unless the request carries the configured bearer token."""
     configured = current_app.config.get("API_TOKEN")
@@ -42,7 +50,7 @@ def check_token() -> None:
     if scheme.lower() != "bearer" or not given.strip():
         raise Problem(401, "token-missing", "this request changes stored knowledge and needs "
                       "'Authorization: Bearer <token>'", headers=challenge, field="Authorization")
-    if not hmac.compare_digest(given.strip().encode("utf-8"), configured.encode("utf-8")):
+    if not has_token():
         raise Problem(401, "token-wrong", "the bearer token is not the one this service was "
                       "started with", headers={"WWW-Authenticate": 'Bearer error="invalid_token"'},
                       field="Authorization")

@@ -1,7 +1,7 @@
 """GET /health: liveness and the versions of SWI-Prolog and of the project ontology."""
 
 from flask import current_app
-from flask_smorest import Blueprint
+from api.bodies import Blueprint
 
 from api.app import get_knowledge
 from api.schemas import HealthSchema

@@ -207,9 +207,11 @@ class PlanJobs:
         return plan
 
     def file(self, job_id: str, name: str) -> Path:
+        """One of a job's files; 409 while the job has none (it is waiting or running, or it
+        ended without a plan): the job is there, the file is not (yet)."""
         job = self.get(job_id)
         path = job.out_dir / name
         if job.status != "done" or not path.is_file():
-            raise Problem(404, "no-plan-file", f"plan job {job_id} has no {name} "
+            raise Problem(409, "no-plan-file", f"plan job {job_id} has no {name} "
                           f"(status: {job.status})", field="id")
         return path

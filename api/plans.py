@@ -4,11 +4,13 @@ plan JSON; its picture, animation and trajectory are downloads; DELETE cancels."
 from __future__ import annotations
 
 from flask import send_file
-from flask_smorest import Blueprint
+from api.bodies import Blueprint
 
 from api.app import get_jobs, get_knowledge
 from api.auth import requires_token
-from api.schemas import PlanCreated, PlanJob, PlanRequest
+from api.problems import Problem
+from api.schemas import FORMULA_RULES, PlanCreated, PlanJob, PlanRequest
+from kb import ltl
 
 blp = Blueprint("plans", __name__, url_prefix="/v1/plans", description="plan jobs (Algorithm 3)")
 
@@ -17,6 +19,7 @@ FILES = {"picture": ("plan.png", "image/png"), "animation": ("plan.gif", "image/
 
 
 @blp.route("", methods=["POST"])
+@blp.doc(description=FORMULA_RULES)
 @requires_token
 @blp.arguments(PlanRequest())
 @blp.response(202, PlanCreated)
@@ -24,18 +27,22 @@ FILES = {"picture": ("plan.png", "image/png"), "animation": ("plan.gif", "image/
 def plan_start(body):
     """Start planning on a stored scene; poll GET /v1/plans/{id}."""
     scene = get_knowledge().stored_scene(body["scene_id"])
+    formula = body.get("formula", scene.formula)
+    if formula is None:
+        raise Problem(422, "bad-input", "no formula: the scene has none and none was given", field="formula")
+    ltl.normalize(formula, scene.proposition_names)  # refused now rather than as a failed job
     job = get_jobs().submit(scene, body)
     return {"id": job.id}, 202, {"Location": f"/v1/plans/{job.id}"}
 
 
-@blp.route("/<string:job_id>", methods=["GET"])
+@blp.route("/<job_id:job_id>", methods=["GET"])
 @blp.response(200, PlanJob)
 def plan_status(job_id):
     """Status (queued, running, done, failed, cancelled), live progress, and the plan when done."""
     return get_jobs().get(job_id).to_dict()
 
 
-@blp.route("/<string:job_id>", methods=["DELETE"])
+@blp.route("/<job_id:job_id>", methods=["DELETE"])
 @requires_token
 @blp.response(200, PlanJob)
 def plan_cancel(job_id):
@@ -55,6 +62,6 @@ def _download(kind):
 
 
 for _kind, (_name, _mimetype) in FILES.items():
-    blp.route(f"/<string:job_id>/{_kind}", methods=["GET"])(
+    blp.route(f"/<job_id:job_id>/{_kind}", methods=["GET"])(
         blp.doc(responses={"200": {"description": _name, "content": {_mimetype: {"schema": {
             "type": "string", "format": "binary"}}}}})(_download(_kind)))

@@ -7,18 +7,18 @@ from __future__ import annotations
 import json
 
 import marshmallow as ma
-from flask_smorest import Blueprint
+from api.bodies import Blueprint
 
 from api.app import get_knowledge
 from api.problems import Problem
-from api.schemas import SCENE_ID, QueryAnswer, QueryRequest
+from api.schemas import QueryAnswer, QueryRequest, scene_name
 from kb.engine import PrologError
 
 blp = Blueprint("query", __name__, url_prefix="/v1/query", description="read-only Prolog queries")
 
 
 class ScopedQueryRequest(QueryRequest):
-    scene_id = ma.fields.String(validate=ma.validate.Regexp(SCENE_ID), metadata={
+    scene_id = scene_name(metadata={
         "description": "a stored scene: loaded first, and the goal's variable `Scene` is bound "
                        "to its knowledge-base id"})
 

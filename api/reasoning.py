@@ -4,17 +4,19 @@ field for field as `ontoplan evaluate --json` and `kb.local.LocalKnowledgeBase` 
 from __future__ import annotations
 
 from flask import jsonify
-from flask_smorest import Blueprint
+from api.bodies import Blueprint
 
 from api.app import get_knowledge
-from api.schemas import (EvaluateAnswer, EvaluateRequest, InferenceAnswer, InferenceRequest,
-                         ValidityAnswer, ValidityBatchAnswer, ValidityBatchRequest, ValidityRequest)
+from api.schemas import (FORMULA_RULES, SCENE_RULES, STATE_RULES, EvaluateAnswer, EvaluateRequest,
+                         InferenceAnswer, InferenceRequest, ValidityAnswer, ValidityBatchAnswer,
+                         ValidityBatchRequest, ValidityRequest)
 from kb.scene import scene_from_dict
 
 blp = Blueprint("reasoning", __name__, url_prefix="/v1", description="reasoning (Algorithm 2, INFERENCE, VALIDITYCHECKER)")
 
 
 @blp.route("/evaluate", methods=["POST"])
+@blp.doc(description=f"{SCENE_RULES} {FORMULA_RULES}")
 @blp.arguments(EvaluateRequest())
 @blp.response(200, EvaluateAnswer)
 def evaluate(body):
@@ -26,6 +28,7 @@ def evaluate(body):
 
 
 @blp.route("/inference", methods=["POST"])
+@blp.doc(description=STATE_RULES)
 @blp.arguments(InferenceRequest())
 @blp.response(200, InferenceAnswer)
 def inference(body):
@@ -35,6 +38,7 @@ def inference(body):
 
 
 @blp.route("/validity", methods=["POST"])
+@blp.doc(description=STATE_RULES)
 @blp.arguments(ValidityRequest())
 @blp.response(200, ValidityAnswer)
 def validity(body):
@@ -44,6 +48,7 @@ def validity(body):
 
 
 @blp.route("/validity/batch", methods=["POST"])
+@blp.doc(description=STATE_RULES)
 @blp.arguments(ValidityBatchRequest())
 @blp.response(200, ValidityBatchAnswer)
 def validity_batch(body):

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import marshmallow as ma
 from flask import Response, jsonify, request, url_for
-from flask_smorest import Blueprint
+from api.bodies import Blueprint
 
 from api.app import get_knowledge
 from api.auth import requires_token
 from api.problems import Problem, flatten_messages
-from api.schemas import SceneCreated, SceneList, SceneSchema
+from api.schemas import SCENE_RULES, SceneCreated, SceneList, SceneSchema
 from kb.scene import Scene, scene_from_dict
 
 blp = Blueprint("scenes", __name__, url_prefix="/v1/scenes", description="stored scenes")
@@ -84,7 +84,7 @@ def scene_list():
 
 @blp.route("", methods=["POST"])
 @requires_token
-@blp.doc(requestBody=SCENE_BODY)
+@blp.doc(requestBody=SCENE_BODY, description=SCENE_RULES)
 @blp.response(201, SceneCreated)
 @blp.alt_response(200, schema=SceneCreated, description="this very scene was stored already", success=True)
 @blp.alt_response(409, "CONFLICT")
@@ -101,16 +101,16 @@ def scene_create():
     return created(record, changed, 201)
 
 
-@blp.route("/<string:scene_id>", methods=["GET"], endpoint="scene")
+@blp.route("/<scene_id:scene_id>", methods=["GET"], endpoint="scene")
 @blp.response(200, SceneSchema)
 def scene_get(scene_id):
     """The scene as a contract document."""
     return jsonify(stored(scene_id).scene.to_dict())
 
 
-@blp.route("/<string:scene_id>", methods=["PUT"])
+@blp.route("/<scene_id:scene_id>", methods=["PUT"])
 @requires_token
-@blp.doc(requestBody=SCENE_BODY)
+@blp.doc(requestBody=SCENE_BODY, description=SCENE_RULES)
 @blp.response(200, SceneCreated)
 @blp.alt_response(201, schema=SceneCreated, description="stored as a new scene", success=True)
 @accepts("application/json", OWL_MIME)
@@ -121,7 +121,7 @@ def scene_put(scene_id):
     return created(record, changed, 201)
 
 
-@blp.route("/<string:scene_id>", methods=["DELETE"])
+@blp.route("/<scene_id:scene_id>", methods=["DELETE"])
 @requires_token
 @blp.response(204)
 def scene_delete(scene_id):
@@ -131,7 +131,7 @@ def scene_delete(scene_id):
     return ""
 
 
-@blp.route("/<string:scene_id>/ontology", methods=["GET"])
+@blp.route("/<scene_id:scene_id>/ontology", methods=["GET"])
 @blp.doc(responses=OWL_ANSWER)
 def ontology_get(scene_id):
     """The scene's OWL (RDF/XML) for Protégé: the uploaded file when it came as OWL, else the
@@ -146,9 +146,9 @@ def ontology_get(scene_id):
     return Response(text, mimetype=OWL_MIME)
 
 
-@blp.route("/<string:scene_id>/ontology", methods=["PUT"])
+@blp.route("/<scene_id:scene_id>/ontology", methods=["PUT"])
 @requires_token
-@blp.doc(requestBody=OWL_BODY)
+@blp.doc(requestBody=OWL_BODY, description=f"The file must be a scene formulated as OWL (RDF/XML). {SCENE_RULES}")
 @blp.response(200, SceneCreated)
 @accepts(OWL_MIME)
 def ontology_put(scene_id):

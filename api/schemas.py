@@ -17,6 +17,10 @@ import math
 import marshmallow as ma
 from marshmallow import fields, validate
 
+from kb.limits import (MAX_BODIES, MAX_FORMULA_LENGTH, MAX_MAGNITUDE, MAX_NAME_LENGTH,
+                       MAX_POLYGON_POINTS, MAX_REGIONS, MAX_SEED)
+from kb.scene import LTL_KEYWORDS
+
 #: The largest time limit a plan job may ask for, in seconds.
 MAX_PLAN_TIME = 600.0
 #: Answer and time limits of `/v1/query`.
@@ -24,31 +28,64 @@ MAX_QUERY_ANSWERS = 1000
 MAX_QUERY_SECONDS = 10.0
 MAX_VALIDITY_CHECKS = 1000
 SCENE_ID = r"^[a-z0-9-]+$"
+#: A region's name: an LTL proposition, not one of the keywords.
+REGION_NAME = r"^(?!(%s)$)[a-z_][a-z0-9_]*$" % "|".join(sorted(LTL_KEYWORDS))
 
 
 def number(**kw):
     return fields.Float(allow_nan=False, **kw)
 
 
-class Vector(fields.List):
-    """A list of `n` finite numbers (a pose, a point, a size), documented as the list of numbers
-    it is and read in one pass: a Float field per item made up most of the time of reading a
-    planner's request, which holds a few poses per contact check."""
+def scene_number(*, low=-MAX_MAGNITUDE, low_inclusive=True, **kw):
+    """A number of a scene document: finite, at most MAX_MAGNITUDE in size, at least `low`."""
+    return number(validate=validate.Range(min=low, max=MAX_MAGNITUDE, min_inclusive=low_inclusive), **kw)
 
-    def __init__(self, n: int, **kw):
-        super().__init__(number(), validate=validate.Length(equal=n), **kw)
+
+def positive(**kw):
+    return scene_number(low=0, low_inclusive=False, **kw)
+
+
+def scene_name(pattern: str = SCENE_ID, **kw):
+    return fields.String(validate=[validate.Regexp(pattern), validate.Length(min=1, max=MAX_NAME_LENGTH)], **kw)
+
+
+def formula_text(**kw):
+    return fields.String(validate=validate.Length(min=1, max=MAX_FORMULA_LENGTH), **kw)
+
+
+class StrictBoolean(fields.Boolean):
+    """JSON's true or false and nothing else: Boolean(truthy={True}, falsy={False}) also took 1
+    and 0, which equal True and False in a set."""
+
+    def _deserialize(self, value, attr, data, **kwargs):
+        if type(value) is not bool:
+            raise self.make_error("invalid", input=value)
+        return value
+
+
+class Vector(fields.List):
+    """A list of `n` finite numbers (a pose, a point, a size), at most `bound` in size when one is
+    given, documented as the list of numbers it is and read in one pass: a Float field per item
+    made up most of the time of reading a planner's request, which holds a few poses per contact
+    check."""
+
+    def __init__(self, n: int, bound: float | None = None, **kw):
+        item = number() if bound is None else scene_number(low=-bound)
+        super().__init__(item, validate=validate.Length(equal=n), **kw)
+        self.bound = bound
 
     def _deserialize(self, value, attr, data, **kwargs):
         if not isinstance(value, list):
             raise self.make_error("invalid")
-        numbers, errors = finite_numbers(value)
+        numbers, errors = finite_numbers(value, self.bound)
         if errors:
             raise ma.ValidationError(errors, valid_data=numbers)
         return numbers
 
 
-def finite_numbers(items: list) -> tuple[list[float], dict[int, list[str]]]:
-    """The finite numbers among `items` as floats, and the messages of the other positions."""
+def finite_numbers(items: list, bound: float | None = None) -> tuple[list[float], dict[int, list[str]]]:
+    """The finite numbers among `items` (at most `bound` in size) as floats, and the messages of
+    the other positions."""
     numbers, errors = [], {}
     for i, item in enumerate(items):
         try:
@@ -57,9 +94,62 @@ def finite_numbers(items: list) -> tuple[list[float], dict[int, list[str]]]:
             number_ = math.nan
         if isinstance(item, (bool, str)) or not math.isfinite(number_):
             errors[i] = ["Not a valid finite number."]
+        elif bound is not None and abs(number_) > bound:
+            errors[i] = [f"Must be greater than or equal to {-bound} and less than or equal to {bound}."]
         else:
             numbers.append(number_)
     return numbers, errors
+
+
+class Variants(fields.Field):
+    """One of several schemas, chosen by the value of one of its fields (a body's `movable`, a
+    robot's `model`), documented as `oneOf` those schemas: what the fields of a fixed body and of
+    a movable one, of a sphere and of a car, must be differs, and one schema could only say the
+    fields they share."""
+
+    def __init__(self, key: str, schemas: dict, **kw):
+        super().__init__(**kw)
+        self.key = key
+        self.schemas = {choice: schema() for choice, schema in schemas.items()}
+
+    def _deserialize(self, value, attr, data, **kwargs):
+        if not isinstance(value, dict):
+            raise ma.ValidationError("Not a valid mapping type.")
+        choice = value.get(self.key)
+        schema = next((s for c, s in self.schemas.items() if type(c) is type(choice) and c == choice), None)
+        if schema is None:
+            known = ", ".join(str(c).lower() if isinstance(c, bool) else c for c in self.schemas)
+            raise ma.ValidationError({self.key: [f"Must be one of: {known}."]})
+        return schema.load(value)
+
+
+def variants_property(converter, field, **kwargs) -> dict:
+    """apispec attribute function: a Variants field is `oneOf` its schemas (each a component)."""
+    if not isinstance(field, Variants):
+        return {}
+    return {"oneOf": [converter.resolve_nested_schema(schema) for schema in field.schemas.values()]}
+
+
+def object_sizes(converter, field, ret, **kwargs) -> dict:
+    """apispec attribute function: a Dict's Length is `minProperties`/`maxProperties` (apispec
+    writes the string keywords `minLength`/`maxLength` for it)."""
+    if not isinstance(field, fields.Dict):
+        return {}
+    return {name.replace("Length", "Properties"): ret.pop(name)
+            for name in ("minLength", "maxLength") if name in ret}
+
+
+def exclusive_bounds(converter, field, **kwargs) -> dict:
+    """apispec attribute function: OpenAPI 3.0's `exclusiveMinimum`/`exclusiveMaximum` for a
+    Range that leaves its bound out (apispec writes the bound alone, as if it were allowed)."""
+    found = {}
+    for validator in field.validators:
+        if isinstance(validator, validate.Range):
+            if validator.min is not None and not validator.min_inclusive:
+                found["exclusiveMinimum"] = True
+            if validator.max is not None and not validator.max_inclusive:
+                found["exclusiveMaximum"] = True
+    return found
 
 
 class Answer(ma.Schema):
@@ -105,46 +195,86 @@ class HealthSchema(Answer):
 
 
 class BoxSchema(ma.Schema):
-    center = Vector(2, required=True)
-    size = fields.List(number(validate=validate.Range(min=0, min_inclusive=False)),
-                       validate=validate.Length(equal=2), required=True)
-    height = number(validate=validate.Range(min=0, min_inclusive=False))
-    yaw = number()
+    center = Vector(2, MAX_MAGNITUDE, required=True)
+    size = fields.List(positive(), validate=validate.Length(equal=2), required=True)
+    height = positive()
+    yaw = scene_number()
 
 
-class BodySchema(ma.Schema):
-    name = fields.String(required=True, validate=validate.Regexp(SCENE_ID))
-    movable = fields.Boolean(required=True, truthy={True}, falsy={False})
+class FixedBodySchema(ma.Schema):
+    """A fixed body (B_fixed): no mass, friction or push axes."""
+
+    name = scene_name(required=True)
+    movable = StrictBoolean(required=True, metadata={"enum": [False]})
     box = fields.Nested(BoxSchema, required=True)
-    mass = number(validate=validate.Range(min=0, min_inclusive=False))
-    friction = number(validate=validate.Range(min=0))
+
+
+class MovableBodySchema(FixedBodySchema):
+    """A movable body; whether it is freely or constraint-oriented movable is inferred."""
+
+    movable = StrictBoolean(required=True, metadata={"enum": [True]})
+    mass = positive(required=True)
+    friction = scene_number(low=0, required=True)
     push_axes = fields.List(fields.String(validate=validate.OneOf(["x", "y"])),
-                            validate=validate.Length(min=1, max=2))
+                            validate=validate.Length(min=1, max=2),
+                            metadata={"uniqueItems": True, "description": "body frame; default both"})
+
+    @ma.validates("push_axes")
+    def distinct_axes(self, axes, **kwargs):
+        if len(set(axes)) != len(axes):
+            raise ma.ValidationError("Axes must be distinct.")
 
 
-class RobotSchema(ma.Schema):
-    model = fields.String(required=True, validate=validate.OneOf(["sphere", "car"]))
-    radius = number(required=True, validate=validate.Range(min=0))
-    mass = number(validate=validate.Range(min=0, min_inclusive=False))
-    start = Vector(3, required=True)
-    max_force = number(validate=validate.Range(min=0, min_inclusive=False))
-    max_speed = number(required=True, validate=validate.Range(min=0, min_inclusive=False))
+class CarRobotSchema(ma.Schema):
+    """A kinematic car (contract section 5): a point robot when its radius is 0; its mass and
+    force are ignored."""
+
+    model = fields.String(required=True, validate=validate.OneOf(["car"]))
+    radius = scene_number(low=0, required=True)
+    mass = positive()
+    start = Vector(3, MAX_MAGNITUDE, required=True)
+    max_force = positive()
+    max_speed = positive(required=True)
+
+
+class SphereRobotSchema(CarRobotSchema):
+    """The dynamic sphere that pushes bodies (pybullet)."""
+
+    model = fields.String(required=True, validate=validate.OneOf(["sphere"]))
+    radius = positive(required=True)
+    max_force = positive(required=True)
 
 
 class RegionSchema(ma.Schema):
-    name = fields.String(required=True, validate=validate.Regexp(r"^[a-z_][a-z0-9_]*$"))
-    polygon = fields.List(Vector(2), required=True, validate=validate.Length(min=3))
+    name = scene_name(REGION_NAME, required=True)
+    polygon = fields.List(Vector(2, MAX_MAGNITUDE), required=True,
+                          validate=validate.Length(min=3, max=MAX_POLYGON_POINTS))
+
+
+#: What the service refuses of a scene beyond what its schema says (the operations that take
+#: scenes say it in their descriptions; OpenAPI cannot).
+SCENE_RULES = ("Beyond its schema, a scene is refused (422, naming the field) when its workspace's "
+               "xmin is not below its xmax or ymin below ymax, two bodies or two regions share a "
+               "name, a region's polygon is not simple or has no area, regions overlap, a body lies "
+               "outside the workspace, the robot starts outside the workspace or inside a body, or "
+               "a car scene has movable bodies.")
+#: ... of a state, and of a formula.
+STATE_RULES = "The names in a state's `bodies` must be bodies of the scene (else 422 naming the field)."
+FORMULA_RULES = ("A formula must be co-safe (contract section 2), name only the scene's regions and "
+                 "keep to the limits of the contract, its automaton too (else 422 with the position).")
 
 
 class SceneSchema(ma.Schema):
-    """A scene document (contract section 1)."""
+    """A scene document (contract section 1); see SCENE_RULES."""
 
-    name = fields.String(required=True, validate=validate.Regexp(SCENE_ID))
-    workspace = Vector(4, required=True, metadata={"description": "xmin, ymin, xmax, ymax"})
-    robot = fields.Nested(RobotSchema, required=True)
-    bodies = fields.List(fields.Nested(BodySchema))
-    regions = fields.List(fields.Nested(RegionSchema), required=True)
-    formula = fields.String(metadata={"description": "the default task (LTL, contract section 2)"})
+    name = scene_name(required=True)
+    workspace = Vector(4, MAX_MAGNITUDE, required=True, metadata={"description": "xmin, ymin, xmax, ymax"})
+    robot = Variants("model", {"sphere": SphereRobotSchema, "car": CarRobotSchema}, required=True)
+    bodies = fields.List(Variants("movable", {False: FixedBodySchema, True: MovableBodySchema}),
+                         validate=validate.Length(max=MAX_BODIES))
+    regions = fields.List(fields.Nested(RegionSchema), required=True, validate=validate.Length(max=MAX_REGIONS))
+    formula = fields.String(validate=validate.Length(max=MAX_FORMULA_LENGTH),
+                            metadata={"description": "the default task (LTL, contract section 2)"})
 
 
 class SceneCreated(Answer):
@@ -165,9 +295,12 @@ class SceneList(Answer):
 
 
 class StateSchema(ma.Schema):
+    """A state of the world in the scene of the request; see STATE_RULES."""
+
     robot = Vector(3, required=True, metadata={"description": "x, y, yaw", "example": [5.0, 5.0, 0.0]})
-    bodies = fields.Dict(keys=fields.String(), values=Vector(3), metadata={
-        "description": "body name -> [x, y, yaw]; bodies left out stay at their scene pose"})
+    bodies = fields.Dict(keys=fields.String(), values=Vector(3), validate=validate.Length(max=MAX_BODIES),
+                         metadata={"description": "body name -> [x, y, yaw]; bodies left out stay at "
+                                                  "their scene pose"})
 
 
 class Quick(fields.Nested):
@@ -228,10 +361,10 @@ def quick_check(value) -> dict | None:
 
 
 class EvaluateRequest(ma.Schema):
-    scene_id = fields.String(validate=validate.Regexp(SCENE_ID), metadata={"description": "a stored scene",
-                                                                           "example": "scenario-a"})
+
+    scene_id = scene_name(metadata={"description": "a stored scene", "example": "scenario-a"})
     scene = fields.Nested(SceneSchema, metadata={"description": "or the scene itself (not stored)"})
-    formula = fields.String(metadata={"description": "defaults to the scene's formula"})
+    formula = formula_text(metadata={"description": "defaults to the scene's formula"})
 
     @ma.validates_schema
     def one_scene(self, data, **kwargs):
@@ -240,7 +373,12 @@ class EvaluateRequest(ma.Schema):
 
 
 class SceneRequest(ma.Schema):
-    scene_id = fields.String(required=True, validate=validate.Regexp(SCENE_ID), metadata={"example": "scenario-a"})
+    scene_id = scene_name(required=True, metadata={"example": "scenario-a"})
+
+
+def contact_names(**kw):
+    return fields.List(fields.String(validate=validate.Length(max=MAX_NAME_LENGTH)),
+                       validate=validate.Length(max=MAX_BODIES), **kw)
 
 
 class InferenceRequest(SceneRequest):
@@ -250,12 +388,12 @@ class InferenceRequest(SceneRequest):
 
 class ValidityRequest(SceneRequest):
     state = Quick(StateSchema, quick_state, required=True)
-    contacts = fields.List(fields.String(), required=True, metadata={"description": "names of the bodies the robot touches"})
+    contacts = contact_names(required=True, metadata={"description": "names of the bodies the robot touches"})
 
 
 class ValidityCheck(ma.Schema):
     state = fields.Nested(StateSchema, required=True)
-    contacts = fields.List(fields.String(), required=True, metadata={"description": "names of the bodies the robot touches"})
+    contacts = contact_names(required=True, metadata={"description": "names of the bodies the robot touches"})
 
 
 class ValidityBatchRequest(SceneRequest):
@@ -343,11 +481,12 @@ class QueryAnswer(Answer):
 
 
 class PlanRequest(ma.Schema):
-    scene_id = fields.String(required=True, validate=validate.Regexp(SCENE_ID))
-    formula = fields.String()
-    seed = fields.Integer(load_default=0, validate=validate.Range(min=0, max=2**31 - 1))
+
+    scene_id = scene_name(required=True)
+    formula = formula_text()
+    seed = fields.Integer(load_default=0, validate=validate.Range(min=0, max=MAX_SEED))
     time_limit = number(load_default=60.0, validate=validate.Range(min=0, max=MAX_PLAN_TIME, min_inclusive=False))
-    knowledge = fields.Boolean(load_default=True, truthy={True}, falsy={False})
+    knowledge = StrictBoolean(load_default=True)
     planner = fields.String(load_default="ltl", validate=validate.OneOf(["ltl", "rrt", "kpiece1", "est"]))
 
 

@@ -9,6 +9,7 @@ means one `os.replace` per change: a write is atomic, a crash leaves the old or 
 from __future__ import annotations
 
 import json
+import logging
 import os
 import re
 import tempfile
@@ -16,9 +17,12 @@ import threading
 from dataclasses import dataclass
 from pathlib import Path
 
+from kb.errors import BadInput
+from kb.limits import MAX_NAME_LENGTH, read_json, shown
 from kb.scene import Scene, scene_from_dict
 
-ID_RE = re.compile(r"^[a-z0-9-]+$")
+ID_RE = re.compile(r"^[a-z0-9-]{1,%d}$" % MAX_NAME_LENGTH)
+log = logging.getLogger("ontoplan.api")
 
 
 @dataclass(frozen=True)
@@ -62,30 +66,50 @@ class SceneStore:
         self.dir = Path(root) / "scenes"
         self.dir.mkdir(parents=True, exist_ok=True)
         self._lock = threading.Lock()
-        self._parsed: dict[str, tuple[tuple, SceneRecord]] = {}
+        self._parsed: dict[str, tuple[tuple | None, SceneRecord | None]] = {}
 
     def _path(self, scene_id: str) -> Path | None:
         return self.dir / f"{scene_id}.json" if ID_RE.match(scene_id) else None
 
     def get(self, scene_id: str) -> SceneRecord | None:
+        """The record stored under `scene_id`; None when there is none, or when its file cannot
+        be read as a record (a file damaged or put there by hand: logged once per version of
+        the file, and a PUT of that id replaces it)."""
         path = self._path(scene_id)
         if path is None:
             return None
+        version = None
         try:
             st = path.stat()
             version = (st.st_ino, st.st_size, st.st_mtime_ns)
             cached = self._parsed.get(scene_id)
             if cached is not None and cached[0] == version:
                 return cached[1]
-            doc = json.loads(path.read_text(encoding="utf-8"))
+            text = path.read_text(encoding="utf-8")
         except FileNotFoundError:
+            self._parsed.pop(scene_id, None)
             return None
-        record = SceneRecord(doc["id"], doc["revision"], doc["source"],
-                             scene_from_dict(doc["scene"], source=f"scene {scene_id}"), doc.get("owl"))
+        except (OSError, UnicodeDecodeError) as exc:
+            return self._unreadable(scene_id, version, exc)
+        try:
+            doc = read_json(text)
+            record = SceneRecord(doc["id"], doc["revision"], doc["source"],
+                                 scene_from_dict(doc["scene"], source=f"scene {scene_id}"), doc.get("owl"))
+        except (ValueError, KeyError, TypeError, BadInput) as exc:  # JSON errors are ValueErrors
+            return self._unreadable(scene_id, version, exc)
         self._parsed[scene_id] = (version, record)
         return record
 
+    def _unreadable(self, scene_id: str, version: tuple | None, exc: Exception) -> None:
+        cached = self._parsed.get(scene_id)
+        if cached is None or cached[0] != version:
+            log.warning("scene file %s is not a scene record, ignored: %s",
+                        self._path(scene_id), shown(str(exc)))
+        self._parsed[scene_id] = (version, None)
+        return None
+
     def list(self) -> list[SceneRecord]:
+        """The records that can be read (see `get`), by id."""
         records = (self.get(p.stem) for p in sorted(self.dir.glob("*.json")))
         return [r for r in records if r is not None]
 
@@ -109,6 +133,7 @@ class SceneStore:
     def delete(self, scene_id: str) -> bool:
         path = self._path(scene_id)
         with self._lock:
+            self._parsed.pop(scene_id, None)
             try:
                 path.unlink() if path else None
             except FileNotFoundError:

@@ -1,10 +1,10 @@
-"""The process's one SWI-Prolog engine, reached through pyswip's foreign interface.
+"""The process's one SWI-Prolog system, reached through pyswip's foreign interface.
 
 Why not pyswip's `Prolog.query(text)`: it builds goals from text, which would let user input
 become Prolog code, and it cannot pass floats. Here every goal is a predicate called with
 arguments built as terms (`Compound`, atoms from `str`, numbers, lists), so no user text is ever
-parsed as code. Calls are serialized by one lock (pyswip allows one open query at a time) and
-every query is closed before the lock is released.
+parsed as code. Every thread that calls it runs its goals on a Prolog engine of its own, side by
+side with the others (see `Engine`); every query is closed before its call returns.
 
     engine = get_engine()
     [kappa] = engine.once("inference", "inference", scene_id, state, Var())
@@ -14,10 +14,14 @@ from __future__ import annotations
 
 import ctypes
 import threading
+import time
+from collections import OrderedDict
+from contextlib import contextmanager
 from ctypes import POINTER, c_char_p, c_double, c_int, c_int64, c_size_t, c_void_p, byref
 from dataclasses import dataclass
 from pathlib import Path
 
+from kb.errors import ReasoningTimeout
 from kb.paths import PROLOG_RULES
 
 
@@ -109,6 +113,9 @@ PL_discard_foreign_frame = _fn("PL_discard_foreign_frame", None, c_size_t)
 PL_thread_self = _fn("PL_thread_self", c_int)
 PL_thread_attach_engine = _fn("PL_thread_attach_engine", c_int, c_void_p, runs_prolog=True)
 PL_thread_destroy_engine = _fn("PL_thread_destroy_engine", c_int, runs_prolog=True)
+PL_register_atom = _fn("PL_register_atom", None, atom_t)
+PL_unregister_atom = _fn("PL_unregister_atom", None, atom_t)
+PL_put_term = _fn("PL_put_term", c_int, term_t, term_t)
 
 
 class _AttachedEngine:
@@ -127,139 +134,186 @@ _PL_LIST_PAIR = 10
 _PL_STRING_TYPE = 6  # PL_put_chars flag: make a string
 _REP_UTF8 = 0x00100000  # all text crosses the bridge as UTF-8
 _CVT_STRING = 0x2
+_CVT_WRITEQ = 0x200
 _Q_FLAGS = _core.PL_Q_NODEBUG | _core.PL_Q_CATCH_EXCEPTION
 
-_atoms: dict[str, int] = {}
-_functors: dict[tuple[str, int], int] = {}
-_atom_names: dict[int, str] = {}
+#: Atoms a thread keeps by name (for the terms it builds) and names it keeps by atom (for the
+#: answers it reads), each at most this many: the names come from clients too (body names of
+#: contact checks, scene ids), so keeping all of them would grow without end.
+ATOMS_KEPT = 20_000
+
+_functors: dict[tuple[str, int], int] = {}  # functors are never freed by SWI-Prolog
 
 
-def _atom(name: str) -> int:
-    a = _atoms.get(name)
-    if a is None:
-        raw = name.encode("utf-8")
-        a = _atoms[name] = PL_new_atom_mbchars(_REP_UTF8, len(raw), raw)
-    return a
+class _Bridge:
+    """One thread's side of the foreign interface: its out-parameters and its atoms.
 
+    Every thread has its own, because threads run Prolog side by side, each on its own engine:
+    out-parameters written by one thread's read must not be those of another's. An atom handle
+    is registered with SWI-Prolog (PL_register_atom) while the bridge keeps it, so that atom
+    garbage collection cannot free it and hand the same handle to another atom; the least
+    recently used are let go first. Only this thread uses its handles, so letting one go can
+    never pull it from under a term another thread is building."""
 
-def _functor(name: str, arity: int) -> int:
-    key = (name, arity)
-    f = _functors.get(key)
-    if f is None:
-        f = _functors[key] = PL_new_functor(_atom(name), arity)
-    return f
+    def __init__(self):
+        self.atom_out, self.size_out, self.int_out = atom_t(), c_size_t(), c_int64()
+        self.float_out, self.chars_out = c_double(), c_char_p()
+        self.atom_ref, self.size_ref, self.int_ref = byref(self.atom_out), byref(self.size_out), byref(self.int_out)
+        self.float_ref, self.chars_ref = byref(self.float_out), byref(self.chars_out)
+        self.atoms: OrderedDict[str, int] = OrderedDict()
+        self.names: OrderedDict[int, str] = OrderedDict()
 
-
-def _put(t: int, value, outputs: list) -> None:
-    """Write a Python value into term ref `t`; `Var()` placeholders are recorded in `outputs`.
-    Floats and atoms, most of what a state holds, are tested first."""
-    if isinstance(value, float):
-        PL_put_float(t, value)
-    elif isinstance(value, str):
-        if isinstance(value, PString):
-            raw = value.encode("utf-8")
-            PL_put_chars(t, _PL_STRING_TYPE | _REP_UTF8, len(raw), raw)
+    def atom(self, name: str) -> int:
+        atoms = self.atoms
+        a = atoms.get(name)
+        if a is None:
+            raw = name.encode("utf-8")
+            a = atoms[name] = PL_new_atom_mbchars(_REP_UTF8, len(raw), raw)  # registered
+            if len(atoms) > ATOMS_KEPT:
+                PL_unregister_atom(atoms.popitem(last=False)[1])
         else:
-            PL_put_atom(t, _atom(value))
-    elif isinstance(value, Compound):
-        n = len(value.args)
-        if n:
-            args = PL_new_term_refs(n)
-            for i, a in enumerate(value.args):
-                _put(args + i, a, outputs)
-            PL_cons_functor_v(t, _functor(value.name, n), args)
+            atoms.move_to_end(name)
+        return a
+
+    def atom_text(self, a: int) -> str:
+        names = self.names
+        name = names.get(a)
+        if name is None:
+            n, chars = c_size_t(), c_char_p()
+            PL_atom_mbchars(a, byref(n), byref(chars), _REP_UTF8)
+            name = ctypes.string_at(chars, n.value).decode("utf-8")
+            PL_register_atom(a)
+            names[a] = name
+            if len(names) > ATOMS_KEPT:
+                PL_unregister_atom(names.popitem(last=False)[0])
         else:
-            PL_put_atom(t, _atom(value.name))
-    elif isinstance(value, (list, tuple)):
-        PL_put_nil(t)
-        head = PL_new_term_ref()
-        for item in reversed(value):
-            _put(head, item, outputs)
-            PL_cons_list(t, head, t)
-    elif isinstance(value, bool):
-        PL_put_atom(t, _atom("true" if value else "false"))
-    elif isinstance(value, int):
-        PL_put_int64(t, value)
-    elif isinstance(value, Var):
-        PL_put_variable(t)
-        outputs.append(t)
-    elif hasattr(value, "item"):  # numpy scalars
-        _put(t, value.item(), outputs)
-    else:
-        raise TypeError(f"cannot pass {type(value).__name__} to Prolog")
+            names.move_to_end(a)
+        return name
 
+    def functor(self, name: str, arity: int) -> int:
+        key = (name, arity)
+        f = _functors.get(key)
+        if f is None:
+            f = _functors[key] = PL_new_functor(self.atom(name), arity)
+        return f
 
-# Out-parameters of the reading calls, allocated once: reads happen under the engine's lock.
-_atom_out, _size_out, _int_out, _float_out, _chars_out = atom_t(), c_size_t(), c_int64(), c_double(), c_char_p()
-_atom_ref, _size_ref, _int_ref, _float_ref, _chars_ref = (
-    byref(_atom_out), byref(_size_out), byref(_int_out), byref(_float_out), byref(_chars_out))
-
-
-def _get(t: int):
-    """Read term ref `t` as Python values: atoms -> str, strings -> PString, lists -> list,
-    compounds -> Compound, unbound variables -> None. Floats, atoms and integers, the bulk of
-    every answer, are read inline: each ctypes call costs about as much as the rest together."""
-    kind = PL_term_type(t)
-    if kind == _PL_FLOAT:
-        PL_get_float(t, _float_ref)
-        return _float_out.value
-    if kind == _PL_ATOM:
-        PL_get_name_arity(t, _atom_ref, _size_ref)
-        return _get_atom_text(_atom_out.value)
-    if kind == _PL_INTEGER:
-        PL_get_int64(t, _int_ref)
-        return _int_out.value
-    if kind == _PL_LIST_PAIR:
-        items = []
-        head, tail = PL_new_term_ref(), PL_new_term_ref()
-        cur = t
-        while PL_get_list(cur, head, tail):
-            if PL_term_type(head) == _PL_FLOAT:
-                PL_get_float(head, _float_ref)
-                items.append(_float_out.value)
+    def put(self, t: int, value, outputs: dict) -> None:
+        """Write a Python value into term ref `t`; `Var()` placeholders are recorded in `outputs`
+        (by identity: the same Var twice is one Prolog variable). Floats and atoms, most of what
+        a state holds, are tested first."""
+        if isinstance(value, float):
+            PL_put_float(t, value)
+        elif isinstance(value, str):
+            if isinstance(value, PString):
+                raw = value.encode("utf-8")
+                PL_put_chars(t, _PL_STRING_TYPE | _REP_UTF8, len(raw), raw)
             else:
-                items.append(_get(head))
-            cur = tail
-        return items
-    if kind == _PL_NIL:
-        return []
-    if kind == _PL_TERM:
-        PL_get_name_arity(t, _atom_ref, _size_ref)
-        name, arity = _get_atom_text(_atom_out.value), _size_out.value
-        arg = PL_new_term_ref()
-        args = []
-        for i in range(1, arity + 1):
-            PL_get_arg(i, t, arg)
-            args.append(_get(arg))
-        return Compound(name, *args)
-    if kind == _PL_STRING:
-        PL_get_nchars(t, _size_ref, _chars_ref, _CVT_STRING | _REP_UTF8)
-        return PString(ctypes.string_at(_chars_out, _size_out.value).decode("utf-8"))
-    if kind == _PL_VARIABLE:
-        return None
-    if kind == _PL_RATIONAL:
-        raise TypeError("rational numbers are not passed back to Python")
-    raise TypeError(f"unsupported Prolog term type {kind}")
+                PL_put_atom(t, self.atom(value))
+        elif isinstance(value, Compound):
+            n = len(value.args)
+            if n:
+                args = PL_new_term_refs(n)
+                for i, a in enumerate(value.args):
+                    self.put(args + i, a, outputs)
+                PL_cons_functor_v(t, self.functor(value.name, n), args)
+            else:
+                PL_put_atom(t, self.atom(value.name))
+        elif isinstance(value, (list, tuple)):
+            PL_put_nil(t)
+            head = PL_new_term_ref()
+            for item in reversed(value):
+                self.put(head, item, outputs)
+                PL_cons_list(t, head, t)
+        elif isinstance(value, bool):
+            PL_put_atom(t, self.atom("true" if value else "false"))
+        elif isinstance(value, int):
+            PL_put_int64(t, value)
+        elif isinstance(value, Var):  # a ref of its own: `t` may be reused (a list's items are)
+            ref = outputs.get(id(value))
+            if ref is None:
+                ref = outputs[id(value)] = PL_new_term_ref()
+                PL_put_variable(ref)
+            PL_put_term(t, ref)
+        elif hasattr(value, "item"):  # numpy scalars
+            self.put(t, value.item(), outputs)
+        else:
+            raise TypeError(f"cannot pass {type(value).__name__} to Prolog")
+
+    def get(self, t: int):
+        """Read term ref `t` as Python values: atoms -> str, strings -> PString, lists -> list,
+        compounds -> Compound, unbound variables -> None, anything else (a dict, a blob) ->
+        PString of its quoted text. Floats, atoms and integers, the bulk of every answer, are
+        read inline: each ctypes call costs about as much as the rest together."""
+        kind = PL_term_type(t)
+        if kind == _PL_FLOAT:
+            PL_get_float(t, self.float_ref)
+            return self.float_out.value
+        if kind == _PL_ATOM:
+            PL_get_name_arity(t, self.atom_ref, self.size_ref)
+            return self.atom_text(self.atom_out.value)
+        if kind == _PL_INTEGER:
+            PL_get_int64(t, self.int_ref)
+            return self.int_out.value
+        if kind == _PL_LIST_PAIR:
+            items = []
+            head, tail = PL_new_term_ref(), PL_new_term_ref()
+            cur = t
+            while PL_get_list(cur, head, tail):
+                if PL_term_type(head) == _PL_FLOAT:
+                    PL_get_float(head, self.float_ref)
+                    items.append(self.float_out.value)
+                else:
+                    items.append(self.get(head))
+                cur = tail
+            return items
+        if kind == _PL_NIL:
+            return []
+        if kind == _PL_TERM:
+            PL_get_name_arity(t, self.atom_ref, self.size_ref)
+            name, arity = self.atom_text(self.atom_out.value), self.size_out.value
+            arg = PL_new_term_ref()
+            args = []
+            for i in range(1, arity + 1):
+                PL_get_arg(i, t, arg)
+                args.append(self.get(arg))
+            return Compound(name, *args)
+        if kind == _PL_STRING:
+            return self._text(t, _CVT_STRING)
+        if kind == _PL_VARIABLE:
+            return None
+        if kind == _PL_RATIONAL:
+            raise TypeError("rational numbers are not passed back to Python")
+        return self._text(t, _CVT_WRITEQ)  # a resource error's dict of stack sizes, say
+
+    def _text(self, t: int, convert: int) -> PString:
+        PL_get_nchars(t, self.size_ref, self.chars_ref, convert | _REP_UTF8)
+        return PString(ctypes.string_at(self.chars_out, self.size_out.value).decode("utf-8"))
 
 
-def _get_atom_text(a: int) -> str:
-    name = _atom_names.get(a)
-    if name is None:
-        n, chars = c_size_t(), c_char_p()
-        PL_atom_mbchars(a, byref(n), byref(chars), _REP_UTF8)
-        name = ctypes.string_at(chars, n.value).decode("utf-8")
-        if len(_atom_names) < 100_000:
-            _atom_names[a] = name
-    return name
+def _bridge() -> _Bridge:
+    """This thread's bridge, attaching a Prolog engine to the thread on its first call."""
+    bridge = getattr(_thread, "bridge", None)
+    if bridge is None:
+        if PL_thread_self() == -1:  # a thread that has not called Prolog before
+            PL_thread_attach_engine(None)
+            _thread.engine = _AttachedEngine()
+        bridge = _thread.bridge = _Bridge()
+    return bridge
 
 
 class Engine:
-    """Serialized access to the SWI-Prolog system of this process."""
+    """The SWI-Prolog system of this process, called from any thread.
+
+    Each thread runs its goals on a Prolog engine of its own (SWI-Prolog is multi-threaded: the
+    database, the RDF store and the atoms are shared, the stacks are per engine), and the
+    foreign call that runs a goal releases the GIL, so a long goal in one thread (a scene of
+    thousands of bodies loading, a client's query) does not hold up a short one in another.
+    Within a thread, `deadline(seconds)` puts every goal under `call_with_time_limit/2`."""
 
     def __init__(self):
         _Prolog()  # make sure SWI-Prolog is initialised (pyswip does it once)
-        self._lock = threading.RLock()
         self._preds: dict[tuple[str, str, int], int] = {}
+        self._consult_lock = threading.Lock()
         self.calls = 0
 
     def _pred(self, module: str, name: str, arity: int):
@@ -270,24 +324,35 @@ class Engine:
         return p
 
     def _solutions(self, module, name, args, limit):
-        if PL_thread_self() == -1:  # a thread that has not called Prolog before
-            PL_thread_attach_engine(None)
-            _thread.engine = _AttachedEngine()
+        seconds = _time_left()
+        if seconds is None:
+            return self._run(module, name, args, limit)
+        goal = Compound(":", module, Compound(name, *args))
+        if limit == 1:
+            return self._run("time", "call_with_time_limit", (seconds, goal), 1)
+        # several solutions: collected by findall/3 within the one time-limited call
+        found = Var()
+        collect = Compound("findall", _outputs_of(args), Compound("limit", limit, goal), found)
+        solutions = self._run("time", "call_with_time_limit", (seconds, collect), 1)[0][-1]
+        return [tuple(solution) for solution in solutions]  # `found`, put last, is bound last
+
+    def _run(self, module, name, args, limit):
+        bridge = _bridge()
         frame = PL_open_foreign_frame()
         try:
             t0 = PL_new_term_refs(len(args)) if args else 0
-            outputs: list[int] = []
+            outputs: dict[int, int] = {}
             for i, a in enumerate(args):
-                _put(t0 + i, a, outputs)
+                bridge.put(t0 + i, a, outputs)
             qid = PL_open_query(None, _Q_FLAGS, self._pred(module, name, len(args)), t0)
             results = []
             try:
                 while len(results) < limit and PL_next_solution(qid):
-                    results.append(tuple(_get(o) for o in outputs))
+                    results.append(tuple(bridge.get(o) for o in outputs.values()))
                 if not results or len(results) < limit:
                     exc = PL_exception(qid)
                     if exc:
-                        raise PrologError(_get(exc))
+                        raise _error(bridge.get(exc))
             finally:
                 PL_cut_query(qid)
             return results
@@ -296,20 +361,83 @@ class Engine:
 
     def once(self, module: str, name: str, *args):
         """Call module:name(args...) once; the bindings of its `Var()` arguments, or None if it fails."""
-        with self._lock:
-            self.calls += 1
-            found = self._solutions(module, name, args, 1)
+        self.calls += 1
+        found = self._solutions(module, name, args, 1)
         return found[0] if found else None
 
     def all(self, module: str, name: str, *args, limit: int = 10_000):
         """All solutions (at most `limit`), each the tuple of its `Var()` bindings."""
-        with self._lock:
-            self.calls += 1
-            return self._solutions(module, name, args, limit)
+        self.calls += 1
+        return self._solutions(module, name, args, limit)
 
     def consult(self, path: str | Path) -> None:
-        if self.once("system", "consult", str(path)) is None:
-            raise PrologError(f"cannot consult {path}")
+        with self._consult_lock:
+            if self.once("system", "consult", str(path)) is None:
+                raise PrologError(f"cannot consult {path}")
+
+
+def _outputs_of(args) -> list:
+    """The `Var()` placeholders in `args`, in the order `put` meets them, each once."""
+    found: dict[int, Var] = {}
+    stack = list(reversed(args))
+    while stack:
+        value = stack.pop()
+        if isinstance(value, Var):
+            found.setdefault(id(value), value)
+        elif isinstance(value, Compound):
+            stack.extend(reversed(value.args))
+        elif isinstance(value, (list, tuple)):
+            stack.extend(value)  # put writes a list from its end
+    return list(found.values())
+
+
+def _error(term) -> Exception:
+    """The exception of a Prolog exception term: ReasoningTimeout for the time limit of
+    `deadline`, else PrologError."""
+    if term == "time_limit_exceeded" and _time_left() is not None:
+        return ReasoningTimeout(f"the reasoning of this request took longer than its time limit "
+                                f"({_thread.limit:g} s) and was stopped")
+    return PrologError(term)
+
+
+def _time_left() -> float | None:
+    """Seconds left before this thread's deadline (None without one); ReasoningTimeout once it
+    has passed, before any further goal starts."""
+    end = getattr(_thread, "deadline", None)
+    if end is None:
+        return None
+    left = end - time.monotonic()
+    if left <= 0:
+        raise ReasoningTimeout(f"the reasoning of this request took longer than its time limit "
+                               f"({_thread.limit:g} s) and was stopped")
+    return left
+
+
+@contextmanager
+def deadline_suspended():
+    """Within the block, this thread's goals run without its deadline: for cleaning up after
+    a goal the deadline stopped."""
+    saved = getattr(_thread, "deadline", None)
+    _thread.deadline = None
+    try:
+        yield
+    finally:
+        _thread.deadline = saved
+
+
+@contextmanager
+def deadline(seconds: float | None):
+    """Within the block, every goal this thread runs must end within `seconds` of its start
+    (None: no limit); a goal still running then is stopped and ReasoningTimeout raised. Blocks
+    do not nest: the outermost one counts."""
+    if seconds is None or getattr(_thread, "deadline", None) is not None:
+        yield
+        return
+    _thread.deadline, _thread.limit = time.monotonic() + seconds, seconds
+    try:
+        yield
+    finally:
+        _thread.deadline = None
 
 
 _engine: Engine | None = None

@@ -29,6 +29,7 @@ serializing it takes about 7 ms).
 
 from __future__ import annotations
 
+import logging
 import re
 import shutil
 from pathlib import Path
@@ -471,6 +472,10 @@ def parse_polygon_wkt(text: str) -> list[list[float]]:
 
 def _rdflib_triples(text: str, source: str) -> list:
     from rdflib import BNode, Graph, Literal
+
+    # rdflib logs a literal it cannot convert (`"heavy"^^xsd:double`) as a warning with its
+    # traceback; the reader below reports such a value itself, naming individual and property
+    logging.getLogger("rdflib.term").setLevel(logging.ERROR)
 
     g = Graph()
     try:

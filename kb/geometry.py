@@ -13,15 +13,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Iterable
 
+import numpy as np
+import shapely
+from shapely import STRtree
 from shapely.geometry import Point, Polygon, box
-from shapely.ops import unary_union
 
 from kb.engine import Compound
-from kb.scene import Scene
-
-#: Distances (m) and areas (m²) below these count as zero.
-TOLERANCE = 1e-9
-AREA_TOLERANCE = 1e-12
+from kb.scene import AREA_TOLERANCE, TOLERANCE, Scene
 
 
 @dataclass(frozen=True)
@@ -48,14 +46,15 @@ def region_access(scene: Scene, immovable: Iterable[str] = ()) -> list[RegionAcc
     workspace = box(*scene.workspace)
     radius = scene.robot.radius
     start = Point(scene.robot.start[:2])
-    fixed = [b.box.footprint() for b in scene.bodies if not b.movable]
-    heavy = [scene.body(name).box.footprint() for name in immovable]
+    fixed = _footprints([b for b in scene.bodies if not b.movable])
+    heavy = _footprints([scene.body(name) for name in immovable])
+    disc_base = _eroded(scene.workspace, radius)
+    fixed_discs, heavy_discs = shapely.buffer(fixed, radius), shapely.buffer(heavy, radius)
 
-    point_fixed = _component(workspace.difference(unary_union(fixed)), start)
-    point_all = _component(_minus(point_fixed, heavy), start)
-    disc_space = _eroded(scene.workspace, radius)
-    disc_fixed = _component(_minus(disc_space, [f.buffer(radius) for f in fixed]), start)
-    disc_all = _component(_minus(disc_fixed, [h.buffer(radius) for h in heavy]), start)
+    point_fixed = _Space(workspace, fixed, start)
+    point_all = point_fixed.without(heavy, start)
+    disc_fixed = _Space(disc_base, fixed_discs, start)
+    disc_all = disc_fixed.without(heavy_discs, start)
 
     facts = []
     for region in scene.regions:
@@ -63,12 +62,86 @@ def region_access(scene: Scene, immovable: Iterable[str] = ()) -> list[RegionAcc
         facts.append(RegionAccess(
             region.name,
             inside=shape.intersection(workspace).area > AREA_TOLERANCE,
-            point_fixed=_reaches(point_fixed, shape),
-            point_all=_reaches(point_all, shape),
-            disc_fixed=_reaches(disc_fixed, shape),
-            disc_all=_reaches(disc_all, shape),
+            point_fixed=point_fixed.reaches(shape),
+            point_all=point_all.reaches(shape),
+            disc_fixed=disc_fixed.reaches(shape),
+            disc_all=disc_all.reaches(shape),
         ))
     return facts
+
+
+class _Space:
+    """The part of `base` minus `obstacles` connected to the start, asked which regions it
+    reaches.
+
+    Why not shapely on the whole: subtracting the union of 10^4 bodies took seconds (GEOS
+    overlays the parts pairwise even where they are far apart), and intersecting that space of
+    10^4 holes with each of a thousand regions took time in the holes, per region. Here bodies
+    are united only with the bodies they touch (groups found with an STRtree), the groups, apart
+    from each other, are subtracted as one multipolygon; and a region is tested against the
+    obstacles near it only: each piece of the region left free by them lies wholly in one
+    connected part of the space, so the region is reached when a point inside one of its pieces
+    of positive area lies in the start's part (a prepared geometry answers that by an index)."""
+
+    def __init__(self, base, obstacles: np.ndarray, start: Point, *, free=None):
+        self.base = base
+        self.obstacles = obstacles
+        self.tree = STRtree(obstacles)
+        if free is None:
+            free = base.difference(_united(obstacles)) if len(obstacles) and not base.is_empty else base
+        self.component = _component(free, start)
+        if self.component is not None:
+            shapely.prepare(self.component)
+
+    def without(self, more: np.ndarray, start: Point) -> "_Space":
+        """This space minus the obstacles `more` too (the same space when there are none)."""
+        if not len(more) or self.component is None:
+            return self
+        return _Space(self.base, np.concatenate([self.obstacles, more]), start,
+                      free=self.component.difference(_united(more)))
+
+    def reaches(self, region: Polygon) -> bool:
+        if self.component is None:
+            return False
+        piece = region.intersection(self.base)
+        near = self.obstacles[self.tree.query(region)]
+        if len(near):
+            piece = piece.difference(shapely.union_all(near))
+        parts = [p for p in shapely.get_parts(piece)
+                 if isinstance(p, Polygon) and p.area > AREA_TOLERANCE]
+        return any(self.component.contains(p.representative_point()) for p in parts)
+
+
+def _footprints(bodies) -> np.ndarray:
+    return np.array([b.box.footprint() for b in bodies], dtype=object)
+
+
+def _united(geoms: np.ndarray):
+    """The union of `geoms`, each group of geometries that touch united on its own (GEOS's
+    union of all of them at once costs time in their number even where they are apart)."""
+    if len(geoms) == 1:
+        return geoms[0]
+    touching = STRtree(geoms).query(geoms, predicate="intersects")
+    group = list(range(len(geoms)))  # union-find over the touching pairs
+
+    def root(i):
+        while group[i] != i:
+            group[i] = group[group[i]]
+            i = group[i]
+        return i
+
+    for i, j in zip(*touching):
+        ri, rj = root(int(i)), root(int(j))
+        if ri != rj:
+            group[ri] = rj
+    members: dict[int, list] = {}
+    for i in range(len(geoms)):
+        members.setdefault(root(i), []).append(geoms[i])
+    parts = []
+    for found in members.values():
+        united = found[0] if len(found) == 1 else shapely.union_all(found)
+        parts.extend(p for p in shapely.get_parts(united) if isinstance(p, Polygon))
+    return shapely.multipolygons(parts)
 
 
 def _eroded(workspace, radius: float) -> Polygon:
@@ -77,12 +150,6 @@ def _eroded(workspace, radius: float) -> Polygon:
     if x1 - x0 <= 2 * radius or y1 - y0 <= 2 * radius:
         return Polygon()
     return box(x0 + radius, y0 + radius, x1 - radius, y1 - radius)
-
-
-def _minus(space, obstacles):
-    if space is None or space.is_empty:
-        return Polygon()
-    return space.difference(unary_union(obstacles)) if obstacles else space
 
 
 def _component(space, start: Point):
@@ -94,7 +161,3 @@ def _component(space, start: Point):
         if isinstance(part, Polygon) and part.distance(start) <= TOLERANCE:
             return part
     return None
-
-
-def _reaches(component, region: Polygon) -> bool:
-    return component is not None and component.intersection(region).area > AREA_TOLERANCE

@@ -51,6 +51,10 @@ MAX_AUTOMATON_STATES = 2_000
 MAX_AUTOMATON_CLAUSES = 2_000
 MAX_AUTOMATON_TRANSITIONS = 1_000_000
 
+#: The largest random seed of a plan (numpy's and OMPL's seeds are unsigned 32-bit; the HTTP
+#: schema has always said 2³¹ - 1).
+MAX_SEED = 2**31 - 1
+
 _shown = reprlib.Repr()
 _shown.maxlevel = 2
 _shown.maxlist = _shown.maxtuple = _shown.maxdict = _shown.maxset = 4

@@ -18,14 +18,17 @@ from __future__ import annotations
 import json
 import math
 import threading
+from collections import Counter, OrderedDict
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Sequence
 
 from kb import ltl
-from kb.engine import Compound, PrologError, PString, Var, get_engine
+from kb.engine import Compound, PrologError, PString, Var, deadline_suspended, get_engine
 from kb.errors import BadInput, OntologyError
 from kb.formulation import scene_to_owl
 from kb.geometry import region_access
+from kb.limits import shown
 from kb.scene import Scene
 
 @dataclass(frozen=True)
@@ -39,9 +42,17 @@ class _Loaded:
     movable: dict[str, bool]
 
 
-#: Scenes loaded into this process's rule base, by id; shared by every instance, as the engine is.
-_SCENES: dict[str, _Loaded] = {}
-_LOAD_LOCK = threading.Lock()
+#: Scenes loaded into this process's rule base, by id, least recently used first; shared by
+#: every instance, as the engine is. At most SCENES_KEPT scenes of SCENE_PARTS_KEPT bodies and
+#: regions in all stay loaded: a service asked about ever new scenes (every distinct inline scene
+#: of /v1/evaluate is one) would otherwise keep them all. The least recently used are unloaded
+#: first, never one in use (`using`); the last one loaded stays whatever its size.
+SCENES_KEPT = 32
+SCENE_PARTS_KEPT = 40_000
+_SCENES: OrderedDict[str, _Loaded] = OrderedDict()
+_IN_USE: Counter[str] = Counter()  # scene id -> how many `using` blocks hold it
+_TABLE_LOCK = threading.Lock()  # guards _SCENES and _IN_USE
+_LOAD_LOCK = threading.Lock()  # one load or unload at a time: a scene's facts are not interleaved
 
 
 def scene_id_of(scene: Scene) -> str:
@@ -60,23 +71,69 @@ class LocalKnowledgeBase:
     # --- the KnowledgeBase protocol -----------------------------------------------------------
 
     def load(self, scene: Scene) -> str:
-        """OntologyFormulation of `scene` into the rule base; returns its scene id."""
+        """OntologyFormulation of `scene` into the rule base; returns its scene id. A scene not
+        asked about while SCENES_KEPT others were loaded may have been unloaded since: load it
+        again (free when it is still loaded), or hold it with `using`."""
         if not isinstance(scene, Scene):
             raise BadInput(f"expected a scene, got {type(scene).__name__}", "scene")
         scene_id = scene_id_of(scene)
-        with _LOAD_LOCK:
+        with _TABLE_LOCK:
             if scene_id in _SCENES:
+                _SCENES.move_to_end(scene_id)
                 return scene_id
+        with _LOAD_LOCK:
+            with _TABLE_LOCK:
+                if scene_id in _SCENES:  # loaded by another thread meanwhile
+                    return scene_id
+            loaded = self._load(scene, scene_id)
+            with _TABLE_LOCK:
+                _SCENES[scene_id] = loaded
+                unloaded = _least_recently_used()
+            with deadline_suspended():  # the unloads are for the good of later requests
+                for old in unloaded:
+                    self._unload(old)
+        return scene_id
+
+    def _unload(self, scene_id: str) -> None:
+        self._engine.once("scene_kb", "unload_scene", scene_id)
+        self._engine.once("accessibility", "set_region_access", scene_id, [])
+
+    def holds(self, scene: Scene) -> bool:
+        """Whether `scene` is loaded (asking about it now costs no load)."""
+        return scene_id_of(scene) in _SCENES
+
+    @contextmanager
+    def using(self, scene: Scene):
+        """`load(scene)`, held loaded for the block: its id (what a service's request uses, so
+        that other requests' scenes cannot unload it under it)."""
+        while True:
+            scene_id = self.load(scene)
+            with _TABLE_LOCK:
+                if scene_id in _SCENES:
+                    _IN_USE[scene_id] += 1
+                    break
+        try:
+            yield scene_id
+        finally:
+            with _TABLE_LOCK:
+                _IN_USE[scene_id] -= 1
+                if not _IN_USE[scene_id]:
+                    del _IN_USE[scene_id]
+
+    def _load(self, scene: Scene, scene_id: str) -> _Loaded:
+        try:
             self._ask("scene_kb", "load_scene", scene_id, PString(scene_to_owl(scene)))
             immovable = [name for (name,) in self._ask_all("classification", "body_kind",
                                                            scene_id, Var(), "immovable")]
             facts = [fact.to_term() for fact in region_access(scene, immovable)]
             self._ask("accessibility", "set_region_access", scene_id, facts)
             (static,) = self._ask("inference", "static_kappa", scene_id, Var())
-            _SCENES[scene_id] = _Loaded(scene, {b.args[0]: (b.args[1], b.args[2] == "true")
-                                                for b in static},
-                                        {b.name: b.movable for b in scene.bodies})
-        return scene_id
+        except BaseException:  # a load stopped half-way (its time limit) leaves nothing behind
+            with deadline_suspended():
+                self._unload(scene_id)
+            raise
+        return _Loaded(scene, {b.args[0]: (b.args[1], b.args[2] == "true") for b in static},
+                       {b.name: b.movable for b in scene.bodies})
 
     def evaluate(self, scene_id: str, formula: str | None = None) -> dict:
         """Algorithm 2 on `formula` (default: the scene's own), as `ontoplan evaluate --json`
@@ -148,9 +205,13 @@ class LocalKnowledgeBase:
 
     def _loaded(self, scene_id: str) -> _Loaded:
         try:
-            return _SCENES[scene_id]
+            loaded = _SCENES[scene_id]
         except (KeyError, TypeError):
-            raise BadInput(f"no scene loaded with id {scene_id!r}", "scene_id") from None
+            raise BadInput(f"no scene loaded with id {shown(scene_id)}", "scene_id") from None
+        with _TABLE_LOCK:
+            if scene_id in _SCENES:
+                _SCENES.move_to_end(scene_id)
+        return loaded
 
     # --- the engine ---------------------------------------------------------------------------
 
@@ -171,6 +232,21 @@ class LocalKnowledgeBase:
             return self._engine.all(module, predicate, *args)
         except PrologError as exc:
             raise _translated(exc) from None
+
+
+def _least_recently_used() -> list[str]:
+    """Take from _SCENES (lock held) the scenes to unload: the least recently used not in use,
+    while more than SCENES_KEPT, or more than SCENE_PARTS_KEPT bodies and regions, are loaded."""
+    parts = sum(len(loaded.movable) + len(loaded.scene.regions) for loaded in _SCENES.values())
+    unloaded = []
+    for scene_id in list(_SCENES)[:-1]:
+        if len(_SCENES) <= SCENES_KEPT and parts <= SCENE_PARTS_KEPT:
+            break
+        if scene_id not in _IN_USE:
+            loaded = _SCENES.pop(scene_id)
+            parts -= len(loaded.movable) + len(loaded.scene.regions)
+            unloaded.append(scene_id)
+    return unloaded
 
 
 def _translated(exc: PrologError) -> Exception:

@@ -16,19 +16,28 @@ op:FixedBody.
 :- set_prolog_flag(optimise, true).
 
 :- use_module(library(apply)).
+:- use_module(library(assoc)).
 :- use_module(library(lists)).
 :- use_module(scene_kb).
 :- use_module(mregions).
 
 %! body_kind(?Scene, ?Body, ?Kind) is nondet.
 %  Kind is `fixed`, `immovable` or `movable` (see the module header), in the scene's body order;
-%  the kinds are found once per load of the scene (body_kinds/2).
+%  the kinds are found once per load of the scene (body_kinds/2), and a named body's kind is
+%  looked up in an AVL tree of them (a list took time in the number of bodies per lookup, and
+%  the knowledge of a scene of 10^4 bodies looks up every one).
 body_kind(Scene, Body, Kind) :-
-    scene_derived(Scene, body_kinds, Kinds),
     (   nonvar(Body)
-    ->  memberchk(Body-Kind, Kinds)
-    ;   member(Body-Kind, Kinds)
+    ->  scene_derived(Scene, body_kind_tree, Tree),
+        get_assoc(Body, Tree, Kind)
+    ;   scene_derived(Scene, body_kinds, Kinds),
+        member(Body-Kind, Kinds)
     ).
+
+%  body_kind_tree(+Scene, -Tree): the AVL tree Body -> Kind of body_kinds/2.
+body_kind_tree(Scene, Tree) :-
+    scene_derived(Scene, body_kinds, Kinds),
+    list_to_assoc(Kinds, Tree).
 
 %  body_kinds(+Scene, -Kinds): Body-Kind for every body of Scene, in the scene's order.
 body_kinds(Scene, Kinds) :-

@@ -56,7 +56,8 @@ pushable(Scene, body(B, _, _, _, _)) :-
 
 %  bodies_knowledge(+Scene, +State, ?Kind, -Bodies): kappa of the bodies of Kind (any if unbound).
 bodies_knowledge(Scene, State, Kind, Bodies) :-
-    footprints(Scene, State, Footprints),
+    footprints(Scene, State, Listed),
+    indexed_footprints(Listed, Footprints),
     findall(B, body_kind(Scene, B, Kind), Selected),
     maplist(body_knowledge(Scene, Footprints), Selected, Bodies).
 

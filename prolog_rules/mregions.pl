@@ -1,6 +1,7 @@
 :- module(mregions,
     [ push_direction/1,          % ?Direction
       footprints/3,              % +Scene, +State, -Footprints
+      indexed_footprints/2,      % +Footprints, -Indexed
       body_mregions/4,           % +Scene, +Footprints, +Body, -MRegions
       mregion_polygon/6,         % +Pose, +Size, +Radius, +Direction, -Corners, -Face
       rectangles_overlap/2,      % +CornersA, +CornersB
@@ -24,7 +25,9 @@ counter-clockwise.
 :- set_prolog_flag(optimise, true).
 
 :- use_module(library(apply)).
+:- use_module(library(assoc)).
 :- use_module(library(lists)).
+:- use_module(library(pairs)).
 :- use_module(scene_kb).
 
 %! push_direction(?Direction) is nondet.
@@ -98,12 +101,12 @@ footprint(Body, box(XMin, XMax, YMin, YMax), Pose, fp(Body, Pose, Corners, BBox)
 %  or the first that applies of `'axis-not-allowed'`, `'outside-workspace'`, `occupied`; By is
 %  the occupying body or `none`.
 body_mregions(Scene, Footprints, Body, MRegions) :-
-    memberchk(fp(Body, Pose, _, bbox(X0, Y0, X1, Y1)), Footprints),
+    body_footprint(Footprints, Body, fp(Body, Pose, _, bbox(X0, Y0, X1, Y1))),
     body_size(Scene, Body, SX, SY),
     robot_radius(Scene, Radius),
     Depth is 2 * Radius,
     AX0 is X0-Depth, AY0 is Y0-Depth, AX1 is X1+Depth, AY1 is Y1+Depth,
-    neighbours(Footprints, Body, bbox(AX0, AY0, AX1, AY1), Near),
+    near_footprints(Footprints, Body, bbox(AX0, AY0, AX1, AY1), Near),
     pose_frame(Pose, Frame),
     HX is SX / 2, HY is SY / 2,
     push_directions(Directions),
@@ -129,6 +132,77 @@ neighbours([Footprint|Footprints], Body, Around, Near) :-
     ;   Near = Near1
     ),
     neighbours(Footprints, Body, Around, Near1).
+
+%! indexed_footprints(+Footprints, -Indexed) is det.
+%
+%  Footprints (of footprints/3) with an index, for body_mregions/4 to be asked about many bodies
+%  of one state: each body's footprint by name, and a grid of square cells listing the
+%  footprints whose bounding boxes meet each cell. Looking a body up in the list and scanning it
+%  for neighbours took time in the number of bodies, for each body: the knowledge of a state of
+%  10^4 bodies took seconds. Lists of at most 64 footprints are left as they are (the scan is
+%  faster there). The cell is as wide as the median bounding box; a footprint that would span
+%  more than 16 cells either way is kept in a list of large ones that every lookup scans.
+indexed_footprints(Footprints, Footprints) :-
+    \+ length_above(Footprints, 64), !.
+indexed_footprints(Footprints, indexed(ByName, Cell, Grid, Large)) :-
+    numbered(Footprints, 0, Numbered, ByNamePairs),
+    list_to_assoc(ByNamePairs, ByName),
+    maplist(bbox_extent, Footprints, Extents),
+    msort(Extents, Sorted),
+    length(Sorted, N), Middle is N // 2, nth0(Middle, Sorted, Median),
+    eps(E),
+    Cell is max(Median, E),
+    foldl(cells_entries(Cell), Numbered, Entries, []),
+    partition([Key-_]>>(Key \== large), Entries, Small, LargeEntries),
+    pairs_values(LargeEntries, Large),
+    msort(Small, Keyed),
+    group_pairs_by_key(Keyed, Groups),
+    list_to_assoc(Groups, Grid).
+
+length_above(List, N) :-
+    length(Prefix, N), append(Prefix, [_|_], List), !.
+
+numbered([], _, [], []).
+numbered([Fp|Fps], I, [I-Fp|Numbered], [Body-Fp|Pairs]) :-
+    Fp = fp(Body, _, _, _),
+    I1 is I + 1,
+    numbered(Fps, I1, Numbered, Pairs).
+
+bbox_extent(fp(_, _, _, bbox(X0, Y0, X1, Y1)), Extent) :-
+    Extent is max(X1 - X0, Y1 - Y0).
+
+%  cells_entries(+Cell, +I-Fp, -Entries, ?Tail): Column/Row-(I-Fp) for every cell the bounding
+%  box of Fp meets, or large-(I-Fp) for a footprint of more than 16 cells either way.
+cells_entries(Cell, I-Fp, Entries, Tail) :-
+    Fp = fp(_, _, _, BBox),
+    cell_range(Cell, BBox, C0, R0, C1, R1),
+    (   ( C1 - C0 >= 16 ; R1 - R0 >= 16 )
+    ->  Entries = [large-(I-Fp)|Tail]
+    ;   findall(C/R-(I-Fp), ( between(C0, C1, C), between(R0, R1, R) ), Entries, Tail)
+    ).
+
+cell_range(Cell, bbox(X0, Y0, X1, Y1), C0, R0, C1, R1) :-
+    C0 is floor(X0 / Cell), R0 is floor(Y0 / Cell),
+    C1 is floor(X1 / Cell), R1 is floor(Y1 / Cell).
+
+%  body_footprint(+Footprints, +Body, -Footprint): Body's footprint, in a list or an index.
+body_footprint(indexed(ByName, _, _, _), Body, Footprint) :- !,
+    get_assoc(Body, ByName, Footprint).
+body_footprint(Footprints, Body, Footprint) :-
+    Footprint = fp(Body, _, _, _),
+    memberchk(Footprint, Footprints).
+
+%  near_footprints(+Footprints, +Body, +Around, -Near): neighbours/4, in a list or an index; in
+%  the order of the list either way.
+near_footprints(indexed(_, Cell, Grid, Large), Body, Around, Near) :- !,
+    cell_range(Cell, Around, C0, R0, C1, R1),
+    findall(Entry, ( between(C0, C1, C), between(R0, R1, R),
+                     get_assoc(C/R, Grid, Entries), member(Entry, Entries) ), Found, Large),
+    sort(Found, Numbered),
+    pairs_values(Numbered, Candidates),
+    neighbours(Candidates, Body, Around, Near).
+near_footprints(Footprints, Body, Around, Near) :-
+    neighbours(Footprints, Body, Around, Near).
 
 mregion_status(Scene, _, Body, D, _, _, 'axis-not-allowed', none) :-
     direction_axis(D, Axis),

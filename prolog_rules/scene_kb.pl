@@ -63,7 +63,7 @@ load_scene(Scene, RdfXml) :-
     setup_call_cleanup(
         open_string(RdfXml, In),
         catch(rdf_load(In, [graph(Scene), format(xml), base_uri(Base), silent(true)]),
-              E, (unload_scene(Scene), bad_scene("not RDF/XML: ~p", [E]))),
+              E, (unload_scene(Scene), not_rdf(E))),
         close(In)),
     catch(read_scene(Scene), Error, (unload_scene(Scene), throw(Error))),
     flag(scene_generation, Generation, Generation + 1),
@@ -127,6 +127,15 @@ unload_scene(Scene) :-
                         body/3, body_size/4, body_scene_pose/5, body_mass/3, body_friction/3,
                         body_push_axis/3, region/2, scene_loaded/2, derived_/4]),
            ( functor(Head, P, N), arg(1, Head, Scene), retractall(Head) )).
+
+%  not_rdf(+Error): what stopped rdf_load/2. A time limit (call_with_time_limit/2 of a
+%  request) or a lack of memory passes on; any other error means the text is not RDF/XML.
+not_rdf(time_limit_exceeded) :- !,
+    throw(time_limit_exceeded).
+not_rdf(error(resource_error(R), C)) :- !,
+    throw(error(resource_error(R), C)).
+not_rdf(E) :-
+    bad_scene("not RDF/XML: ~p", [E]).
 
 ensure_ontology :-
     rdf_graph(ontoplan), !.

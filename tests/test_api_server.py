@@ -137,7 +137,7 @@ def test_plan_job_cancelled_and_queue_bound(server, stored):
             break
         time.sleep(0.3)
     assert [j["status"] for j in jobs] == ["cancelled"] * 5
-    assert problem(requests.get(f"{url}/{ids[0]}/picture", timeout=10), 404)["field"] == "id"
+    assert problem(requests.get(f"{url}/{ids[0]}/picture", timeout=10), 409)["field"] == "id"  # the job is there, its picture is not
 
 
 def test_huge_body_and_unknown_routes(server):

@@ -12,6 +12,7 @@ import sys
 from typing import TextIO
 
 from kb.errors import BadInput
+from kb.limits import MAX_SEED
 from planner_backend.plan import PLANNERS
 
 
@@ -81,6 +82,8 @@ def run(args):
 
     if not args.time_limit > 0:
         raise BadInput(f"must be > 0, got {args.time_limit}", "--time-limit")
+    if not 0 <= args.seed <= MAX_SEED:
+        raise BadInput(f"expected a seed in 0..{MAX_SEED}, got {args.seed}", "--seed")
     scene = load_scene(args.scene)
     out_dir = args.out if args.out is not None else f"out/{scene.name}"
     progress = None if args.quiet else ProgressLine()

@@ -6,10 +6,14 @@ token from `$ONTOPLAN_API_TOKEN` or `--token-file`; without one they are refused
 
 from __future__ import annotations
 
+import errno
 import signal
 import sys
 
 from kb.errors import BadInput
+
+#: Errors of binding that are the port's fault (taken, or privileged), not the host's.
+_PORT_ERRORS = (errno.EADDRINUSE, errno.EACCES)
 
 
 def register(subparsers):
@@ -23,6 +27,11 @@ def register(subparsers):
     cmd.add_argument("--threads", type=int, default=8, help="waitress worker threads (default 8)")
     cmd.add_argument("--plan-workers", type=int, default=1, help="plan jobs running at once (default 1)")
     cmd.add_argument("--plan-queue", type=int, default=4, help="plan jobs waiting at most (default 4)")
+    cmd.add_argument("--time-limit", type=float, default=10.0, metavar="S",
+                     help="seconds the reasoning of one request may take (default 10)")
+    cmd.add_argument("--heavy-requests", type=int, default=None, metavar="N",
+                     help="expensive requests (large bodies, scenes to load, queries) from clients "
+                          "without the token answered at once (default: a quarter of --threads)")
     cmd.set_defaults(run=run)
     return cmd
 
@@ -36,17 +45,34 @@ def run(args):
 
     if not 0 <= args.port <= 65535:
         raise BadInput(f"expected a port in 0..65535, got {args.port}", "--port")
+    heavy = args.heavy_requests if args.heavy_requests is not None else max(1, args.threads // 4)
+    for option, value, least in (("--threads", args.threads, 1), ("--plan-workers", args.plan_workers, 1),
+                                 ("--plan-queue", args.plan_queue, 0), ("--heavy-requests", heavy, 1)):
+        if value < least:
+            raise BadInput(f"must be >= {least}, got {value}", option)
+    if heavy >= args.threads:
+        raise BadInput(f"must be fewer than --threads ({args.threads}), so that small requests "
+                       f"always find a worker; got {heavy}", "--heavy-requests")
+    if not 0 < args.time_limit <= 3600:
+        raise BadInput(f"expected seconds in (0, 3600], got {args.time_limit}", "--time-limit")
     try:
         token = load_token(args.token_file)
     except (OSError, ValueError) as exc:
         raise BadInput(f"cannot read the token: {exc}", "--token-file") from None
     data_dir = args.data_dir or str(default_data_dir())
     app = create_app({"DATA_DIR": data_dir, "API_TOKEN": token,
-                      "PLAN_WORKERS": args.plan_workers, "PLAN_QUEUE": args.plan_queue})
+                      "PLAN_WORKERS": args.plan_workers, "PLAN_QUEUE": args.plan_queue,
+                      "REASONING_TIME_LIMIT": args.time_limit, "HEAVY_REQUESTS": heavy})
     # waitress buffers bodies up to this size; the app refuses those over MAX_BODY itself, as a
     # problem+json 413 (waitress's own 413, beyond this, is plain text)
-    server = create_server(app, host=args.host, port=args.port, threads=args.threads,
-                           max_request_body_size=16 * MAX_BODY, ident="ontoplan")
+    try:
+        server = create_server(app, host=args.host, port=args.port, threads=args.threads,
+                               max_request_body_size=16 * MAX_BODY, ident="ontoplan")
+    except (OSError, ValueError) as exc:  # an address that does not resolve, a port in use
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise BadInput(f"cannot listen on {args.host!r} port {args.port}: {reason}",
+                       "--port" if isinstance(exc, OSError) and exc.errno in _PORT_ERRORS
+                       else "--host") from None
     host, port = server.socket.getsockname()[:2]
     print(f"ontoplan serve: http://{host}:{port}/ (data in {data_dir}; "
           f"{'writes need the token' if token else 'no API token: writes are refused'})",
