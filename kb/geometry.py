@@ -56,18 +56,15 @@ def region_access(scene: Scene, immovable: Iterable[str] = ()) -> list[RegionAcc
     disc_fixed = _Space(disc_base, fixed_discs, start)
     disc_all = disc_fixed.without(heavy_discs, start)
 
-    facts = []
-    for region in scene.regions:
-        shape = region.shape
-        facts.append(RegionAccess(
-            region.name,
-            inside=shape.intersection(workspace).area > AREA_TOLERANCE,
-            point_fixed=point_fixed.reaches(shape),
-            point_all=point_all.reaches(shape),
-            disc_fixed=disc_fixed.reaches(shape),
-            disc_all=disc_all.reaches(shape),
-        ))
-    return facts
+    shapes = np.array([region.shape for region in scene.regions], dtype=object)
+    inside = shapely.area(shapely.intersection(shapes, workspace)) > AREA_TOLERANCE
+    reached = {}  # a space without immovable bodies is the space with them: asked once
+    for space in (point_fixed, point_all, disc_fixed, disc_all):
+        if id(space) not in reached:
+            reached[id(space)] = space.reaches(shapes)
+    return [RegionAccess(region.name, bool(inside[i]), *(bool(reached[id(space)][i]) for space in
+                         (point_fixed, point_all, disc_fixed, disc_all)))
+            for i, region in enumerate(scene.regions)]
 
 
 class _Space:
@@ -100,20 +97,29 @@ class _Space:
         return _Space(self.base, np.concatenate([self.obstacles, more]), start,
                       free=self.component.difference(_united(more)))
 
-    def reaches(self, region: Polygon) -> bool:
-        if self.component is None:
-            return False
-        piece = region.intersection(self.base)
-        near = self.obstacles[self.tree.query(region)]
-        if len(near):
-            piece = piece.difference(shapely.union_all(near))
-        parts = [p for p in shapely.get_parts(piece)
-                 if isinstance(p, Polygon) and p.area > AREA_TOLERANCE]
-        return any(self.component.contains(p.representative_point()) for p in parts)
+    def reaches(self, regions: np.ndarray) -> np.ndarray:
+        """Whether each of `regions` (an array of polygons) has area in this space."""
+        reached = np.zeros(len(regions), dtype=bool)
+        if self.component is None or not len(regions):
+            return reached
+        pieces = shapely.intersection(regions, self.base)
+        found, near = self.tree.query(regions)
+        for i in np.unique(found):  # only regions with obstacles near them are cut by them
+            pieces[i] = pieces[i].difference(shapely.union_all(self.obstacles[near[found == i]]))
+        parts, index = shapely.get_parts(pieces, return_index=True)
+        polygons = shapely.get_type_id(parts) == shapely.GeometryType.POLYGON
+        large = polygons & (shapely.area(parts) > AREA_TOLERANCE)
+        within = np.zeros(len(parts), dtype=bool)
+        within[large] = shapely.contains(self.component, shapely.point_on_surface(parts[large]))
+        reached[index[within]] = True
+        return reached
 
 
 def _footprints(bodies) -> np.ndarray:
-    return np.array([b.box.footprint() for b in bodies], dtype=object)
+    """The bodies' rectangles (as BoxShape.footprint gives them, built in one call)."""
+    if not bodies:
+        return np.empty(0, dtype=object)
+    return shapely.polygons(np.array([b.box.corners() for b in bodies], dtype=float))
 
 
 def _united(geoms: np.ndarray):
@@ -137,11 +143,10 @@ def _united(geoms: np.ndarray):
     members: dict[int, list] = {}
     for i in range(len(geoms)):
         members.setdefault(root(i), []).append(geoms[i])
-    parts = []
-    for found in members.values():
-        united = found[0] if len(found) == 1 else shapely.union_all(found)
-        parts.extend(p for p in shapely.get_parts(united) if isinstance(p, Polygon))
-    return shapely.multipolygons(parts)
+    united = np.array([found[0] if len(found) == 1 else shapely.union_all(found)
+                       for found in members.values()], dtype=object)
+    parts = shapely.get_parts(united)
+    return shapely.multipolygons(parts[shapely.get_type_id(parts) == shapely.GeometryType.POLYGON])
 
 
 def _eroded(workspace, radius: float) -> Polygon:

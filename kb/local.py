@@ -26,7 +26,7 @@ from typing import Sequence
 from kb import ltl
 from kb.engine import Compound, PrologError, PString, Var, deadline_suspended, get_engine
 from kb.errors import BadInput, OntologyError
-from kb.formulation import scene_to_owl
+from kb.formulation import scene_to_ntriples
 from kb.geometry import region_access
 from kb.limits import shown
 from kb.scene import Scene
@@ -122,7 +122,7 @@ class LocalKnowledgeBase:
 
     def _load(self, scene: Scene, scene_id: str) -> _Loaded:
         try:
-            self._ask("scene_kb", "load_scene", scene_id, PString(scene_to_owl(scene)))
+            self._ask("scene_kb", "load_scene", scene_id, PString(scene_to_ntriples(scene)), "ntriples")
             immovable = [name for (name,) in self._ask_all("classification", "body_kind",
                                                            scene_id, Var(), "immovable")]
             facts = [fact.to_term() for fact in region_access(scene, immovable)]

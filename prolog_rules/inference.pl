@@ -47,12 +47,8 @@ movable_kappa(Scene, State, Bodies) :-
 %! static_kappa(+Scene, -Bodies:list) is det.
 %  The instantiated knowledge of the fixed and immovable bodies, the same in every state.
 static_kappa(Scene, Bodies) :-
-    initial_state(Scene, State),
-    kappa(Scene, State, All),
-    exclude(pushable(Scene), All, Bodies).
-
-pushable(Scene, body(B, _, _, _, _)) :-
-    body_kind(Scene, B, movable).
+    findall(B, ( body_kind(Scene, B, Kind), Kind \== movable ), Static),
+    maplist(body_knowledge(Scene, []), Static, Bodies).   % classify/5 needs no footprints for them
 
 %  bodies_knowledge(+Scene, +State, ?Kind, -Bodies): kappa of the bodies of Kind (any if unbound).
 bodies_knowledge(Scene, State, Kind, Bodies) :-

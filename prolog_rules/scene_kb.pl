@@ -1,5 +1,6 @@
 :- module(scene_kb,
     [ load_scene/2,            % +Scene, +RdfXml
+      load_scene/3,            % +Scene, +Text, +Format
       unload_scene/1,          % +Scene
       scene_loaded/2,          % ?Scene, ?Generation
       scene_derived/3,         % ?Scene, :Derive, -Value
@@ -30,6 +31,7 @@ fragments. Kinds: `fixed` (op:FixedBody) or `movable` (op:MovableBody).
 */
 
 :- use_module(library(semweb/rdf11)).
+:- use_module(library(semweb/rdf_ntriples)).
 :- use_module(library(apply)).
 :- use_module(library(lists)).
 :- use_module(library(pairs)).
@@ -57,12 +59,19 @@ fragments. Kinds: `fixed` (op:FixedBody) or `movable` (op:MovableBody).
 %  read its individuals. Throws ontoplan(bad_scene(Message)) when the graph is not a scene of the
 %  project's ontology; nothing of an earlier scene of that name survives a failed load.
 load_scene(Scene, RdfXml) :-
+    load_scene(Scene, RdfXml, xml).
+
+%! load_scene(+Scene:atom, +Text:string, +Format) is det.
+%
+%  load_scene/2 for Text in Format: `xml` (RDF/XML) or `ntriples` (N-Triples, which
+%  SWI-Prolog parses in C: what the Python side sends, kb/formulation.py scene_to_ntriples).
+load_scene(Scene, Text, Format) :-
     ensure_ontology,
     unload_scene(Scene),
     atomic_list_concat(['http://www.ontoplan.org/scenes/', Scene, '.owl'], Base),
     setup_call_cleanup(
-        open_string(RdfXml, In),
-        catch(rdf_load(In, [graph(Scene), format(xml), base_uri(Base), silent(true)]),
+        open_string(Text, In),
+        catch(rdf_load(In, [graph(Scene), format(Format), base_uri(Base), silent(true)]),
               E, (unload_scene(Scene), not_rdf(E))),
         close(In)),
     catch(read_scene(Scene), Error, (unload_scene(Scene), throw(Error))),
@@ -129,7 +138,7 @@ unload_scene(Scene) :-
            ( functor(Head, P, N), arg(1, Head, Scene), retractall(Head) )).
 
 %  not_rdf(+Error): what stopped rdf_load/2. A time limit (call_with_time_limit/2 of a
-%  request) or a lack of memory passes on; any other error means the text is not RDF/XML.
+%  request) or a lack of memory passes on; any other error means the text is not RDF.
 not_rdf(time_limit_exceeded) :- !,
     throw(time_limit_exceeded).
 not_rdf(error(resource_error(R), C)) :- !,
@@ -236,21 +245,37 @@ push_axis(A, x) :- rdf_equal(A, op:'AxisX').
 push_axis(A, y) :- rdf_equal(A, op:'AxisY').
 
 %  number_value(+Graph, +Subject, +Property, -Value): the number of the op: property (named by
-%  its local name) of Subject in Graph.
+%  its local name) of Subject in Graph. The literal is read as rdf_db stores it and its lexical
+%  form parsed here: rdf11's conversions of every object, and expanding op:Local on every
+%  call, were most of the time of reading a scene of 10^4 bodies.
 number_value(G, S, Local, Value) :-
-    rdf_global_id(op:Local, P),
-    (   rdf(S, P, Literal, G), literal_number(Literal, V)
+    op_property(Local, P),
+    (   rdf_db:rdf(S, P, Literal, G), literal_number(Literal, V)
     ->  Value = V
     ;   fragment(S, Name),
         bad_scene("~w has no numeric op:~w", [Name, Local])
     ).
 
 optional_number(G, S, Local, Default, Value) :-
-    rdf_global_id(op:Local, P),
-    (   rdf(S, P, _, G) -> number_value(G, S, Local, Value) ; Value = Default ).
+    op_property(Local, P),
+    (   rdf_db:rdf(S, P, _, G) -> number_value(G, S, Local, Value) ; Value = Default ).
 
-literal_number(V^^_, N) :- number(V), !, N is float(V).
-literal_number(V^^_, N) :- atomic(V), catch(atom_number(V, N0), _, fail), N is float(N0).
+literal_number(literal(type(_, Lexical)), N) :- !, lexical_number(Lexical, N).
+literal_number(literal(Lexical), N) :- lexical_number(Lexical, N).
+
+lexical_number(Lexical, N) :-
+    atomic(Lexical),
+    catch(atom_number(Lexical, N0), _, fail),
+    N is float(N0).
+
+%  op_property(+Local, -IRI): the IRI of the op: property Local, expanded once per name.
+:- dynamic op_property_/2.
+op_property(Local, IRI) :-
+    (   op_property_(Local, IRI0)
+    ->  IRI = IRI0
+    ;   rdf_global_id(op:Local, IRI),
+        assertz(op_property_(Local, IRI))
+    ).
 
 %  fragment(+IRI, -Name): an individual's name: the part of its IRI after the last '#', without
 %  the suffix `.body` or `.region` that formulation adds where names would collide.
