@@ -19,7 +19,7 @@ from flask_smorest import Api
 from api import admission, bodies
 from api.auth import check_token
 from api.problems import PROBLEM_MIME, Problem, register_error_handlers
-from api.schemas import ProblemSchema, exclusive_bounds, object_sizes, variants_property
+from api.schemas import ProblemSchema, SchemaRules, exclusive_bounds, object_sizes, variants_property
 from api.store import SceneStore, default_data_dir
 from ontoplan import __version__
 
@@ -81,7 +81,7 @@ def create_app(config: dict | None = None) -> Flask:
                                                workers=app.config["PLAN_WORKERS"],
                                                queue=app.config["PLAN_QUEUE"])
 
-    api = ProblemApi(app)
+    api = ProblemApi(app, spec_kwargs={"extra_plugins": [SchemaRules()]})
     bodies.register(app, api)
     admission.register(app, app.config["HEAVY_REQUESTS"])
     for attribute in (exclusive_bounds, object_sizes, variants_property):

@@ -133,6 +133,7 @@ meta_spec(order_by(?, 0)).
 %    - syntax_error(Message, Position): the text is not a term (Position: 0-based offset);
 %    - refused(Culprit, Why): the goal calls something not offered (Culprit its text);
 %    - time_limit: it ran longer than Seconds;
+%    - too_large(Max): the answers would be more than Max characters of JSON;
 %    - failed(Message): it raised an error (the message text).
 run_query(Text, Presets, Limit, Seconds, Result) :-
     catch(read_goal(Text, Goal, Bindings), E, true),
@@ -228,9 +229,13 @@ solve(Goal, Bindings, Limit, Seconds, Result) :-
         ;   More = false, Kept = All
         ),
         maplist(answer_json, Kept, Objects),
-        with_output_to(string(Json0), json_write(current_output, Objects, [width(0)])),
-        ascii_json(Json0, Json),
-        Result = answers(Json, More)
+        query_answer_limit(Max),
+        (   json_size_within(Objects, Max, _)
+        ->  with_output_to(string(Json0), json_write(current_output, Objects, [width(0)])),
+            ascii_json(Json0, Json),
+            Result = answers(Json, More)
+        ;   Result = too_large(Max)
+        )
     ;   E == time_limit_exceeded
     ->  Result = time_limit
     ;   message_text(E, Full),
@@ -260,6 +265,41 @@ ascii_code(C, Out, T) :-
 
 %  A query may use at most this much stack (the engine's default is far larger).
 query_stack_limit(268435456).
+
+%  Its answers may be at most this many characters of JSON: 600 answers of an atom of 90 KB
+%  made a text the foreign interface could not hand over, and a body no client wants.
+query_answer_limit(1000000).
+
+%! json_size_within(+Json, +Budget, -Left) is semidet.
+%
+%  About how many characters Json (a json_write/3 term of answer_json/2) takes, within Budget
+%  (Left of it remaining): fails as soon as it would take more, without writing anything.
+%  Atoms and strings are measured, never copied.
+json_size_within(_, Budget, _) :-
+    Budget < 0, !, fail.
+json_size_within(json(Pairs), Budget, Left) :- !,
+    foldl(pair_size, Pairs, Budget, Left).
+json_size_within(@(_), Budget, Left) :- !,
+    Left is Budget - 5.
+json_size_within(List, Budget, Left) :-
+    is_list(List), !,
+    foldl(json_size_within_, List, Budget, Left).
+json_size_within(Text, Budget, Left) :-
+    atomic(Text), \+ number(Text), !,
+    atom_length(Text, N),
+    Left is Budget - N - 3,
+    Left >= 0.
+json_size_within(_, Budget, Left) :-
+    Left is Budget - 25,
+    Left >= 0.
+
+json_size_within_(Json, Budget, Left) :-
+    json_size_within(Json, Budget, Left).
+
+pair_size(Name = Value, Budget, Left) :-
+    atom_length(Name, N),
+    Budget1 is Budget - N - 4,
+    json_size_within(Value, Budget1, Left).
 
 with_stack_limit(Goal) :-
     current_prolog_flag(stack_limit, Old),

@@ -56,6 +56,10 @@ def query(body):
     if kind == "refused":
         culprit, why = args
         raise Problem(403, "query-refused", f"{culprit}: {why}", field="goal", predicate=str(culprit))
+    if kind == "too_large":
+        (most,) = args
+        raise Problem(422, "query-answer-too-large", f"the answers would be more than {most} "
+                      "characters of JSON; ask for fewer (limit) or smaller values", field="limit")
     if kind == "time_limit":
         raise Problem(422, "query-time-limit", f"the goal ran longer than {body['time_limit']} s "
                       "and was stopped", field="time_limit")

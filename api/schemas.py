@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 
 import marshmallow as ma
+from apispec import BasePlugin
 from marshmallow import fields, validate
 
 from kb.limits import (MAX_BODIES, MAX_FORMULA_LENGTH, MAX_MAGNITUDE, MAX_NAME_LENGTH,
@@ -137,6 +138,15 @@ def object_sizes(converter, field, ret, **kwargs) -> dict:
         return {}
     return {name.replace("Length", "Properties"): ret.pop(name)
             for name in ("minLength", "maxLength") if name in ret}
+
+
+class SchemaRules(BasePlugin):
+    """apispec plugin: a schema's `OPENAPI` attribute, what it says across its fields (which
+    fields cannot say: "exactly one of scene_id and scene"), added to its component."""
+
+    def schema_helper(self, name, definition, **kwargs):
+        schema = kwargs.get("schema")
+        return dict(getattr(schema if isinstance(schema, type) else type(schema), "OPENAPI", {}))
 
 
 def exclusive_bounds(converter, field, **kwargs) -> dict:
@@ -339,7 +349,7 @@ def quick_state(value) -> dict | None:
     if "bodies" not in value:
         return {"robot": robot}
     bodies = value["bodies"]
-    if type(bodies) is not dict:
+    if type(bodies) is not dict or len(bodies) > MAX_BODIES:
         return None
     poses = {}
     for name, pose in bodies.items():
@@ -355,12 +365,14 @@ def quick_check(value) -> dict | None:
     if type(value) is not dict or value.keys() != {"state", "contacts"}:
         return None
     state, contacts = quick_state(value["state"]), value["contacts"]
-    if state is None or type(contacts) is not list or not all(type(c) is str for c in contacts):
+    if (state is None or type(contacts) is not list or len(contacts) > MAX_BODIES
+            or not all(type(c) is str and len(c) <= MAX_NAME_LENGTH for c in contacts)):
         return None
     return {"state": state, "contacts": list(contacts)}
 
 
 class EvaluateRequest(ma.Schema):
+    OPENAPI = {"oneOf": [{"required": ["scene_id"]}, {"required": ["scene"]}]}
 
     scene_id = scene_name(metadata={"description": "a stored scene", "example": "scenario-a"})
     scene = fields.Nested(SceneSchema, metadata={"description": "or the scene itself (not stored)"})
@@ -465,7 +477,7 @@ class QueryRequest(ma.Schema):
     goal = fields.String(required=True, validate=validate.Length(min=1, max=4000), metadata={
         "description": "a Prolog goal over the offered read predicates, e.g. "
                        "`scene_body(S, B), body_class(S, B, C)`", "example": "member(X, [a, b])"})
-    limit = fields.Integer(load_default=100, validate=validate.Range(min=1, max=MAX_QUERY_ANSWERS))
+    limit = fields.Integer(strict=True, load_default=100, validate=validate.Range(min=1, max=MAX_QUERY_ANSWERS))
     time_limit = number(load_default=2.0, validate=validate.Range(min=0.01, max=MAX_QUERY_SECONDS),
                         metadata={"description": "seconds"})
 
@@ -484,7 +496,7 @@ class PlanRequest(ma.Schema):
 
     scene_id = scene_name(required=True)
     formula = formula_text()
-    seed = fields.Integer(load_default=0, validate=validate.Range(min=0, max=MAX_SEED))
+    seed = fields.Integer(strict=True, load_default=0, validate=validate.Range(min=0, max=MAX_SEED))
     time_limit = number(load_default=60.0, validate=validate.Range(min=0, max=MAX_PLAN_TIME, min_inclusive=False))
     knowledge = StrictBoolean(load_default=True)
     planner = fields.String(load_default="ltl", validate=validate.OneOf(["ltl", "rrt", "kpiece1", "est"]))

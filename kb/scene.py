@@ -331,6 +331,8 @@ def _disjoint(regions: tuple[Region, ...]) -> None:
     """Refuse regions that overlap (by more than a sliver), naming the later one of the first
     such pair in list order. The candidate pairs come from a spatial index (shapely's STRtree),
     so that a thousand regions cost about a thousand tests instead of half a million."""
+    if len(regions) < 2:
+        return
     shapes = [r.shape for r in regions]
     later, earlier = STRtree(shapes).query(shapes, predicate="intersects")
     pairs = sorted((int(i), int(j)) for i, j in zip(later, earlier) if j < i)

@@ -29,11 +29,13 @@ def free_port() -> int:
 
 
 class ServerProcess:
-    """`ontoplan serve` in a subprocess; `url`, `token`, `headers` (the bearer token)."""
+    """`ontoplan serve` in a subprocess (with `options` of its command line); `url`, `token`,
+    `headers` (the bearer token)."""
 
-    def __init__(self, data_dir: Path, token: str | None = TOKEN):
+    def __init__(self, data_dir: Path, token: str | None = TOKEN, options: tuple[str, ...] = ()):
         self.data_dir = data_dir
         self.token = token
+        self.options = options
         self.headers = {"Authorization": f"Bearer {token}"} if token else {}
         self.process = None
         self.url = None
@@ -46,7 +48,7 @@ class ServerProcess:
         self.url = f"http://127.0.0.1:{port}"
         self.log = open(self.data_dir / f"serve-{port}.log", "wb")
         self.process = subprocess.Popen(
-            [str(ONTOPLAN), "serve", "--port", str(port), "--data-dir", str(self.data_dir)],
+            [str(ONTOPLAN), "serve", "--port", str(port), "--data-dir", str(self.data_dir), *self.options],
             env=env, stdout=self.log, stderr=subprocess.STDOUT)
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
