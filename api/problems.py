@@ -15,7 +15,7 @@ from http import HTTPStatus
 from flask import Response, json
 from werkzeug.exceptions import HTTPException
 
-from kb.errors import FormulaError, OntoplanError
+from kb.errors import OntoplanError
 
 PROBLEM_MIME = "application/problem+json"
 log = logging.getLogger("ontoplan.api")
@@ -51,15 +51,14 @@ def problem_response(problem: Problem) -> Response:
 
 
 def from_ontoplan_error(exc: OntoplanError) -> Problem:
-    """A `kb.errors` exception as a problem: bad input is 422 with the field (`where`) or the
-    formula position, an unreachable service 503."""
-    extra = {}
-    if getattr(exc, "where", None) is not None:
-        extra["field"] = exc.where
-    if isinstance(exc, FormulaError) and exc.position is not None:
-        extra["position"] = exc.position
+    """A `kb.errors` exception as a problem: bad input is 422 with the field (`where`), the
+    position in a text and the limit it broke where it has them; an unreachable service or
+    reasoning past its time limit 503 (with Retry-After)."""
+    extra = {key: getattr(exc, attribute, None)
+             for key, attribute in (("field", "where"), ("position", "position"), ("limit", "limit"))}
+    headers = {"Retry-After": "1"} if exc.status == 503 else None
     detail = getattr(exc, "reason", None) or str(exc)
-    return Problem(exc.status, exc.kind, detail, **extra)
+    return Problem(exc.status, exc.kind, detail, headers=headers, **extra)
 
 
 def flatten_messages(messages, prefix: str = "") -> list[dict]:

@@ -185,7 +185,8 @@ class ProblemSchema(Answer):
     status = fields.Integer(required=True)
     detail = fields.String(required=True)
     field = fields.String(metadata={"description": "the field (or file position) at fault"})
-    position = fields.Integer(metadata={"description": "0-based offset in a formula or goal text"})
+    position = fields.Integer(metadata={"description": "0-based offset in a formula, goal or body text"})
+    limit = fields.Float(metadata={"description": "the limit of the contract the request broke"})
     errors = fields.List(fields.Nested(FieldError))
 
 

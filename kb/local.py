@@ -51,7 +51,10 @@ SCENES_KEPT = 32
 SCENE_PARTS_KEPT = 40_000
 _SCENES: OrderedDict[str, _Loaded] = OrderedDict()
 _IN_USE: Counter[str] = Counter()  # scene id -> how many `using` blocks hold it
-_TABLE_LOCK = threading.Lock()  # guards _SCENES and _IN_USE
+#: The scenes of the last ones unloaded (four times as many, Python objects only), so that a
+#: question about one of them loads it again: an id handed out stays good.
+_UNLOADED: OrderedDict[str, Scene] = OrderedDict()
+_TABLE_LOCK = threading.Lock()  # guards _SCENES, _IN_USE and _UNLOADED
 _LOAD_LOCK = threading.Lock()  # one load or unload at a time: a scene's facts are not interleaved
 
 
@@ -88,6 +91,7 @@ class LocalKnowledgeBase:
             loaded = self._load(scene, scene_id)
             with _TABLE_LOCK:
                 _SCENES[scene_id] = loaded
+                _UNLOADED.pop(scene_id, None)
                 unloaded = _least_recently_used()
             with deadline_suspended():  # the unloads are for the good of later requests
                 for old in unloaded:
@@ -204,10 +208,15 @@ class LocalKnowledgeBase:
         return self._loaded(scene_id).scene
 
     def _loaded(self, scene_id: str) -> _Loaded:
-        try:
-            loaded = _SCENES[scene_id]
-        except (KeyError, TypeError):
-            raise BadInput(f"no scene loaded with id {shown(scene_id)}", "scene_id") from None
+        """The scene loaded under `scene_id`, loaded again if it was unloaded (it is in
+        _UNLOADED): to a caller holding an id, unloading costs time, never an answer."""
+        loaded = _SCENES.get(scene_id) if isinstance(scene_id, str) else None
+        if loaded is None:
+            scene = _UNLOADED.get(scene_id) if isinstance(scene_id, str) else None
+            if scene is None:
+                raise BadInput(f"no scene loaded with id {shown(scene_id)}", "scene_id")
+            self.load(scene)
+            loaded = _SCENES.get(scene_id) or self._loaded(scene_id)
         with _TABLE_LOCK:
             if scene_id in _SCENES:
                 _SCENES.move_to_end(scene_id)
@@ -234,18 +243,27 @@ class LocalKnowledgeBase:
             raise _translated(exc) from None
 
 
+def _parts(scene: Scene) -> int:
+    return len(scene.bodies) + len(scene.regions)
+
+
 def _least_recently_used() -> list[str]:
     """Take from _SCENES (lock held) the scenes to unload: the least recently used not in use,
-    while more than SCENES_KEPT, or more than SCENE_PARTS_KEPT bodies and regions, are loaded."""
-    parts = sum(len(loaded.movable) + len(loaded.scene.regions) for loaded in _SCENES.values())
+    while more than SCENES_KEPT, or more than SCENE_PARTS_KEPT bodies and regions, are loaded.
+    Their scenes go to _UNLOADED (which lets go of the oldest beyond its own bound)."""
+    parts = sum(_parts(loaded.scene) for loaded in _SCENES.values())
     unloaded = []
     for scene_id in list(_SCENES)[:-1]:
         if len(_SCENES) <= SCENES_KEPT and parts <= SCENE_PARTS_KEPT:
             break
         if scene_id not in _IN_USE:
-            loaded = _SCENES.pop(scene_id)
-            parts -= len(loaded.movable) + len(loaded.scene.regions)
+            scene = _SCENES.pop(scene_id).scene
+            parts -= _parts(scene)
             unloaded.append(scene_id)
+            _UNLOADED[scene_id] = scene
+    kept = sum(_parts(scene) for scene in _UNLOADED.values())
+    while _UNLOADED and (len(_UNLOADED) > 4 * SCENES_KEPT or kept > 4 * SCENE_PARTS_KEPT):
+        kept -= _parts(_UNLOADED.popitem(last=False)[1])
     return unloaded
 
 

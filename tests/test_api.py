@@ -227,3 +227,61 @@ def test_quick_readers_take_the_plain_cases():
     assert quick_state(state) == {"robot": [1.0, 2.5, 0.0], "bodies": {"box-1": [1.0, 2.0, -0.5]}}
     assert quick_check({"state": state, "contacts": ["box-1"]})["contacts"] == ["box-1"]
     assert quick_state({"robot": [1, True, 0]}) is None      # left to the schema, which names the field
+
+
+# --- the OpenAPI document says what the service accepts (issue 12) ---------------------------
+
+import re  # noqa: E402
+
+from kb.limits import MAX_BODIES, MAX_MAGNITUDE, MAX_NAME_LENGTH  # noqa: E402
+
+
+def test_openapi_states_the_bounds_the_schemas_check(client):
+    spec = client.get("/openapi.json").get_json()
+    schemas = spec["components"]["schemas"]
+    sphere, car = schemas["SphereRobot"]["properties"], schemas["CarRobot"]["properties"]
+    assert sphere["max_speed"] == {"type": "number", "minimum": 0.0, "maximum": MAX_MAGNITUDE, "exclusiveMinimum": True}
+    assert sphere["radius"]["exclusiveMinimum"] is True and "exclusiveMinimum" not in car["radius"]
+    assert "max_force" in schemas["SphereRobot"]["required"] and "max_force" not in schemas["CarRobot"]["required"]
+    scene = schemas["Scene"]["properties"]
+    assert {v["$ref"].rsplit("/", 1)[1] for v in scene["bodies"]["items"]["oneOf"]} == {"FixedBody", "MovableBody"}
+    assert scene["bodies"]["maxItems"] == MAX_BODIES
+    assert schemas["FixedBody"]["properties"]["movable"]["enum"] == [False]
+    assert {"mass", "friction"} <= set(schemas["MovableBody"]["required"])
+    assert schemas["MovableBody"]["properties"]["push_axes"]["uniqueItems"] is True
+    name = schemas["Region"]["properties"]["name"]
+    assert re.match(name["pattern"], "p1") and not re.match(name["pattern"], "and") and name["maxLength"] == MAX_NAME_LENGTH
+    assert schemas["State"]["properties"]["bodies"]["maxProperties"] == MAX_BODIES
+    assert schemas["EvaluateRequest"]["oneOf"] == [{"required": ["scene_id"]}, {"required": ["scene"]}]
+    (scene_id,) = spec["paths"]["/v1/scenes/{scene_id}"]["parameters"]
+    assert scene_id["schema"]["maxLength"] == MAX_NAME_LENGTH
+    assert "regions overlap" in spec["paths"]["/v1/scenes"]["post"]["description"]
+
+
+@pytest.mark.parametrize("field, value", [("knowledge", 0), ("knowledge", 1), ("seed", 2.5), ("seed", -1),
+                                          ("time_limit", 0), ("formula", "")])
+def test_plan_requests_are_held_to_their_schema(client, auth, field, value):
+    body = problem(client.post("/v1/plans", json={"scene_id": "a", field: value}, headers=auth), 422)
+    assert body["field"] == field
+
+
+@pytest.mark.parametrize("path, value, field", [
+    (["robot", "max_speed"], 0, "robot.max_speed"), (["bodies", 0, "movable"], 0, "bodies[0].movable"),
+    (["bodies", 0, "mass"], 1.0, "bodies[0].mass"), (["workspace", 0], -2e6, "workspace[0]"),
+    (["regions", 0, "name"], "or", "regions[0].name")])
+def test_scene_fields_beyond_the_schema_are_refused_by_it(client, auth, scene_doc, path, value, field):
+    import copy
+
+    doc = copy.deepcopy(scene_doc)
+    target = doc
+    for key in path[:-1]:
+        target = target[key]
+    target[path[-1]] = value
+    body = problem(client.post("/v1/scenes", json=doc, headers=auth), 422)
+    assert body["field"] == field and body["errors"]
+
+
+def test_contact_names_are_held_to_the_schema_in_batches_too(client):
+    check = {"state": {"robot": [5, 5, 0]}, "contacts": ["x" * (MAX_NAME_LENGTH + 1)]}
+    body = problem(client.post("/v1/validity/batch", json={"scene_id": "a", "checks": [check]}), 422)
+    assert body["field"] == "checks[0].contacts[0]"

@@ -4,7 +4,9 @@ import threading
 
 import pytest
 
-from kb.engine import Compound, PString, PrologError, Var, get_engine
+from kb import engine as kb_engine
+from kb.engine import Compound, PString, PrologError, Var, deadline, get_engine
+from kb.errors import ReasoningTimeout
 
 
 @pytest.fixture(scope="module")
@@ -61,3 +63,78 @@ def test_unicode_text_crosses_intact(engine):
         assert codes == text
         (s,) = engine.once("system", "string_codes", Var(), [ord(c) for c in text])
         assert s == text and isinstance(s, PString)
+
+
+FOREVER = Compound("forall", Compound("between", 1, "inf", Var()), "true")
+
+
+def test_a_goal_past_its_deadline_is_stopped_and_the_thread_goes_on(engine):
+    with deadline(0.2):
+        with pytest.raises(ReasoningTimeout) as stopped:
+            engine.once("system", "call", FOREVER)
+        with pytest.raises(ReasoningTimeout):  # the deadline has passed: no goal starts
+            engine.once("lists", "append", [1], [2], Var())
+    assert "0.2 s" in str(stopped.value)
+    assert engine.once("lists", "append", [1], [2], Var()) == ([1, 2],)
+
+
+def test_a_deadline_keeps_every_solution_and_its_variables(engine):
+    plain = engine.all("lists", "append", Var(), Var(), [1, 2, 3])
+    with deadline(10):
+        assert engine.all("lists", "append", Var(), Var(), [1, 2, 3]) == plain
+        assert engine.all("lists", "member", Var(), [1, 2, 3], limit=2) == [(1,), (2,)]
+        shared = Var()  # one Var twice is one variable, also inside lists
+        assert engine.once("system", "=", [shared, 2], [1, shared]) is None
+        assert engine.once("system", "=", [shared, Var()], [1, 1]) == (1, 1)
+
+
+def test_threads_run_goals_side_by_side(engine):
+    """A goal running in one thread does not hold up the others: they finish theirs while it
+    waits inside Prolog (each thread runs on a Prolog engine of its own), until it is told to
+    stop."""
+    blocked, done, finished = threading.Event(), threading.Event(), []
+    engine.once("system", "message_queue_create", Var(), [Compound("alias", "engine_test_stop")])
+
+    def wait_for_stop():
+        blocked.set()
+        engine.once("system", "thread_get_message", "engine_test_stop", "stop")
+        done.set()
+
+    def work(i):
+        finished.append(engine.once("lists", "append", [i], [i], Var())[0])
+
+    waiter = threading.Thread(target=wait_for_stop, daemon=True)
+    waiter.start()
+    assert blocked.wait(60)
+    for _ in range(1200):  # until the waiter waits inside Prolog
+        if engine.once("system", "message_queue_property", "engine_test_stop", Compound("waiting", 1)) is not None:
+            break
+        threading.Event().wait(0.05)
+    workers = [threading.Thread(target=work, args=(i,), daemon=True) for i in range(8)]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join(60)
+    assert sorted(finished) == [[i, i] for i in range(8)] and not done.is_set()
+    engine.once("system", "thread_send_message", "engine_test_stop", "stop")
+    waiter.join(60)
+    assert done.is_set()
+    engine.once("system", "message_queue_destroy", "engine_test_stop")
+
+
+def test_atoms_kept_by_a_thread_are_bounded_and_answers_stay_right(engine, monkeypatch):
+    monkeypatch.setattr(kb_engine, "ATOMS_KEPT", 50)
+
+    def names(n):
+        bridge = kb_engine._bridge()
+        for i in range(n):
+            name = f"client-name-{i}-é"
+            assert engine.once("system", "atom_length", name, Var()) == (len(name),)
+            assert engine.once("system", "atom_concat", name, "x", Var()) == (name + "x",)
+        return len(bridge.atoms), len(bridge.names)
+
+    kept = []
+    t = threading.Thread(target=lambda: kept.append(names(400)))
+    t.start()
+    t.join()
+    assert kept and max(kept[0]) <= 50

@@ -1,0 +1,181 @@
+"""Hostile input over HTTP (issue 12), against a real `ontoplan serve`: every case a 4xx
+problem+json naming the field or position, or a 503 saying what to do, never a 500; the service
+keeps answering small requests while expensive ones are refused or stopped."""
+
+import copy
+import json
+import threading
+
+import pytest
+import requests
+
+from conftest import ServerProcess
+from kb.limits import MAX_DOCUMENT_DEPTH, MAX_FORMULA_DEPTH, MAX_INTEGER_DIGITS, MAX_MAGNITUDE
+from kb.local import SCENES_KEPT
+
+PROBLEM = "application/problem+json"
+DEEP_BODY = '{"scene_id": ' + "[" * 100_000 + "]" * 100_000 + "}"
+POSTS = ["/v1/scenes", "/v1/evaluate", "/v1/inference", "/v1/validity", "/v1/validity/batch",
+         "/v1/query", "/v1/plans"]
+
+
+def problem(response, status, kind=None) -> dict:
+    assert response.status_code == status, response.text[:500]
+    assert response.headers["Content-Type"].startswith(PROBLEM)
+    body = response.json()
+    if kind is not None:
+        assert body["type"] == f"urn:ontoplan:problem:{kind}", body
+    return body
+
+
+@pytest.fixture(scope="module")
+def stored(server, scene_doc):
+    r = requests.put(f"{server.url}/v1/scenes/scenario-a", json=scene_doc, headers=server.headers, timeout=30)
+    assert r.status_code in (200, 201), r.text
+    return "scenario-a"
+
+
+def post(server, path, body, **kw):
+    data = body if isinstance(body, str) else json.dumps(body)
+    return requests.post(f"{server.url}{path}", data=data, timeout=60,
+                         headers={"Content-Type": "application/json", **server.headers}, **kw)
+
+
+@pytest.mark.parametrize("path", POSTS)
+def test_json_nested_100k_deep_is_422_on_every_post(server, path):
+    body = problem(post(server, path, DEEP_BODY), 422, "limit-exceeded")
+    first_too_deep = DEEP_BODY.index("[") + MAX_DOCUMENT_DEPTH - 1  # the object is a level too
+    assert body["limit"] == MAX_DOCUMENT_DEPTH and body["position"] == first_too_deep
+
+
+@pytest.mark.parametrize("path", POSTS)
+def test_integers_of_5000_digits_are_422_on_every_post(server, path):
+    text = '{"scene_id": "scenario-a", "limit": ' + "9" * 5000 + "}"
+    body = problem(post(server, path, text), 422, "limit-exceeded")
+    assert body["limit"] == MAX_INTEGER_DIGITS and body["position"] == text.index("9")
+
+
+@pytest.mark.parametrize("formula", ["F " * 499 + "p1", " | ".join(["p1", "p2"] * 260)], ids=["nested", "chain"])
+def test_formulas_beyond_the_depth_limit_are_422(server, stored, formula):
+    for path in ("/v1/evaluate", "/v1/plans"):  # a plan job is refused, not started to fail
+        body = problem(post(server, path, {"scene_id": stored, "formula": formula}), 422, "limit-exceeded")
+        assert body["limit"] == MAX_FORMULA_DEPTH and 0 < body["position"] < len(formula)
+
+
+def test_huge_coordinates_are_422(server, scene_doc):
+    doc = copy.deepcopy(scene_doc)
+    doc["regions"][0]["polygon"][0] = [1e308, 1e308]
+    for method, path in (("post", "/v1/scenes"), ("put", f"/v1/scenes/{doc['name']}")):
+        body = problem(getattr(requests, method)(f"{server.url}{path}", json=doc, headers=server.headers,
+                                                 timeout=30), 422)
+        assert body["field"] == "regions[0].polygon[0][0]" and str(MAX_MAGNITUDE) in body["detail"]
+    assert problem(post(server, "/v1/evaluate", {"scene": doc}), 422)["field"] == "scene.regions[0].polygon[0][0]"
+
+
+def test_scene_ids_longer_than_a_name_are_404_in_paths_and_422_in_bodies(server, scene_doc):
+    long_id = "a" * 300
+    for method in ("get", "put", "delete"):
+        problem(getattr(requests, method)(f"{server.url}/v1/scenes/{long_id}", json=scene_doc,
+                                          headers=server.headers, timeout=10), 404, "not-found")
+    problem(requests.get(f"{server.url}/v1/scenes/{long_id}/ontology", timeout=10), 404, "not-found")
+    assert problem(post(server, "/v1/scenes", dict(scene_doc, name=long_id)), 422)["field"] == "name"
+    assert problem(post(server, "/v1/evaluate", {"scene_id": long_id}), 422)["field"] == "scene_id"
+
+
+def test_a_corrupt_scene_file_is_left_out_of_the_list(server, scene_doc):
+    broken = server.data_dir / "scenes" / "broken.json"
+    broken.write_text("{not json")
+    try:
+        listed = requests.get(f"{server.url}/v1/scenes", timeout=10)
+        assert listed.status_code == 200 and "broken" not in [s["id"] for s in listed.json()["scenes"]]
+        problem(requests.get(f"{server.url}/v1/scenes/broken", timeout=10), 404, "unknown-scene")
+        put = requests.put(f"{server.url}/v1/scenes/broken", json=dict(scene_doc, name="broken"),
+                           headers=server.headers, timeout=30)  # a PUT replaces what cannot be read
+        assert put.status_code == 201 and put.json()["revision"] == 1
+    finally:
+        requests.delete(f"{server.url}/v1/scenes/broken", headers=server.headers, timeout=10)
+
+
+def test_query_answers_too_large_are_422(server):
+    goal = "findall(A0, (findall(97, between(1, 90000, _), Cs), atom_codes(A0, Cs)), [A]), between(1, 600, N)"
+    body = problem(post(server, "/v1/query", {"goal": goal, "limit": 1000}), 422, "query-answer-too-large")
+    assert body["field"] == "limit"
+    small = post(server, "/v1/query", {"goal": goal.replace("90000", "90"), "limit": 1000})
+    assert small.status_code == 200 and len(small.json()["answers"]) == 600
+
+
+@pytest.mark.parametrize("change, field", [
+    (lambda s: s["robot"].update(start=[50.0, 50.0, 0.0]), "robot.start"),
+    (lambda s: s["robot"].update(start=[3.1, 1.5, 0.0]), "robot.start"),
+    (lambda s: s["bodies"][-1]["box"].update(center=[20.0, 20.0]), "bodies[15].box"),
+])
+def test_impossible_scenes_are_422(server, scene_doc, change, field):
+    doc = copy.deepcopy(scene_doc)
+    change(doc)
+    assert problem(post(server, "/v1/scenes", doc), 422, "bad-scene")["field"] == field
+    assert problem(post(server, "/v1/evaluate", {"scene": doc}), 422, "bad-scene")["field"] == field
+
+
+def test_inline_scenes_are_unloaded_least_recently_used_first(server, scene_doc):
+    for i in range(SCENES_KEPT + 8):  # each a scene of its own (its name is in its id)
+        r = post(server, "/v1/evaluate", {"scene": dict(scene_doc, name=f"inline-{i}")})
+        assert r.status_code == 200, r.text
+    count = post(server, "/v1/query", {"goal": "aggregate_all(count, scene_loaded(_, _), N)"}).json()
+    assert count["answers"][0]["N"] <= SCENES_KEPT
+    assert post(server, "/v1/evaluate", {"scene": dict(scene_doc, name="inline-0")}).status_code == 200
+
+
+def test_a_plan_whose_automaton_is_too_large_fails_as_bad_input(server, scene_doc):
+    doc = copy.deepcopy(scene_doc)
+    doc["name"] = "many-regions"
+    doc["regions"] = [{"name": f"q{i}", "polygon": [[4 + i * 0.1, 4], [4.05 + i * 0.1, 4], [4.05 + i * 0.1, 4.05]]}
+                      for i in range(18)]
+    doc["formula"] = " & ".join(f"F q{i}" for i in range(18))
+    assert post(server, "/v1/scenes", doc).status_code == 201
+    job = post(server, "/v1/plans", {"scene_id": "many-regions", "time_limit": 5})
+    assert job.status_code == 202, job.text
+    url = f"{server.url}/v1/plans/{job.json()['id']}"
+    for _ in range(600):
+        status = requests.get(url, timeout=10).json()
+        if status["status"] not in ("queued", "running"):
+            break
+        threading.Event().wait(0.2)
+    assert status["status"] == "failed" and status["error"]["type"].endswith("limit-exceeded")
+    requests.delete(f"{server.url}/v1/scenes/many-regions", headers=server.headers, timeout=10)
+
+
+# --- a service with one slot for expensive requests and almost no time to reason -------------
+
+
+@pytest.fixture(scope="module")
+def strict(tmp_path_factory):
+    proc = ServerProcess(tmp_path_factory.mktemp("strict"),
+                         options=("--heavy-requests", "1", "--time-limit", "0.001")).start()
+    yield proc
+    proc.stop()
+
+
+def test_reasoning_past_its_time_limit_is_503_and_leaves_the_service_answering(strict, scene_doc):
+    body = problem(requests.post(f"{strict.url}/v1/evaluate", json={"scene": scene_doc}, timeout=30), 503,
+                   "reasoning-time-limit")
+    assert "0.001 s" in body["detail"]
+    assert requests.get(f"{strict.url}/health", timeout=10).json()["status"] == "ok"
+
+
+def test_expensive_requests_beyond_the_slots_are_503_while_small_ones_answer(strict):
+    spin = {"goal": "between(1, inf, X), X < 0", "time_limit": 3}
+    first = threading.Thread(target=requests.post, args=(f"{strict.url}/v1/query",),
+                             kwargs={"json": spin, "timeout": 30})
+    first.start()
+    busy = health = None
+    while first.is_alive() and busy is None:  # the first holds the one slot for 3 s
+        r = requests.post(f"{strict.url}/v1/query", json={"goal": "X = 1"}, timeout=30)
+        if r.status_code == 503:
+            busy = r
+            health = requests.get(f"{strict.url}/health", timeout=10)
+    first.join()
+    assert busy is not None, "no request was refused while the slot was taken"
+    assert problem(busy, 503, "busy") and busy.headers["Retry-After"] == "1"
+    assert health.status_code == 200
+    with_token = requests.post(f"{strict.url}/v1/query", json={"goal": "X = 1"}, headers=strict.headers, timeout=30)
+    assert with_token.status_code == 200 and with_token.json()["answers"] == [{"X": 1}]

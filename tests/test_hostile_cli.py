@@ -1,0 +1,184 @@
+"""Hostile input on the command line (issue 12): every case a clean refusal (exit 3, the JSON
+error naming the field or position and the limit) or an answer, never a traceback."""
+
+import json
+import subprocess
+
+import pytest
+import yaml
+
+from conftest import ONTOPLAN
+from kb.errors import LimitExceeded
+from kb.limits import (MAX_AUTOMATON_STATES, MAX_BODIES, MAX_DOCUMENT_DEPTH, MAX_DOCUMENT_VALUES,
+                       MAX_FORMULA_DEPTH, MAX_FORMULA_LENGTH, MAX_INTEGER_DIGITS, MAX_MAGNITUDE,
+                       MAX_NAME_LENGTH, MAX_SCENE_FILE_BYTES)
+from kb.paths import SCENES
+from kb.scene import scene_from_dict
+from ontoplan.cli import main
+
+SCENARIO_A = str(SCENES / "scenario-a.yaml")
+FORMULA_COMMANDS = {
+    "evaluate": ["evaluate", SCENARIO_A, "--formula"],
+    "check-trace": ["check-trace", "--trace", ",p1,p2", "--formula"],
+    "automaton": ["automaton", "--formula"],
+}
+
+
+def refused(argv, capsys, kind="limit-exceeded") -> dict:
+    """Run the command line; assert exit 3, one JSON error of `kind`, no traceback; the error."""
+    assert main([*argv, "--json"]) == 3
+    out, err = capsys.readouterr()
+    error = json.loads(out)["error"]
+    assert error["type"] == kind, error
+    assert "Traceback" not in err and err.startswith("ontoplan ")
+    return error
+
+
+@pytest.fixture
+def scene_a():
+    return yaml.safe_load(open(SCENARIO_A))
+
+
+def write(tmp_path, name, text):
+    path = tmp_path / name
+    path.write_text(text)
+    return str(path)
+
+
+# --- formulas ---------------------------------------------------------------------------------
+
+NESTED = "F " * 499 + "p1"  # 500 operators deep
+CHAIN = " | ".join(["p1", "p2"] * 260)  # 520 operands, 519 operators deep
+PARENTHESES = "(" * 500 + "p1" + ")" * 500
+
+
+@pytest.mark.parametrize("command", FORMULA_COMMANDS)
+@pytest.mark.parametrize("formula", [NESTED, CHAIN, PARENTHESES], ids=["nested", "chain", "parentheses"])
+def test_formulas_nested_beyond_the_limit_are_refused(command, formula, capsys):
+    error = refused([*FORMULA_COMMANDS[command], formula], capsys)
+    assert error["limit"] == MAX_FORMULA_DEPTH and 0 < error["position"] < len(formula)
+
+
+@pytest.mark.parametrize("command", FORMULA_COMMANDS)
+def test_formulas_at_the_depth_limit_are_answered(command, capsys):
+    for formula in ("F " * (MAX_FORMULA_DEPTH - 1) + "p1", " | ".join(["p1", "p2"] * (MAX_FORMULA_DEPTH // 2))):
+        assert main([*FORMULA_COMMANDS[command], formula, "--json"]) == 0
+        answer = json.loads(capsys.readouterr().out)
+        assert answer["formula"] == formula  # the canonical text of both is the text given
+
+
+def test_formulas_longer_than_the_limit_are_refused(capsys):
+    formula = "F p1 | " * (MAX_FORMULA_LENGTH // 7) + "F p2"
+    error = refused([*FORMULA_COMMANDS["evaluate"], formula], capsys)
+    assert error["limit"] == MAX_FORMULA_LENGTH and error["position"] == MAX_FORMULA_LENGTH
+
+
+def test_automata_beyond_the_limits_are_refused(capsys):
+    conjunction = " & ".join(f"F q{i}" for i in range(18))  # 2^18 states
+    assert refused(["automaton", "--formula", conjunction], capsys)["limit"] == MAX_AUTOMATON_STATES
+    disjunctions = "F (" + " & ".join(f"(q{2 * i} | q{2 * i + 1})" for i in range(12)) + ")"  # 2^12 clauses
+    assert refused(["automaton", "--formula", disjunctions], capsys)["where"] == "formula"
+    letters = ",".join(f"r{i}" for i in range(1001))
+    assert refused(["automaton", "--formula", "F q0", "--props", letters], capsys)["where"] == "--props"
+
+
+# --- scene documents --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("suffix, text, kind", [
+    (".json", '{"name": ' + "[" * 100_000 + "]" * 100_000 + "}", "limit-exceeded"),
+    (".yaml", "name: " + "[" * 100_000 + "]" * 100_000 + "\n", "bad-scene"),  # libyaml stops at 1000
+    (".yaml", "".join(" " * i + "a:\n" for i in range(1500)), "bad-scene"),
+])
+def test_documents_nested_100k_deep_are_refused(tmp_path, capsys, suffix, text, kind):
+    error = refused(["evaluate", write(tmp_path, f"deep{suffix}", text)], capsys, kind)
+    assert error.get("limit", MAX_DOCUMENT_DEPTH) == MAX_DOCUMENT_DEPTH
+    assert "position" in error or error["where"].startswith("line ")
+
+
+@pytest.mark.parametrize("suffix", [".json", ".yaml"])
+def test_integers_of_5000_digits_are_refused(tmp_path, capsys, scene_a, suffix):
+    text = json.dumps(scene_a) if suffix == ".json" else yaml.safe_dump(scene_a)
+    text = text.replace("max_force: 10.0", "max_force: " + "9" * 5000).replace('"max_force": 10.0', '"max_force": ' + "9" * 5000)
+    error = refused(["evaluate", write(tmp_path, f"digits{suffix}", text)], capsys)
+    assert error["limit"] == MAX_INTEGER_DIGITS and ("position" in error or error["where"].startswith("line "))
+
+
+@pytest.mark.parametrize("field", ["name", "workspace", "push_axes"])
+def test_yaml_alias_bombs_are_refused(tmp_path, capsys, scene_a, field):
+    levels = "a0: &a0 [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n" + "".join(
+        f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]\n" for i in range(1, 9))  # 9^9 values
+    scene_a["bodies"][-1]["push_axes"] = "BOMB" if field == "push_axes" else ["x", "y"]
+    if field != "push_axes":
+        scene_a[field] = "BOMB"
+    bomb = write(tmp_path, "bomb.yaml", levels + yaml.safe_dump(scene_a).replace("BOMB", "*a8"))
+    error = refused(["evaluate", bomb], capsys)
+    assert error["limit"] == MAX_DOCUMENT_VALUES
+
+
+def test_huge_coordinates_are_refused(tmp_path, capsys, scene_a):
+    scene_a["regions"][0]["polygon"] = [[1e308, 1e308], [-1e308, 1e308], [-1e308, -1e308]]
+    error = refused(["evaluate", write(tmp_path, "huge.json", json.dumps(scene_a))], capsys)
+    assert error["where"] == "regions[0].polygon[0][0]" and error["limit"] == MAX_MAGNITUDE
+
+
+def test_scenes_beyond_the_size_limits_are_refused(tmp_path, capsys, scene_a):
+    box = {"movable": False, "box": {"center": [9.9, 9.9], "size": [0.01, 0.01]}}
+    scene_a["bodies"] = [dict(box, name=f"b{i}") for i in range(MAX_BODIES + 1)]
+    assert refused(["evaluate", write(tmp_path, "bodies.json", json.dumps(scene_a))], capsys)["where"] == "bodies"
+    big = tmp_path / "big.yaml"
+    with open(big, "wb") as f:  # a sparse file: refused by its size before it is read
+        f.truncate(MAX_SCENE_FILE_BYTES + 1)
+    assert refused(["evaluate", str(big)], capsys)["limit"] == MAX_SCENE_FILE_BYTES
+
+
+def test_names_longer_than_the_limit_are_refused(tmp_path, capsys, scene_a):
+    scene_a["name"] = "a" * 300
+    error = refused(["evaluate", write(tmp_path, "long.json", json.dumps(scene_a))], capsys)
+    assert error["where"] == "name" and error["limit"] == MAX_NAME_LENGTH
+
+
+@pytest.mark.parametrize("change, field", [
+    (lambda s: s["robot"].update(start=[50.0, 50.0, 0.0]), "robot.start"),
+    (lambda s: s["robot"].update(start=[3.1, 1.5, 0.0]), "robot.start"),  # inside wall r1-side
+    (lambda s: s["bodies"][-1]["box"].update(center=[20.0, 20.0]), "bodies[15].box"),
+])
+def test_impossible_scenes_are_bad_input(tmp_path, capsys, scene_a, change, field):
+    change(scene_a)
+    assert refused(["evaluate", write(tmp_path, "wrong.json", json.dumps(scene_a))], capsys, "bad-scene")["where"] == field
+
+
+def test_scene_limits_are_counted_before_the_items_are_read(scene_a):
+    scene_a["regions"] = [{"name": "p1", "polygon": "not even a list"}] * 1001
+    with pytest.raises(LimitExceeded) as refusal:
+        scene_from_dict(scene_a)
+    assert refusal.value.where == "regions"
+
+
+# --- options ----------------------------------------------------------------------------------
+
+
+def test_a_negative_seed_is_refused(capsys):
+    assert refused(["plan", SCENARIO_A, "--seed", "-1"], capsys, "bad-input")["where"] == "--seed"
+
+
+def run(*argv, timeout=120):
+    return subprocess.run([str(ONTOPLAN), *argv], capture_output=True, text=True, timeout=timeout)
+
+
+def test_serve_refuses_a_host_it_cannot_bind_without_a_traceback():
+    done = run("serve", "--host", "bad host!", "--port", "0", "--json")
+    assert done.returncode == 3 and "Traceback" not in done.stderr
+    assert json.loads(done.stdout)["error"]["where"] == "--host"
+    done = run("serve", "--threads", "0", "--json")
+    assert done.returncode == 3 and json.loads(done.stdout)["error"]["where"] == "--threads"
+
+
+def test_an_owl_file_with_a_word_for_a_number_gives_no_traceback(tmp_path):
+    owl = tmp_path / "scene.owl"
+    assert run("formulate", SCENARIO_A, "-o", str(owl)).returncode == 0
+    text = owl.read_text()
+    owl.write_text(text.replace('#double">10.0</op:maxForce>', '#double">heavy</op:maxForce>', 1))
+    done = run("evaluate", str(owl))
+    assert done.returncode == 3 and "Traceback" not in done.stderr
+    assert "op:maxForce is not a number: 'heavy'" in done.stderr
