@@ -140,7 +140,7 @@ _Q_FLAGS = _core.PL_Q_NODEBUG | _core.PL_Q_CATCH_EXCEPTION
 #: Atoms a thread keeps by name (for the terms it builds) and names it keeps by atom (for the
 #: answers it reads), each at most this many: the names come from clients too (body names of
 #: contact checks, scene ids), so keeping all of them would grow without end.
-ATOMS_KEPT = 20_000
+ATOMS_KEPT = 4096
 
 _functors: dict[tuple[str, int], int] = {}  # functors are never freed by SWI-Prolog
 

@@ -1,9 +1,9 @@
 """`LocalKnowledgeBase`: the KnowledgeBase of planner_backend/system.py in this process.
 
-Every answer is one query to the rule base (prolog_rules/), made through the process's one
-engine with the values passed as terms; the typed results are turned into the JSON of
-ARCHITECTURE.md ("Knowledge answers"). Loading formulates the scene as OWL
-(kb.formulation), loads it into its own graph of the semweb store, and hands the rules the
+Every answer is one query to the rule base (prolog_rules/), made through the process's SWI-Prolog
+with the values passed as terms; the typed results are turned into the JSON of
+ARCHITECTURE.md ("Knowledge answers"). Loading formulates the scene as OWL (kb.formulation,
+its triples as N-Triples), loads it into its own graph of the semweb store, and hands the rules the
 geometric facts of its regions (kb.geometry). Scene ids are the scene's name plus a short hash
 of its content, so loading the same scene again is free and an edited scene gets a new id.
 
