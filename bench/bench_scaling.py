@@ -11,7 +11,8 @@ The scenes (`regions_scene`, `bodies_scene`) are grids in the style of a warehou
   - bodies: 10^4 boxes, every tenth movable (1000), 100 regions among them.
 Each run is a fresh process (`--code` puts another checkout first on its path, so two versions
 can be measured in one sitting); the medians over `--runs` are reported, with the phases
-(parsing and validating the text, loading into the rule base, Evaluate).
+(parsing and validating the text, loading into the rule base, Evaluate) and the process's CPU
+time over all of them, which other work on the machine inflates less than the wall-clock time.
 """
 
 from __future__ import annotations
@@ -70,16 +71,16 @@ from kb.local import LocalKnowledgeBase
 from kb.scene import parse_scene_text
 get_engine()
 text = open(sys.argv[1]).read()
-t0 = time.perf_counter()
+c0, t0 = time.process_time(), time.perf_counter()
 scene = parse_scene_text(text)
 t1 = time.perf_counter()
 kb = LocalKnowledgeBase()
 sid = kb.load(scene)
 t2 = time.perf_counter()
 answer = kb.evaluate(sid)
-t3 = time.perf_counter()
+t3, c3 = time.perf_counter(), time.process_time()
 print(json.dumps({"parse": t1 - t0, "load": t2 - t1, "evaluate": t3 - t2, "total": t3 - t0,
-                  "bodies": len(answer["bodies"]), "nonvalid": len(answer["nonvalid"])}))
+                  "cpu": c3 - c0, "bodies": len(answer["bodies"]), "nonvalid": len(answer["nonvalid"])}))
 """
 
 
@@ -105,7 +106,7 @@ def main(argv=None) -> int:
             path.write_text(json.dumps(doc))
             runs = [run(args.code.resolve(), str(path)) for _ in range(args.runs)]
             results[label] = {phase: round(statistics.median(r[phase] for r in runs), 3)
-                              for phase in ("parse", "load", "evaluate", "total")}
+                              for phase in ("parse", "load", "evaluate", "total", "cpu")}
             results[label].update(target_s=target, runs=args.runs, bodies=runs[0]["bodies"])
     results["load_average"] = os.getloadavg()[0]
     if args.json:
@@ -113,8 +114,9 @@ def main(argv=None) -> int:
     else:
         print(f"code {args.code}; load average {results.pop('load_average'):.1f}")
         for label, r in results.items():
-            print(f"{label}: total {r['total']} s (target {r['target_s']} s): parse {r['parse']} s, "
-                  f"load {r['load']} s, evaluate {r['evaluate']} s; medians of {r['runs']} runs")
+            print(f"{label}: total {r['total']} s (target {r['target_s']} s; CPU {r['cpu']} s): "
+                  f"parse {r['parse']} s, load {r['load']} s, evaluate {r['evaluate']} s; "
+                  f"medians of {r['runs']} runs")
     return 0
 
 

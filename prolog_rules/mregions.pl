@@ -144,15 +144,16 @@ neighbours([Footprint|Footprints], Body, Around, Near) :-
 %  more than 16 cells either way is kept in a list of large ones that every lookup scans.
 indexed_footprints(Footprints, Footprints) :-
     \+ length_above(Footprints, 64), !.
-indexed_footprints(Footprints, indexed(ByName, Cell, Grid, Large)) :-
-    numbered(Footprints, 0, Numbered, ByNamePairs),
-    list_to_assoc(ByNamePairs, ByName),
-    maplist(bbox_extent, Footprints, Extents),
+indexed_footprints(Footprints, indexed(Array, ByName, Cell, Grid, Large)) :-
+    Array =.. [footprints|Footprints],        % the I-th footprint is arg(I, Array, _)
+    numbered(Footprints, 1, Names, Boxes),
+    list_to_assoc(Names, ByName),
+    maplist(bbox_extent, Boxes, Extents),
     msort(Extents, Sorted),
     length(Sorted, N), Middle is N // 2, nth0(Middle, Sorted, Median),
     eps(E),
     Cell is max(Median, E),
-    foldl(cells_entries(Cell), Numbered, Entries, []),
+    foldl(cells_entries(Cell), Boxes, Entries, []),
     partition([Key-_]>>(Key \== large), Entries, Small, LargeEntries),
     pairs_values(LargeEntries, Large),
     msort(Small, Keyed),
@@ -162,23 +163,23 @@ indexed_footprints(Footprints, indexed(ByName, Cell, Grid, Large)) :-
 length_above(List, N) :-
     length(Prefix, N), append(Prefix, [_|_], List), !.
 
+%  numbered(+Footprints, +I, -Names, -Boxes): Body-I and I-BBox for the footprints from the
+%  I-th on (the index holds numbers, which sort and copy cheaply, not the footprints).
 numbered([], _, [], []).
-numbered([Fp|Fps], I, [I-Fp|Numbered], [Body-Fp|Pairs]) :-
-    Fp = fp(Body, _, _, _),
+numbered([fp(Body, _, _, BBox)|Fps], I, [Body-I|Names], [I-BBox|Boxes]) :-
     I1 is I + 1,
-    numbered(Fps, I1, Numbered, Pairs).
+    numbered(Fps, I1, Names, Boxes).
 
-bbox_extent(fp(_, _, _, bbox(X0, Y0, X1, Y1)), Extent) :-
+bbox_extent(_-bbox(X0, Y0, X1, Y1), Extent) :-
     Extent is max(X1 - X0, Y1 - Y0).
 
-%  cells_entries(+Cell, +I-Fp, -Entries, ?Tail): Column/Row-(I-Fp) for every cell the bounding
-%  box of Fp meets, or large-(I-Fp) for a footprint of more than 16 cells either way.
-cells_entries(Cell, I-Fp, Entries, Tail) :-
-    Fp = fp(_, _, _, BBox),
+%  cells_entries(+Cell, +I-BBox, -Entries, ?Tail): Column/Row-I for every cell BBox meets, or
+%  large-I for a footprint of more than 16 cells either way.
+cells_entries(Cell, I-BBox, Entries, Tail) :-
     cell_range(Cell, BBox, C0, R0, C1, R1),
     (   ( C1 - C0 >= 16 ; R1 - R0 >= 16 )
-    ->  Entries = [large-(I-Fp)|Tail]
-    ;   findall(C/R-(I-Fp), ( between(C0, C1, C), between(R0, R1, R) ), Entries, Tail)
+    ->  Entries = [large-I|Tail]
+    ;   findall(C/R-I, ( between(C0, C1, C), between(R0, R1, R) ), Entries, Tail)
     ).
 
 cell_range(Cell, bbox(X0, Y0, X1, Y1), C0, R0, C1, R1) :-
@@ -186,23 +187,27 @@ cell_range(Cell, bbox(X0, Y0, X1, Y1), C0, R0, C1, R1) :-
     C1 is floor(X1 / Cell), R1 is floor(Y1 / Cell).
 
 %  body_footprint(+Footprints, +Body, -Footprint): Body's footprint, in a list or an index.
-body_footprint(indexed(ByName, _, _, _), Body, Footprint) :- !,
-    get_assoc(Body, ByName, Footprint).
+body_footprint(indexed(Array, ByName, _, _, _), Body, Footprint) :- !,
+    get_assoc(Body, ByName, I),
+    arg(I, Array, Footprint).
 body_footprint(Footprints, Body, Footprint) :-
     Footprint = fp(Body, _, _, _),
     memberchk(Footprint, Footprints).
 
 %  near_footprints(+Footprints, +Body, +Around, -Near): neighbours/4, in a list or an index; in
 %  the order of the list either way.
-near_footprints(indexed(_, Cell, Grid, Large), Body, Around, Near) :- !,
+near_footprints(indexed(Array, _, Cell, Grid, Large), Body, Around, Near) :- !,
     cell_range(Cell, Around, C0, R0, C1, R1),
-    findall(Entry, ( between(C0, C1, C), between(R0, R1, R),
-                     get_assoc(C/R, Grid, Entries), member(Entry, Entries) ), Found, Large),
-    sort(Found, Numbered),
-    pairs_values(Numbered, Candidates),
+    findall(I, ( between(C0, C1, C), between(R0, R1, R),
+                 get_assoc(C/R, Grid, Is), member(I, Is) ), Found, Large),
+    sort(Found, Numbers),
+    foldl(nth_footprint(Array), Numbers, Candidates, []),
     neighbours(Candidates, Body, Around, Near).
 near_footprints(Footprints, Body, Around, Near) :-
     neighbours(Footprints, Body, Around, Near).
+
+nth_footprint(Array, I, [Footprint|Tail], Tail) :-
+    arg(I, Array, Footprint).
 
 mregion_status(Scene, _, Body, D, _, _, 'axis-not-allowed', none) :-
     direction_axis(D, Axis),
