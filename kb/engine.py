@@ -113,6 +113,8 @@ PL_discard_foreign_frame = _fn("PL_discard_foreign_frame", None, c_size_t)
 PL_thread_self = _fn("PL_thread_self", c_int)
 PL_thread_attach_engine = _fn("PL_thread_attach_engine", c_int, c_void_p, runs_prolog=True)
 PL_thread_destroy_engine = _fn("PL_thread_destroy_engine", c_int, runs_prolog=True)
+PL_mark_string_buffers = _fn("PL_mark_string_buffers", None, POINTER(c_size_t))
+PL_release_string_buffers_from_mark = _fn("PL_release_string_buffers_from_mark", None, c_size_t)
 PL_register_atom = _fn("PL_register_atom", None, atom_t)
 PL_unregister_atom = _fn("PL_unregister_atom", None, atom_t)
 PL_put_term = _fn("PL_put_term", c_int, term_t, term_t)
@@ -339,6 +341,11 @@ class Engine:
     def _run(self, module, name, args, limit):
         bridge = _bridge()
         frame = PL_open_foreign_frame()
+        # the buffers that text read from Prolog is converted in are released with the frame:
+        # SWI-Prolog frees them when a foreign predicate returns, never for an embedding
+        # program, which lost about three times the size of every string it read
+        mark = c_size_t()
+        PL_mark_string_buffers(byref(mark))
         try:
             t0 = PL_new_term_refs(len(args)) if args else 0
             outputs: dict[int, int] = {}
@@ -357,6 +364,7 @@ class Engine:
                 PL_cut_query(qid)
             return results
         finally:
+            PL_release_string_buffers_from_mark(mark.value)
             PL_discard_foreign_frame(frame)
 
     def once(self, module: str, name: str, *args):
