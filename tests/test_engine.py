@@ -138,3 +138,22 @@ def test_atoms_kept_by_a_thread_are_bounded_and_answers_stay_right(engine, monke
     t.start()
     t.join()
     assert kept and max(kept[0]) <= 50
+
+
+def resident_mb() -> float:
+    for line in open("/proc/self/status"):
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    raise RuntimeError("no VmRSS")
+
+
+def test_reading_strings_keeps_no_buffers(engine):
+    """Each string read from Prolog was converted in a buffer SWI-Prolog never freed for an
+    embedding program (three times the string's size): 2000 answers of 50 KB would keep 300 MB."""
+    text = PString("é" * 50_000)
+    for _ in range(100):
+        engine.once("system", "string_concat", text, PString(""), Var())
+    before = resident_mb()
+    for _ in range(2000):
+        (same,) = engine.once("system", "string_concat", text, PString(""), Var())
+    assert same == text and resident_mb() - before < 50
