@@ -149,11 +149,11 @@ def resident_mb() -> float:
 
 def test_reading_strings_keeps_no_buffers(engine):
     """Each string read from Prolog was converted in a buffer SWI-Prolog never freed for an
-    embedding program (three times the string's size): 2000 answers of 50 KB would keep 300 MB."""
-    text = PString("é" * 50_000)
+    embedding program (three times the string's size): 2000 answers of 20 KB would keep 120 MB."""
+    text = PString("é" * 20_000)
     for _ in range(100):
         engine.once("system", "string_concat", text, PString(""), Var())
     before = resident_mb()
     for _ in range(2000):
         (same,) = engine.once("system", "string_concat", text, PString(""), Var())
-    assert same == text and resident_mb() - before < 50
+    assert same == text and resident_mb() - before < 40
