@@ -24,6 +24,7 @@ import json
 import os
 import socket
 import threading
+import time
 from typing import Sequence
 from urllib.parse import urlsplit
 
@@ -64,8 +65,7 @@ class RemoteKnowledgeBase:
         found = self._request("GET", f"/v1/scenes/{scene.name}", missing_ok=True)
         if found is not None and found == scene.to_dict():
             return scene.name
-        headers = {"Authorization": f"Bearer {self.token}"} if self.token else {}
-        return self._request("PUT", f"/v1/scenes/{scene.name}", payload=scene.to_dict(), headers=headers)["id"]
+        return self._request("PUT", f"/v1/scenes/{scene.name}", payload=scene.to_dict())["id"]
 
     def evaluate(self, scene_id: str, formula: str | None = None) -> dict:
         body = {"scene_id": scene_id}
@@ -92,14 +92,25 @@ class RemoteKnowledgeBase:
 
     def _request(self, method: str, path: str, *, payload: dict | None = None,
                  headers: dict | None = None, missing_ok: bool = False):
+        """One question. With the token, it is sent with every request: the service answers its
+        token holders without counting them among its expensive requests (api/admission.py);
+        without it, a 503 `busy` is asked again after its Retry-After, within the timeout."""
         self.query_count += 1
         headers = dict(headers or {})
+        if self.token:
+            headers.setdefault("Authorization", f"Bearer {self.token}")
         body = None
         if payload is not None:
             body = json.dumps(payload).encode("utf-8")
             headers["Content-Type"] = "application/json"
-        with self._lock:
-            status, reason, data = self._exchange(method, path, body, headers)
+        give_up = time.monotonic() + self.timeout
+        while True:
+            with self._lock:
+                status, reason, data, retry_after = self._exchange(method, path, body, headers)
+            if status != 503 or retry_after is None or time.monotonic() + retry_after > give_up \
+                    or b"problem:busy" not in data:
+                break
+            time.sleep(retry_after)
         if status == 404 and missing_ok:
             return None
         if status >= 400:
@@ -110,7 +121,8 @@ class RemoteKnowledgeBase:
             raise ServiceUnavailable(f"the service at {self.url} answered {method} {path} with "
                                      "something that is not JSON (is it an ontoplan service?)") from None
 
-    def _exchange(self, method: str, path: str, body: bytes | None, headers: dict) -> tuple[int, str, bytes]:
+    def _exchange(self, method: str, path: str, body: bytes | None,
+                  headers: dict) -> tuple[int, str, bytes, float | None]:
         """One request and its answer on the kept-alive connection. A connection the service
         closed since the last answer is opened again once (every request here may be repeated:
         the reasoning ones change nothing, a PUT stores the same scene)."""
@@ -135,7 +147,11 @@ class RemoteKnowledgeBase:
                 raise self._unreachable(exc) from None
             if response.will_close:
                 self._close()
-            return response.status, response.reason, data
+            try:
+                retry_after = float(response.getheader("Retry-After") or "")
+            except ValueError:
+                retry_after = None
+            return response.status, response.reason, data, retry_after
 
     def _connect(self) -> http.client.HTTPConnection:
         connection = self._connection_type(*self._address, timeout=self.connect_timeout)
