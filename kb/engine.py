@@ -139,10 +139,11 @@ _CVT_STRING = 0x2
 _CVT_WRITEQ = 0x200
 _Q_FLAGS = _core.PL_Q_NODEBUG | _core.PL_Q_CATCH_EXCEPTION
 
-#: Atoms a thread keeps by name (for the terms it builds) and names it keeps by atom (for the
-#: answers it reads), each at most this many: the names come from clients too (body names of
-#: contact checks, scene ids), so keeping all of them would grow without end.
-ATOMS_KEPT = 4096
+#: Atoms a thread keeps, by name for the terms it builds and by handle for the answers it reads:
+#: at most this many. The names come from clients too (body names of contact checks, scene ids),
+#: so keeping all of them would grow without end; a scene's names and the rules' words, what
+#: questions and answers repeat, fit many times over.
+ATOMS_KEPT = 1024
 
 _functors: dict[tuple[str, int], int] = {}  # functors are never freed by SWI-Prolog
 
@@ -162,35 +163,42 @@ class _Bridge:
         self.float_out, self.chars_out = c_double(), c_char_p()
         self.atom_ref, self.size_ref, self.int_ref = byref(self.atom_out), byref(self.size_out), byref(self.int_out)
         self.float_ref, self.chars_ref = byref(self.float_out), byref(self.chars_out)
-        self.atoms: OrderedDict[str, int] = OrderedDict()
-        self.names: OrderedDict[int, str] = OrderedDict()
+        self.atoms: OrderedDict[str, int] = OrderedDict()  # least recently used first
+        self.names: dict[int, str] = {}  # the same atoms by handle
 
     def atom(self, name: str) -> int:
-        atoms = self.atoms
-        a = atoms.get(name)
+        a = self.atoms.get(name)
         if a is None:
             raw = name.encode("utf-8")
-            a = atoms[name] = PL_new_atom_mbchars(_REP_UTF8, len(raw), raw)  # registered
-            if len(atoms) > ATOMS_KEPT:
-                PL_unregister_atom(atoms.popitem(last=False)[1])
+            a = PL_new_atom_mbchars(_REP_UTF8, len(raw), raw)  # registered
+            self._keep(a, name)
         else:
-            atoms.move_to_end(name)
+            self.atoms.move_to_end(name)
         return a
 
     def atom_text(self, a: int) -> str:
-        names = self.names
-        name = names.get(a)
+        name = self.names.get(a)
         if name is None:
             n, chars = c_size_t(), c_char_p()
             PL_atom_mbchars(a, byref(n), byref(chars), _REP_UTF8)
             name = ctypes.string_at(chars, n.value).decode("utf-8")
             PL_register_atom(a)
-            names[a] = name
-            if len(names) > ATOMS_KEPT:
-                PL_unregister_atom(names.popitem(last=False)[0])
+            self._keep(a, name)
         else:
-            names.move_to_end(a)
+            self.atoms.move_to_end(name)
         return name
+
+    def _keep(self, a: int, name: str) -> None:
+        """Keep atom `a` (registered once for this bridge), letting go of the least recently
+        used beyond ATOMS_KEPT."""
+        if name in self.atoms:  # kept already: the new registration is one too many
+            PL_unregister_atom(a)
+            return
+        self.atoms[name], self.names[a] = a, name
+        if len(self.atoms) > ATOMS_KEPT:
+            old_name, old = self.atoms.popitem(last=False)
+            del self.names[old]
+            PL_unregister_atom(old)
 
     def functor(self, name: str, arity: int) -> int:
         key = (name, arity)
