@@ -6,12 +6,17 @@
 
 One client sends, in turn, requests of every kind a service meets, most with something new in
 them: evaluate of the stored scenario A with one of 300 formulas; evaluate of an inline scene
-of a new name (a new scene for the rule base each time, so the cache of loaded scenes turns
+never seen before (a new scene for the rule base each time, so the cache of loaded scenes turns
 over); inference at random poses; validity and validity batches touching bodies of new names
 (new atoms); Prolog queries over new atoms; a new scene stored and deleted; bad requests (a
 malformed body, a body nested too deep, an unknown scene, a formula that does not parse) and
 `/health`. The server's resident set size (`/proc/PID/status`, VmRSS) is read every 1000
 requests; the growth is the last reading minus the first one after the warm-up.
+
+The new scenes are named afresh each time by default (`--names 0`), or take their names from a
+pool of `--names N` (their robots start elsewhere each time, so each is still a new scene). The
+difference is what SWI-Prolog's triple store keeps for good: an entry for every IRI it has held,
+about 26 per scene name (`<scene-iri>#<body>`), which no unloading gives back.
 """
 
 from __future__ import annotations
@@ -43,8 +48,9 @@ def rss_kb(pid: int) -> int:
     raise RuntimeError("no VmRSS")
 
 
-def requests_of(scene: dict, rng: random.Random):
-    """An endless stream of (method, path, kwargs, expected statuses)."""
+def requests_of(scene: dict, rng: random.Random, names: int = 0):
+    """An endless stream of (method, path, kwargs, expected statuses); new scenes are named from
+    a pool of `names` (0: each a new name)."""
     formulas = [f"F p{1 + i % 4} & F (p{1 + (i + 1) % 4} | p{1 + (i + 2) % 4})" + " & F p1" * (i % 5)
                 for i in range(300)]
     n = 0
@@ -67,11 +73,21 @@ def requests_of(scene: dict, rng: random.Random):
             ("post", "/v1/inference", {"json": {"scene_id": f"no-such-{n}", "state": state}}, {404}),
         ]
         if n % 4 == 0:
-            yield ("post", "/v1/evaluate", {"json": {"scene": dict(scene, name=f"inline-{n}")}}, {200})
+            yield ("post", "/v1/evaluate", {"json": {"scene": new_scene(scene, "inline", n, names)}}, {200})
         if n % 8 == 0:
-            name = f"stored-{n}"
-            yield ("put", f"/v1/scenes/{name}", {"json": dict(scene, name=name), "headers": AUTH}, {201})
-            yield ("delete", f"/v1/scenes/{name}", {"headers": AUTH}, {204})
+            new = new_scene(scene, "stored", n, names)
+            yield ("put", f"/v1/scenes/{new['name']}", {"json": new, "headers": AUTH}, {201})
+            yield ("delete", f"/v1/scenes/{new['name']}", {"headers": AUTH}, {204})
+
+
+def new_scene(scene: dict, kind: str, n: int, names: int) -> dict:
+    """Scene `scene` as a scene never seen before: named `kind-n`, or from a pool of `names`
+    with the robot's start moved by n tenths of a millimetre."""
+    if not names:
+        return dict(scene, name=f"{kind}-{n}")
+    x, y, yaw = scene["robot"]["start"]
+    return dict(scene, name=f"{kind}-{n % names}",
+                robot=dict(scene["robot"], start=[round(x + n * 1e-4, 4), y, yaw]))
 
 
 def main(argv=None) -> int:
@@ -80,6 +96,7 @@ def main(argv=None) -> int:
     parser.add_argument("--requests", type=int, default=20_000)
     parser.add_argument("--every", type=int, default=1000, help="read the resident set every N requests")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--names", type=int, default=0, help="new scenes' names from a pool of N (0: new names)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     scene = read_yaml((ROOT / "scenes" / "scenario-a.yaml").read_text())
@@ -89,7 +106,7 @@ def main(argv=None) -> int:
         try:
             requests.put(f"{url}/v1/scenes/scenario-a", json=scene, headers=AUTH, timeout=60).raise_for_status()
             session = requests.Session()
-            stream = requests_of(scene, random.Random(args.seed))
+            stream = requests_of(scene, random.Random(args.seed), args.names)
             for i in range(1, args.warmup + args.requests + 1):
                 method, path, kwargs, expected = next(stream)
                 answer = getattr(session, method)(f"{url}{path}", timeout=120, **kwargs)
@@ -101,7 +118,7 @@ def main(argv=None) -> int:
             proc.terminate()
             proc.wait(timeout=30)
     growth_mb = (readings[-1][1] - readings[0][1]) / 1024
-    result = {"warmup": args.warmup, "requests": args.requests, "growth_mb": round(growth_mb, 2),
+    result = {"warmup": args.warmup, "requests": args.requests, "names": args.names, "growth_mb": round(growth_mb, 2),
               "rss_mb": [[n, round(kb / 1024, 1)] for n, kb in readings], "load_average": os.getloadavg()[0]}
     if args.json:
         print(json.dumps(result))
