@@ -43,28 +43,39 @@ class RegionAccess:
 def region_access(scene: Scene, immovable: Iterable[str] = ()) -> list[RegionAccess]:
     """The facts of every region of `scene`, in the scene's order; `immovable` names the movable
     bodies this robot cannot push."""
-    workspace = box(*scene.workspace)
-    radius = scene.robot.radius
-    start = Point(scene.robot.start[:2])
-    fixed = _footprints([b for b in scene.bodies if not b.movable])
-    heavy = _footprints([scene.body(name) for name in immovable])
-    disc_base = _eroded(scene.workspace, radius)
-    fixed_discs, heavy_discs = shapely.buffer(fixed, radius), shapely.buffer(heavy, radius)
+    return Reachability(scene).facts(immovable)
 
-    point_fixed = _Space(workspace, fixed, start)
-    point_all = point_fixed.without(heavy, start)
-    disc_fixed = _Space(disc_base, fixed_discs, start)
-    disc_all = disc_fixed.without(heavy_discs, start)
 
-    shapes = np.array([region.shape for region in scene.regions], dtype=object)
-    inside = shapely.area(shapely.intersection(shapes, workspace)) > AREA_TOLERANCE
-    reached = {}  # a space without immovable bodies is the space with them: asked once
-    for space in (point_fixed, point_all, disc_fixed, disc_all):
-        if id(space) not in reached:
-            reached[id(space)] = space.reaches(shapes)
-    return [RegionAccess(region.name, bool(inside[i]), *(bool(reached[id(space)][i]) for space in
-                         (point_fixed, point_all, disc_fixed, disc_all)))
-            for i, region in enumerate(scene.regions)]
+class Reachability:
+    """What a robot at the scene's start reaches avoiding its fixed bodies: the part of
+    region_access that does not depend on which movable bodies are too heavy, and most of its
+    work. It may be built in a thread of its own while the rule base loads the scene (shapely
+    releases the GIL, as the rule base does), and asked for the facts once the rules have said
+    which bodies are immovable."""
+
+    def __init__(self, scene: Scene):
+        self.scene = scene
+        self.workspace = box(*scene.workspace)
+        self.start = Point(scene.robot.start[:2])
+        fixed = _footprints([b for b in scene.bodies if not b.movable])
+        self.point_fixed = _Space(self.workspace, fixed, self.start)
+        self.disc_fixed = _Space(_eroded(scene.workspace, scene.robot.radius),
+                                 shapely.buffer(fixed, scene.robot.radius), self.start)
+
+    def facts(self, immovable: Iterable[str] = ()) -> list[RegionAccess]:
+        """region_access(scene, immovable)."""
+        scene = self.scene
+        heavy = _footprints([scene.body(name) for name in immovable])
+        spaces = (self.point_fixed, self.point_fixed.without(heavy, self.start),
+                  self.disc_fixed, self.disc_fixed.without(shapely.buffer(heavy, scene.robot.radius), self.start))
+        shapes = np.array([region.shape for region in scene.regions], dtype=object)
+        inside = shapely.area(shapely.intersection(shapes, self.workspace)) > AREA_TOLERANCE
+        reached = {}  # a space without immovable bodies is the space with them: asked once
+        for space in spaces:
+            if id(space) not in reached:
+                reached[id(space)] = space.reaches(shapes)
+        return [RegionAccess(region.name, bool(inside[i]), *(bool(reached[id(space)][i]) for space in spaces))
+                for i, region in enumerate(scene.regions)]
 
 
 class _Space:
@@ -74,28 +85,43 @@ class _Space:
     Why not shapely on the whole: subtracting the union of 10^4 bodies took seconds (GEOS
     overlays the parts pairwise even where they are far apart), and intersecting that space of
     10^4 holes with each of a thousand regions took time in the holes, per region. Here bodies
-    are united only with the bodies they touch (groups found with an STRtree), the groups, apart
-    from each other, are subtracted as one multipolygon; and a region is tested against the
-    obstacles near it only: each piece of the region left free by them lies wholly in one
-    connected part of the space, so the region is reached when a point inside one of its pieces
-    of positive area lies in the start's part (a prepared geometry answers that by an index)."""
+    are united only with the bodies they touch (groups found with an STRtree), and only the
+    groups that can cut the space apart are subtracted: a group without holes that does not
+    touch the border of `base` (a box, a wall standing free) leaves the space around it
+    connected, so it is an island, left out of the connected part (which then only tells one
+    part from another). A region is tested against the obstacles near it only: each piece of the
+    region left free by them lies wholly in one connected part of the space, so the region is
+    reached when a point inside one of its pieces of positive area lies in the start's part (a
+    prepared geometry answers that by an index)."""
 
-    def __init__(self, base, obstacles: np.ndarray, start: Point, *, free=None):
+    def __init__(self, base, obstacles: np.ndarray, start: Point, *, free=None, islands=None):
         self.base = base
         self.obstacles = obstacles
         self.tree = STRtree(obstacles)
         if free is None:
-            free = base.difference(_united(obstacles)) if len(obstacles) and not base.is_empty else base
+            groups = _united(obstacles)
+            inside = shapely.contains_properly(base, groups) if not base.is_empty else groups != groups
+            island = inside & (shapely.get_num_interior_rings(groups) == 0)
+            islands, cutting = groups[island], groups[~island]
+            free = base.difference(shapely.multipolygons(cutting)) if len(cutting) else base
+        self.islands = islands if islands is not None else np.empty(0, dtype=object)
         self.component = _component(free, start)
+        if self.component is not None and any(  # the start inside an island, not on its border
+                i.contains(start) and i.exterior.distance(start) > TOLERANCE for i in self.islands):
+            self.component = None
         if self.component is not None:
             shapely.prepare(self.component)
 
     def without(self, more: np.ndarray, start: Point) -> "_Space":
-        """This space minus the obstacles `more` too (the same space when there are none)."""
+        """This space minus the obstacles `more` too (the same space when there are none). The
+        islands that `more` touch may close off a part with them: they are subtracted too."""
         if not len(more) or self.component is None:
             return self
+        joined = shapely.intersects(self.islands, shapely.union_all(more)) if len(self.islands) else \
+            np.zeros(0, dtype=bool)
+        cut = shapely.multipolygons(np.concatenate([_united(more), self.islands[joined]]))
         return _Space(self.base, np.concatenate([self.obstacles, more]), start,
-                      free=self.component.difference(_united(more)))
+                      free=self.component.difference(shapely.union_all(cut)), islands=self.islands[~joined])
 
     def reaches(self, regions: np.ndarray) -> np.ndarray:
         """Whether each of `regions` (an array of polygons) has area in this space."""
@@ -122,11 +148,9 @@ def _footprints(bodies) -> np.ndarray:
     return shapely.polygons(np.array([b.box.corners() for b in bodies], dtype=float))
 
 
-def _united(geoms: np.ndarray):
-    """The union of `geoms`, each group of geometries that touch united on its own (GEOS's
-    union of all of them at once costs time in their number even where they are apart)."""
-    if len(geoms) == 1:
-        return geoms[0]
+def _united(geoms: np.ndarray) -> np.ndarray:
+    """The union of `geoms` as polygons, each group of geometries that touch united on its own
+    (GEOS's union of all of them at once costs time in their number even where they are apart)."""
     touching = STRtree(geoms).query(geoms, predicate="intersects")
     group = list(range(len(geoms)))  # union-find over the touching pairs
 
@@ -146,7 +170,7 @@ def _united(geoms: np.ndarray):
     united = np.array([found[0] if len(found) == 1 else shapely.union_all(found)
                        for found in members.values()], dtype=object)
     parts = shapely.get_parts(united)
-    return shapely.multipolygons(parts[shapely.get_type_id(parts) == shapely.GeometryType.POLYGON])
+    return parts[shapely.get_type_id(parts) == shapely.GeometryType.POLYGON]
 
 
 def _eroded(workspace, radius: float) -> Polygon:

@@ -19,6 +19,7 @@ import json
 import math
 import threading
 from collections import Counter, OrderedDict
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Sequence
@@ -27,7 +28,7 @@ from kb import ltl
 from kb.engine import Compound, PrologError, PString, Var, deadline_suspended, get_engine
 from kb.errors import BadInput, OntologyError
 from kb.formulation import scene_to_ntriples
-from kb.geometry import region_access
+from kb.geometry import Reachability
 from kb.limits import shown
 from kb.scene import Scene
 
@@ -126,10 +127,14 @@ class LocalKnowledgeBase:
 
     def _load(self, scene: Scene, scene_id: str) -> _Loaded:
         try:
-            self._ask("scene_kb", "load_scene", scene_id, PString(scene_to_ntriples(scene)), "ntriples")
-            immovable = [name for (name,) in self._ask_all("classification", "body_kind",
-                                                           scene_id, Var(), "immovable")]
-            facts = [fact.to_term() for fact in region_access(scene, immovable)]
+            # the geometry of the fixed bodies is computed in a thread while the rule base loads
+            # the scene: both release the GIL, and for 10^4 bodies each takes a second or more
+            with ThreadPoolExecutor(1, thread_name_prefix="reachability") as pool:
+                reachability = pool.submit(Reachability, scene)
+                self._ask("scene_kb", "load_scene", scene_id, PString(scene_to_ntriples(scene)), "ntriples")
+                immovable = [name for (name,) in self._ask_all("classification", "body_kind",
+                                                               scene_id, Var(), "immovable")]
+                facts = [fact.to_term() for fact in reachability.result().facts(immovable)]
             self._ask("accessibility", "set_region_access", scene_id, facts)
             (static,) = self._ask("inference", "static_kappa", scene_id, Var())
         except BaseException:  # a load stopped half-way (its time limit) leaves nothing behind

@@ -159,3 +159,21 @@ def test_least_recently_used_scenes_are_unloaded_and_loaded_again_when_asked(mon
     finally:
         for scene in scenes:
             get_engine().once("scene_kb", "unload_scene", scene_id_of(scene))
+
+
+def test_a_free_standing_wall_closed_by_an_immovable_box_encloses_its_pocket():
+    """A U of walls standing free (an island of the free space) leaves its pocket reachable;
+    a box too heavy to push across its mouth closes it: the island joins the obstacles."""
+    wall = lambda name, cx, cy, sx, sy: {"name": name, "movable": False, "box": {"center": [cx, cy], "size": [sx, sy]}}
+    scene = scene_from_dict({
+        "name": "pocket", "workspace": [0, 0, 10, 10],
+        "robot": {"model": "sphere", "radius": 0.2, "start": [1.0, 1.0, 0.0], "max_force": 10.0, "max_speed": 1.0},
+        "bodies": [wall("left", 3.1, 4.5, 0.2, 3.0), wall("right", 5.9, 4.5, 0.2, 3.0), wall("bottom", 4.5, 3.1, 3.0, 0.2),
+                   {"name": "lid", "movable": True, "mass": 100.0, "friction": 0.5,
+                    "box": {"center": [4.5, 6.1], "size": [3.0, 0.2]}}],
+        "regions": [{"name": "p1", "polygon": [[4, 4], [5, 4], [5, 5], [4, 5]]},
+                    {"name": "p2", "polygon": [[8, 8], [9, 8], [9, 9], [8, 9]]}]})
+    found = [(f.region, f.inside, f.point_fixed, f.point_all, f.disc_fixed, f.disc_all)
+             for f in region_access(scene, ["lid"])]
+    assert found == plain_access(scene, ["lid"])
+    assert found[0] == ("p1", True, True, False, True, False) and found[1][2:] == (True,) * 4
