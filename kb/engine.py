@@ -15,7 +15,6 @@ from __future__ import annotations
 import ctypes
 import threading
 import time
-from collections import OrderedDict
 from contextlib import contextmanager
 from ctypes import POINTER, c_char_p, c_double, c_int, c_int64, c_size_t, c_void_p, byref
 from dataclasses import dataclass
@@ -154,16 +153,16 @@ class _Bridge:
     Every thread has its own, because threads run Prolog side by side, each on its own engine:
     out-parameters written by one thread's read must not be those of another's. An atom handle
     is registered with SWI-Prolog (PL_register_atom) while the bridge keeps it, so that atom
-    garbage collection cannot free it and hand the same handle to another atom; the least
-    recently used are let go first. Only this thread uses its handles, so letting one go can
-    never pull it from under a term another thread is building."""
+    garbage collection cannot free it and hand the same handle to another atom. Only this
+    thread uses its handles, so letting one go can never pull it from under a term another
+    thread is building (a term of its own holds what it put in it)."""
 
     def __init__(self):
         self.atom_out, self.size_out, self.int_out = atom_t(), c_size_t(), c_int64()
         self.float_out, self.chars_out = c_double(), c_char_p()
         self.atom_ref, self.size_ref, self.int_ref = byref(self.atom_out), byref(self.size_out), byref(self.int_out)
         self.float_ref, self.chars_ref = byref(self.float_out), byref(self.chars_out)
-        self.atoms: OrderedDict[str, int] = OrderedDict()  # least recently used first
+        self.atoms: dict[str, int] = {}
         self.names: dict[int, str] = {}  # the same atoms by handle
 
     def atom(self, name: str) -> int:
@@ -172,8 +171,6 @@ class _Bridge:
             raw = name.encode("utf-8")
             a = PL_new_atom_mbchars(_REP_UTF8, len(raw), raw)  # registered
             self._keep(a, name)
-        else:
-            self.atoms.move_to_end(name)
         return a
 
     def atom_text(self, a: int) -> str:
@@ -184,21 +181,21 @@ class _Bridge:
             name = ctypes.string_at(chars, n.value).decode("utf-8")
             PL_register_atom(a)
             self._keep(a, name)
-        else:
-            self.atoms.move_to_end(name)
         return name
 
     def _keep(self, a: int, name: str) -> None:
-        """Keep atom `a` (registered once for this bridge), letting go of the least recently
-        used beyond ATOMS_KEPT."""
+        """Keep atom `a` (registered once for this bridge). Beyond ATOMS_KEPT all are let go
+        and keeping starts again: cheaper on every lookup than an order of use, and what a
+        thread asks about again is kept again at once."""
         if name in self.atoms:  # kept already: the new registration is one too many
             PL_unregister_atom(a)
             return
+        if len(self.atoms) >= ATOMS_KEPT:
+            for old in self.atoms.values():
+                PL_unregister_atom(old)
+            self.atoms.clear()
+            self.names.clear()
         self.atoms[name], self.names[a] = a, name
-        if len(self.atoms) > ATOMS_KEPT:
-            old_name, old = self.atoms.popitem(last=False)
-            del self.names[old]
-            PL_unregister_atom(old)
 
     def functor(self, name: str, arity: int) -> int:
         key = (name, arity)
@@ -232,18 +229,21 @@ class _Bridge:
             PL_put_nil(t)
             head = PL_new_term_ref()
             for item in reversed(value):
-                self.put(head, item, outputs)
-                PL_cons_list(t, head, t)
+                # a Var gets a ref of its own: `head` is written over by the next item
+                cell = PL_new_term_ref() if isinstance(item, Var) else head
+                self.put(cell, item, outputs)
+                PL_cons_list(t, cell, t)
         elif isinstance(value, bool):
             PL_put_atom(t, self.atom("true" if value else "false"))
         elif isinstance(value, int):
             PL_put_int64(t, value)
-        elif isinstance(value, Var):  # a ref of its own: `t` may be reused (a list's items are)
+        elif isinstance(value, Var):  # `t` is a ref of its own (see lists above)
             ref = outputs.get(id(value))
             if ref is None:
-                ref = outputs[id(value)] = PL_new_term_ref()
-                PL_put_variable(ref)
-            PL_put_term(t, ref)
+                PL_put_variable(t)
+                outputs[id(value)] = t
+            else:
+                PL_put_term(t, ref)
         elif hasattr(value, "item"):  # numpy scalars
             self.put(t, value.item(), outputs)
         else:
