@@ -50,11 +50,11 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def start_server(data_dir: str, threads: int) -> tuple[subprocess.Popen, str]:
+def start_server(data_dir: str, threads: int, options: tuple[str, ...] = ()) -> tuple[subprocess.Popen, str]:
     port = free_port()
     env = dict(os.environ, ONTOPLAN_API_TOKEN=TOKEN)
     proc = subprocess.Popen([str(Path(sys.executable).parent / "ontoplan"), "serve", "--port", str(port),
-                             "--data-dir", data_dir, "--threads", str(threads)],
+                             "--data-dir", data_dir, "--threads", str(threads), *options],
                             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     url = f"http://127.0.0.1:{port}"
     for _ in range(300):

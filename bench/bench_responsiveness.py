@@ -6,7 +6,9 @@ within 100 ms while 8 heavy ones run).
 
 Eight clients without the token send, each in a loop, an evaluate of an inline scene of 1000
 regions (bench_scaling.regions_scene, about 70 KB): what stalled the service for minutes before
-(issue 12). Meanwhile a probe asks, in turn, `GET /health` and a small question (`/v1/validity`
+(issue 12). A client refused (503 `busy`) asks again after the answer's Retry-After, as the
+contract asks; with `--impatient`, at once (each refusal still costs the service the reading of
+70 KB, and the clients run on the same cores). Meanwhile a probe asks, in turn, `GET /health` and a small question (`/v1/validity`
 on the stored scenario A), one every 50 ms. Reported: the probe's latencies (median, 99th
 percentile, maximum), measured first with the service idle and then under the heavy clients in
 the same sitting, and what the heavy clients got (answers, 503 busy, 503 time limit).
@@ -58,7 +60,7 @@ def probe(url: str, seconds: float) -> dict:
                    "max_ms": round(max(ms), 1), "count": len(ms)} for kind, ms in found.items()}
 
 
-def heavy_clients(url: str, clients: int, stop: threading.Event) -> dict:
+def heavy_clients(url: str, clients: int, stop: threading.Event, impatient: bool) -> dict:
     body = json.dumps({"scene": regions_scene()})
     outcomes: dict[str, int] = {}
     lock = threading.Lock()
@@ -71,6 +73,8 @@ def heavy_clients(url: str, clients: int, stop: threading.Event) -> dict:
             kind = "answered" if answer.status_code == 200 else answer.json().get("type", "").rpartition(":")[2]
             with lock:
                 outcomes[kind] = outcomes.get(kind, 0) + 1
+            if answer.status_code == 503 and not impatient:
+                stop.wait(float(answer.headers.get("Retry-After", 1)))
 
     threads = [threading.Thread(target=client, daemon=True) for _ in range(clients)]
     for t in threads:
@@ -82,17 +86,21 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--clients", type=int, default=8)
     parser.add_argument("--seconds", type=float, default=30.0)
+    parser.add_argument("--heavy-requests", type=int, default=None, help="the service's --heavy-requests")
+    parser.add_argument("--impatient", action="store_true",
+                        help="the heavy clients ask again at once when refused, not after Retry-After")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
+    options = () if args.heavy_requests is None else ("--heavy-requests", str(args.heavy_requests))
     with tempfile.TemporaryDirectory() as data_dir:
-        proc, url = start_server(data_dir, 8)
+        proc, url = start_server(data_dir, 8, options)
         try:
             scene = read_yaml((ROOT / "scenes" / "scenario-a.yaml").read_text())
             requests.put(f"{url}/v1/scenes/scenario-a", json=scene, timeout=60,
                          headers={"Authorization": f"Bearer {TOKEN}"}).raise_for_status()
             idle = probe(url, args.seconds / 3)
             stop = threading.Event()
-            heavy = heavy_clients(url, args.clients, stop)
+            heavy = heavy_clients(url, args.clients, stop, args.impatient)
             time.sleep(2)  # the heavy clients are under way
             loaded = probe(url, args.seconds)
             stop.set()
@@ -101,7 +109,7 @@ def main(argv=None) -> int:
         finally:
             proc.terminate()
             proc.wait(timeout=30)
-    result = {"idle": idle, "under_heavy": loaded, "heavy_clients": args.clients,
+    result = {"idle": idle, "under_heavy": loaded, "heavy_clients": args.clients, "impatient": args.impatient,
               "heavy_outcomes": heavy["outcomes"], "load_average": os.getloadavg()[0]}
     if args.json:
         print(json.dumps(result))

@@ -59,6 +59,9 @@ def run(args):
         token = load_token(args.token_file)
     except (OSError, ValueError) as exc:
         raise BadInput(f"cannot read the token: {exc}", "--token-file") from None
+    # the GIL changes hands every millisecond instead of every 5: a small question waits less
+    # behind threads busy in Python (validating a large scene) before it gets its turn
+    sys.setswitchinterval(0.001)
     data_dir = args.data_dir or str(default_data_dir())
     app = create_app({"DATA_DIR": data_dir, "API_TOKEN": token,
                       "PLAN_WORKERS": args.plan_workers, "PLAN_QUEUE": args.plan_queue,
