@@ -52,7 +52,9 @@ offered(scene_kb, body_mass, 3, "body_mass(?Scene, ?Body, -Mass)").
 offered(scene_kb, body_friction, 3, "body_friction(?Scene, ?Body, -Mu)").
 offered(scene_kb, body_push_axis, 3, "body_push_axis(?Scene, ?Body, ?Axis): x or y").
 offered(scene_kb, region, 2, "region(?Scene, ?Region): the propositional regions").
-offered(classification, body_kind, 3, "body_kind(?Scene, ?Body, ?Kind): fixed, immovable or movable for this robot").
+offered(classification, body_kind, 3, "body_kind(?Scene, ?Body, ?Kind): fixed, immovable, jammed or movable for this robot").
+offered(classification, travel_obstacles, 2, "travel_obstacles(+Scene, -Footprints): the bodies that stop a push").
+offered(push_effects, push_travel, 6, "push_travel(+Footprint, +Direction, +Obstacles, +Workspace, -Travel, -StoppedBy)").
 offered(classification, friction_force, 3, "friction_force(+Scene, +Body, -Newtons): mu m g").
 offered(accessibility, nonvalid, 4, "nonvalid(+Scene, ?Region, -Reason, -Detail): regions the robot cannot reach").
 offered(accessibility, nonvalid_propositions, 2, "nonvalid_propositions(+Scene, -Nonvalid)").

@@ -276,13 +276,20 @@ class MRegion(Answer):
     active = fields.Boolean(required=True)
     reason = fields.String()
     by = fields.String()
+    travel = fields.Float(metadata={"description": "how far the push along `direction` carries the "
+                                                   "body before it meets what stops it (m)"})
+    stopped_by = fields.String(allow_none=True, metadata={
+        "description": "the fixed, immovable or jammed body that stops the push; null: the workspace edge"})
+    useful = fields.Boolean(metadata={"description": "the robot can stand here (active) and the push "
+                                                     "has travel"})
 
 
 class BodyKnowledge(Answer):
     class_ = fields.String(data_key="class", required=True)
     push_directions = fields.List(fields.String(), required=True)
     mregions = fields.List(fields.Nested(MRegion))
-    immovable = fields.Boolean()
+    immovable = fields.Boolean(metadata={"description": "too heavy for this robot to push (FixedBody)"})
+    jammed = fields.Boolean(metadata={"description": "no push can move it from its scene pose (FixedBody)"})
 
 
 class EvaluateAnswer(Answer):

@@ -15,6 +15,7 @@ of its content, so loading the same scene again is free and an edited scene gets
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import threading
@@ -30,14 +31,18 @@ from kb.scene import Scene
 
 @dataclass(frozen=True)
 class _Loaded:
-    """A scene in the rule base: the scene, the knowledge of its fixed and immovable bodies,
-    which is the same in every state (class and immovability, by name), and whether each body
+    """A scene in the rule base: the scene, the knowledge of its fixed, immovable and jammed
+    bodies, which is the same in every state (class and kind, by name), and whether each body
     is movable, by name (what reading a state needs)."""
 
     scene: Scene
-    static: dict[str, tuple[str, bool]]
+    static: dict[str, tuple[str, str]]
     movable: dict[str, bool]
 
+
+#: Kinds of movable bodies that this robot cannot move (classification:body_kind/3): κ marks
+#: them with a flag of the kind's name, and they close regions off like fixed bodies.
+UNMOVABLE_KINDS = ("immovable", "jammed")
 
 #: Scenes loaded into this process's rule base, by id; shared by every instance, as the engine is.
 _SCENES: dict[str, _Loaded] = {}
@@ -68,13 +73,12 @@ class LocalKnowledgeBase:
             if scene_id in _SCENES:
                 return scene_id
             self._ask("scene_kb", "load_scene", scene_id, PString(scene_to_owl(scene)))
-            immovable = [name for (name,) in self._ask_all("classification", "body_kind",
-                                                           scene_id, Var(), "immovable")]
-            facts = [fact.to_term() for fact in region_access(scene, immovable)]
+            kinds = dict(self._ask_all("classification", "body_kind", scene_id, Var(), Var()))
+            unmovable = [name for name, kind in kinds.items() if kind in UNMOVABLE_KINDS]
+            facts = [fact.to_term() for fact in region_access(scene, unmovable)]
             self._ask("accessibility", "set_region_access", scene_id, facts)
             (static,) = self._ask("inference", "static_kappa", scene_id, Var())
-            _SCENES[scene_id] = _Loaded(scene, {b.args[0]: (b.args[1], b.args[2] == "true")
-                                                for b in static},
+            _SCENES[scene_id] = _Loaded(scene, {b.args[0]: (b.args[1], b.args[2]) for b in static},
                                         {b.name: b.movable for b in scene.bodies})
         return scene_id
 
@@ -87,13 +91,13 @@ class LocalKnowledgeBase:
         term = "none" if nnf is None else ltl.to_term(nnf)
         psi, text = self._ask("answers", "evaluate_answer", scene_id, term, Var(), Var())
         nonvalid, bodies = _json(text, "evaluate_answer")
+        fields = row_fields()
         feasible = psi not in ("null", "false")
         return {
             "formula": None if nnf is None else ltl.to_text(nnf),
             "feasible": feasible,
             "simplified": ltl.to_text(ltl.from_term(psi)) if feasible and psi != "none" else None,
-            "nonvalid": [{"proposition": p, "reason": reason, "detail": detail}
-                         for p, reason, detail in nonvalid],
+            "nonvalid": [dict(zip(fields["nonvalid"], row)) for row in nonvalid],
             "bodies": _bodies_json(bodies),
         }
 
@@ -111,14 +115,12 @@ class LocalKnowledgeBase:
         for name in loaded.movable:  # the scene's order
             entry = pushed.get(name)
             if entry is None:
-                cls, immovable = loaded.static[name]
-                entry = _body_entry(cls, immovable, [], [])
+                cls, kind = loaded.static[name]
+                entry = _body_entry(cls, kind, [], [])
             bodies[name] = entry
         result = {"bodies": bodies}
         if changes is not None:
-            result["changes"] = [
-                {"body": b, "from": c0, "to": c1, "activated": on, "deactivated": off}
-                for b, c0, c1, on, off in changes]
+            result["changes"] = [dict(zip(row_fields()["change"], row)) for row in changes]
         return result
 
     def validity(self, scene_id: str, state: dict, contacts: Sequence[str]) -> dict:
@@ -234,15 +236,24 @@ def _json(text: str, predicate: str):
         raise TypeError(f"answers:{predicate} gave a text that is not JSON ({exc}): {text[:200]!r}") from None
 
 
+@functools.cache
+def row_fields() -> dict[str, tuple[str, ...]]:
+    """The leading fields of each row of the rule base's answers, by row name: read once from
+    answers:row_fields/3, the one definition the rows are written by."""
+    return {row: tuple(fields) for row, fields, _ in get_engine().all("answers", "row_fields",
+                                                                      Var(), Var(), Var())}
+
+
 def _bodies_json(bodies: list) -> dict:
-    return {name: _body_entry(cls, immovable, directions, [_mregion_json(m) for m in mregions])
-            for name, cls, immovable, directions, *mregions in bodies}
+    cells = len(row_fields()["body"])
+    return {row[0]: _body_entry(row[1], row[2], row[3], [_mregion_json(m) for m in row[cells:]])
+            for row in bodies}
 
 
-def _body_entry(cls: str, immovable: bool, directions: list, mregions: list) -> dict:
+def _body_entry(cls: str, kind: str, directions: list, mregions: list) -> dict:
     entry = {"class": cls, "push_directions": directions, "mregions": mregions}
-    if immovable:
-        entry["immovable"] = True
+    if kind in UNMOVABLE_KINDS:
+        entry[kind] = True
     return entry
 
 
@@ -258,11 +269,15 @@ def _validity_json(verdict: Compound) -> dict:
 
 
 def _mregion_json(mregion: list) -> dict:
-    direction, reason, by, x0, y0, x1, y1, x2, y2, x3, y3 = mregion
-    entry = {"direction": direction, "polygon": [[x0, y0], [x1, y1], [x2, y2], [x3, y3]],
+    fields = row_fields()["mregion"]
+    cells = dict(zip(fields, mregion))
+    x0, y0, x1, y1, x2, y2, x3, y3 = mregion[len(fields):]
+    reason, by = cells["reason"], cells["by"]
+    entry = {"direction": cells["direction"], "polygon": [[x0, y0], [x1, y1], [x2, y2], [x3, y3]],
              "active": reason is None}
     if reason is not None:
         entry["reason"] = reason
     if by is not None:
         entry["by"] = by
+    entry.update(travel=cells["travel"], stopped_by=cells["stopped_by"], useful=cells["useful"])
     return entry

@@ -15,12 +15,13 @@ A fact is `access(Region, Inside, PointFixed, PointAll, DiscFixed, DiscAll)`, ea
 or `false`:
   - Inside: the region has area inside the workspace;
   - PointFixed: a point reaches it from the robot's start through the workspace minus the fixed
-    bodies; PointAll: also avoiding the immovable bodies;
+    bodies; PointAll: also avoiding the bodies the robot cannot move (immovable, jammed);
   - DiscFixed, DiscAll: the same for a disc of the robot's radius.
 
 Reasons, in order of precedence: `'outside-workspace'`, `enclosed` (fixed bodies alone close it
 off), `'blocked-by-immovable'` (the way is closed, or too narrow for the robot, only because of
-immovable bodies), `'too-narrow'` (the robot does not fit through the fixed bodies' gaps).
+bodies the robot cannot move: immovable or jammed ones), `'too-narrow'` (the robot does not fit
+through the fixed bodies' gaps).
 */
 
 :- use_module(library(apply)).
@@ -71,12 +72,17 @@ detail('outside-workspace', _, Region, Detail) :-
 detail(enclosed, _, Region, Detail) :-
     format(string(Detail), "fixed bodies close region ~w off from the robot's start", [Region]).
 detail('blocked-by-immovable', Scene, Region, Detail) :-
-    findall(B, body_kind(Scene, B, immovable), Bodies),
+    findall(B, body_kind(Scene, B, immovable), Heavy),
+    findall(B, body_kind(Scene, B, jammed), Jammed),
     robot_max_force(Scene, Max),
-    atomic_list_concat(Bodies, ', ', Names),
-    format(string(Detail),
-           "the way to region ~w is closed by bodies too heavy to push with ~w N (~w)",
-           [Region, Max, Names]).
+    findall(Part, ( Heavy \== [], atomic_list_concat(Heavy, ', ', Names),
+                    format(string(Part), "too heavy to push with ~w N: ~w", [Max, Names])
+                  ; Jammed \== [], atomic_list_concat(Jammed, ', ', Names),
+                    format(string(Part), "jammed, no push can move them: ~w", [Names]) ),
+            Parts),
+    atomic_list_concat(Parts, '; ', Why),
+    format(string(Detail), "the way to region ~w is closed by bodies the robot cannot move (~w)",
+           [Region, Why]).
 detail('too-narrow', Scene, Region, Detail) :-
     robot_radius(Scene, R),
     Width is 2 * R,

@@ -1,25 +1,20 @@
 :- module(answers,
     [ inference_answer/4,      % +Scene, +State, +Previous, -Text
       evaluate_answer/4,       % +Scene, +Formula, -Psi, -Text
+      row_fields/3,            % ?Row, -Fields, -Rest
       json_text/2              % +Json, -Text
     ]).
 /** <module> The rule base's answers to the Python side, as one JSON text each
 
 The answers of inference and evaluate hold a few hundred atoms and floats. Read back term by
-term through the foreign interface they cost about four foreign calls each, more than the rules
-take to find them; written here as one JSON text (writeq of a JSON-shaped term: lists, numbers,
-strings and the atoms true, false and null) they cross the bridge in one call and are parsed by
-Python's C JSON reader. The shapes are arrays, mapped to the JSON of ARCHITECTURE.md
-("Knowledge answers") by kb/local.py:
+term through the foreign interface they cost more than the rules take to find them; written here
+as one JSON text (writeq of a JSON-shaped term: lists, numbers, strings and the atoms true, false
+and null) they cross the bridge in one call and are parsed by Python's C JSON reader.
 
-  - body: `[Name, Class, Immovable, PushDirections, MRegion...]`, Immovable a boolean, its
-    mRegions (none for a fixed body) the rest of the row;
-  - mRegion: `[Direction, Reason, By, X0, Y0, X1, Y1, X2, Y2, X3, Y3]`, Reason and By null when
-    the mRegion is active and nothing occupies it, the corners as in inference:kappa/3;
-  - change: `[Body, FromClass, ToClass, Activated, Deactivated]`.
-
-Flat rows, because the writer's cost is per list cell (about as much for `[` and `]` as for a
-number): nested corner pairs made a fifth of the text's cells.
+Each answer is made of flat rows (arrays), because the writer's cost is per list cell: nested
+corner pairs made a fifth of the text's cells. row_fields/3 is the one definition of every row's
+fields, which kb/local.py reads to map the rows to the JSON of ARCHITECTURE.md ("Knowledge
+answers"): a body's row is followed by its mRegions' rows, an mRegion's by its corners.
 
 writeq writes a string as JSON only while it holds no control characters: these answers are
 made of numbers, the rules' own words and the scene's names, which kb/scene.py restricts to
@@ -54,6 +49,15 @@ evaluate_answer(Scene, Formula, Psi, Text) :-
     maplist(body_json, Bodies, BodiesJson),
     json_text([NonvalidJson, BodiesJson], Text).
 
+%! row_fields(?Row, -Fields:list, -Rest) is nondet.
+%
+%  The rows of the answers: Fields names the row's leading cells in order, Rest what the rest of
+%  the row holds.
+row_fields(body, [name, class, kind, push_directions], mregion_rows).
+row_fields(mregion, [direction, reason, by, travel, stopped_by, useful], corners).
+row_fields(change, [body, from, to, activated, deactivated], none).
+row_fields(nonvalid, [proposition, reason, detail], none).
+
 %! json_text(+Json, -Text:string) is det.
 %
 %  Text is the JSON of the JSON-shaped term Json (lists, finite numbers, strings and the atoms
@@ -61,19 +65,21 @@ evaluate_answer(Scene, Formula, Psi, Text) :-
 %  is not JSON, naming the predicate, so a term of another shape is a clear error, not a wrong
 %  answer.)
 json_text(Json, Text) :-
-    term_string(Json, Text).     % quoted, as writeq; half the time of format/3's ~q
+    term_string(Json, Text).     % quoted, as writeq
 
-body_json(body(Name, Class, Immovable, Directions, MRegions),
-          [NameS, ClassS, Immovable, DirectionsS|MRegionsJson]) :-
-    atom_string(Name, NameS),
-    atom_string(Class, ClassS),
+%  The rows, cell by cell in the order of row_fields/3.
+body_json(body(Name, Class, Kind, Directions, MRegions),
+          [NameS, ClassS, KindS, DirectionsS|MRegionsJson]) :-
+    maplist(atom_string, [Name, Class, Kind], [NameS, ClassS, KindS]),
     maplist(atom_string, Directions, DirectionsS),
     maplist(mregion_json, MRegions, MRegionsJson).
 
-mregion_json(mregion(Direction, Reason, By, Corners), [DirectionS, ReasonJ, ByJ|Corners]) :-
+mregion_json(mregion(Direction, Reason, By, Corners, push(Travel, StoppedBy, Useful)),
+             [DirectionS, ReasonJ, ByJ, Travel, StoppedByJ, Useful|Corners]) :-
     atom_string(Direction, DirectionS),
     name_or_null(Reason, ReasonJ),
-    name_or_null(By, ByJ).
+    name_or_null(By, ByJ),
+    stopper_json(StoppedBy, StoppedByJ).
 
 change_json(change(Body, From, To, Activated, Deactivated),
             [BodyS, FromS, ToS, ActivatedS, DeactivatedS]) :-
@@ -88,6 +94,9 @@ nonvalid_json(nonvalid(Proposition, Reason, Detail), [PropositionS, ReasonS, Det
 
 name_or_null(none, null) :- !.
 name_or_null(Name, String) :- atom_string(Name, String).
+
+stopper_json(workspace_edge, null).
+stopper_json(body(Name), String) :- atom_string(Name, String).
 
 string_text(Text, String) :- string(Text), !, String = Text.
 string_text(Text, String) :- format(string(String), "~w", [Text]).

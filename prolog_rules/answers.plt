@@ -8,25 +8,39 @@ read_json(Text, Json) :-
     open_string(Text, In),
     json_read(In, Json, [value_string_as(string), null(null), true(true), false(false)]).
 
-test(inference_answer_is_the_kappa_as_json) :-
+%  string_or_null(?Term, ?Json): an atom and its JSON string, `none` (`workspace_edge`) as null.
+string_or_null(none, null) :- !.
+string_or_null(workspace_edge, null) :- !.
+string_or_null(body(Name), S) :- !, atom_string(Name, S).
+string_or_null(Atom, S) :- atom_string(Atom, S).
+
+%  Every cell of a body's row is the term's, in the order row_fields/3 gives.
+body_row(body(Name, Class, Kind, Directions, MRegions), Row) :-
+    row_fields(body, [name, class, kind, push_directions], mregion_rows),
+    maplist(string_or_null, [Name, Class, Kind], [NameS, ClassS, KindS]),
+    maplist(atom_string, Directions, DirectionsS),
+    Row = [NameS, ClassS, KindS, DirectionsS|MRegionRows],
+    maplist(mregion_row, MRegions, MRegionRows).
+
+mregion_row(mregion(D, Reason, By, Corners, push(Travel, StoppedBy, Useful)), Row) :-
+    row_fields(mregion, [direction, reason, by, travel, stopped_by, useful], corners),
+    maplist(string_or_null, [D, Reason, By, StoppedBy], [DS, ReasonJ, ByJ, StoppedByJ]),
+    Row = [DS, ReasonJ, ByJ, Travel1, StoppedByJ, Useful|Corners1],
+    Travel1 =:= Travel,
+    Corners1 == Corners.                          % the same floats, to the last bit
+
+test(inference_answer_is_the_kappa_row_by_row) :-
     initial_state(an, State),
     inference(an, State, none, kappa(Bodies, none)),
     inference_answer(an, State, none, Text),
-    read_json(Text, [BodiesJson, null]),
-    length(Bodies, N), length(BodiesJson, N),
-    Bodies = [body(Name, Class, false, Directions, [mregion(D, Reason, By, Corners)|_])|_],
-    BodiesJson = [[NameS, ClassS, false, DirectionsS, [DS, ReasonJ, ByJ|Corners1]|_]|_],
-    atom_string(Name, NameS), atom_string(Class, ClassS), atom_string(D, DS),
-    maplist(atom_string, Directions, DirectionsS),
-    ( Reason == none -> ReasonJ == null ; atom_string(Reason, ReasonJ) ),
-    ( By == none -> ByJ == null ; atom_string(By, ByJ) ),
-    Corners1 == Corners.                         % the same floats, to the last bit
+    read_json(Text, [Rows, null]),
+    maplist(body_row, Bodies, Rows).
 
 test(occupied_mregion_names_its_occupant) :-
     initial_state(an, State),
     inference_answer(an, State, none, Text),
     read_json(Text, [Bodies, _]),
-    member(["wall-box", _, _, _|MRegions], Bodies),
+    member(["wall-box", _, "movable", _|MRegions], Bodies),
     memberchk(["+x", "occupied", "wall"|_], MRegions).
 
 test(changes_as_json, [true(Changes == [["wall-box", "ConstraintOrientedMovableBody",
@@ -38,10 +52,16 @@ test(changes_as_json, [true(Changes == [["wall-box", "ConstraintOrientedMovableB
 
 test(evaluate_answer_gives_psi_and_json) :-
     evaluate_answer(an, none, Psi, Text),
-    read_json(Text, [Nonvalid, Bodies]),
+    read_json(Text, [Nonvalid, Rows]),
     Psi == none,
-    is_list(Nonvalid),
-    length(Bodies, 6).
+    nonvalid_propositions(an, Expected),
+    row_fields(nonvalid, [proposition, reason, detail], none),
+    maplist([nonvalid(P, R, D), [PS, RS, DS]]>>( atom_string(P, PS), atom_string(R, RS),
+                                                 string(DS), D == DS ),
+            Expected, Nonvalid),
+    initial_state(an, State),
+    kappa(an, State, Bodies),
+    maplist(body_row, Bodies, Rows).
 
 test(json_text_of_a_json_shaped_term, [true(Text == "[\"a\",1,-2.5,true,null,[]]")]) :-
     json_text(["a", 1, -2.5, true, null, []], Text).

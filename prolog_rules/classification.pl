@@ -1,16 +1,21 @@
 :- module(classification,
     [ body_kind/3,             % ?Scene, ?Body, ?Kind
       friction_force/3,        % +Scene, +Body, -Newtons
+      travel_obstacles/2,      % +Scene, -Obstacles
       classify/5               % +Scene, +Footprints, +Body, -Class, -Knowledge
     ]).
 /** <module> Classification of the rigid bodies (the paper's B_fixed, B_free, B_co)
 
 A body's kind is fixed by the scene and this robot: `fixed` (op:FixedBody), `immovable` (an
-op:MovableBody whose floor friction force mu m g exceeds the robot's force bound, so for this
-robot it is an obstacle) or `movable`. The class of a movable body depends on the state: an
-op:FreelyMovableBody while all four push directions are available, an
-op:ConstraintOrientedMovableBody otherwise. Fixed and immovable bodies are of class
-op:FixedBody.
+op:MovableBody whose floor friction force mu m g exceeds the robot's force bound), `jammed` (an
+op:MovableBody that no push can move from where the scene put it: along every allowed push
+direction either the push has no travel before a fixed or immovable body or the workspace edge,
+or its mRegion lies in such a body or outside the workspace) or `movable`. Immovable and jammed
+bodies are obstacles for this robot: they keep their scene pose, since nothing can move them.
+
+The class of a movable body depends on the state: an op:FreelyMovableBody while all four push
+directions are available, an op:ConstraintOrientedMovableBody otherwise. Fixed, immovable and
+jammed bodies are of class op:FixedBody.
 */
 
 :- set_prolog_flag(optimise, true).
@@ -19,10 +24,11 @@ op:FixedBody.
 :- use_module(library(lists)).
 :- use_module(scene_kb).
 :- use_module(mregions).
+:- use_module(push_effects).
 
 %! body_kind(?Scene, ?Body, ?Kind) is nondet.
-%  Kind is `fixed`, `immovable` or `movable` (see the module header), in the scene's body order;
-%  the kinds are found once per load of the scene (body_kinds/2).
+%  Kind is `fixed`, `immovable`, `jammed` or `movable` (see the module header), in the scene's
+%  body order; the kinds are found once per load of the scene (body_kinds/2).
 body_kind(Scene, Body, Kind) :-
     scene_derived(Scene, body_kinds, Kinds),
     (   nonvar(Body)
@@ -30,18 +36,58 @@ body_kind(Scene, Body, Kind) :-
     ;   member(Body-Kind, Kinds)
     ).
 
-%  body_kinds(+Scene, -Kinds): Body-Kind for every body of Scene, in the scene's order.
+%  body_kinds(+Scene, -Kinds): Body-Kind for every body of Scene, in the scene's order. Jammed
+%  is judged against the fixed and immovable bodies (a body held only by jammed ones is not).
 body_kinds(Scene, Kinds) :-
-    findall(Body-Kind,
-            ( body(Scene, Body, Declared),
-              (   Declared == fixed -> Kind = fixed
-              ;   friction_force(Scene, Body, F),
-                  robot_max_force(Scene, Max),
-                  F > Max
-              ->  Kind = immovable
-              ;   Kind = movable
-              ) ),
-            Kinds).
+    findall(Body-Kind, ( body(Scene, Body, Declared), force_kind(Scene, Body, Declared, Kind) ),
+            ForceKinds),
+    scene_footprints(Scene, Footprints),
+    obstacles_of(ForceKinds, Footprints, [fixed, immovable], Obstacles),
+    workspace(Scene, X0, Y0, X1, Y1),
+    maplist(jam_kind(Scene, Footprints, Obstacles, bbox(X0, Y0, X1, Y1)), ForceKinds, Kinds).
+
+force_kind(_, _, fixed, fixed) :- !.
+force_kind(Scene, Body, movable, Kind) :-
+    friction_force(Scene, Body, F),
+    robot_max_force(Scene, Max),
+    ( F > Max -> Kind = immovable ; Kind = movable ).
+
+jam_kind(Scene, Footprints, Obstacles, Workspace, Body-Kind0, Body-Kind) :-
+    (   Kind0 == movable,
+        memberchk(fp(Body, Pose, Corners, BBox), Footprints),
+        \+ can_move(Scene, fp(Body, Pose, Corners, BBox), Obstacles, Workspace)
+    ->  Kind = jammed
+    ;   Kind = Kind0
+    ).
+
+%  can_move(+Scene, +Footprint, +Obstacles, +Workspace): some push has travel and an mRegion
+%  that no obstacle occupies (other movable bodies could be pushed out of it).
+can_move(Scene, Footprint, Obstacles, Workspace) :-
+    Footprint = fp(Body, _, _, _),
+    body_mregions(Scene, [Footprint|Obstacles], Body, MRegions),
+    member(mregion(D, _, true, _, _), MRegions),
+    push_travel(Footprint, D, Obstacles, Workspace, Travel, _),
+    useful_push(true, Travel, true), !.
+
+scene_footprints(Scene, Footprints) :-
+    robot_start(Scene, X, Y, Yaw),
+    footprints(Scene, state(robot(X, Y, Yaw), []), Footprints).
+
+%  obstacles_of(+Kinds, +Footprints, +Of, -Obstacles): the footprints of the bodies whose kind
+%  is one of Of.
+obstacles_of(Kinds, Footprints, Of, Obstacles) :-
+    include([fp(B, _, _, _)]>>( memberchk(B-K, Kinds), memberchk(K, Of) ), Footprints, Obstacles).
+
+%! travel_obstacles(+Scene, -Obstacles:list) is det.
+%  The footprints of the bodies that stop a push (fixed, immovable and jammed bodies, at their
+%  scene poses), found once per load of the scene.
+travel_obstacles(Scene, Obstacles) :-
+    scene_derived(Scene, obstacle_footprints, Obstacles).
+
+obstacle_footprints(Scene, Obstacles) :-
+    scene_derived(Scene, body_kinds, Kinds),
+    scene_footprints(Scene, Footprints),
+    obstacles_of(Kinds, Footprints, [fixed, immovable, jammed], Obstacles).
 
 %! friction_force(+Scene, +Body, -Newtons) is semidet.
 %  The floor friction force mu m g that a push of movable Body must overcome.
@@ -54,24 +100,33 @@ friction_force(Scene, Body, F) :-
 %! classify(+Scene, +Footprints, +Body, -Class, -Knowledge) is det.
 %
 %  The class of Body in the state of Footprints and what it rests on:
-%  `knowledge(Immovable, PushDirections, MRegions)` with Immovable `true`/`false`, the active push
-%  directions in the order of push_direction/1, and the mRegions (`[]` for fixed and immovable
-%  bodies, which are not pushed).
-classify(Scene, Footprints, Body, Class, knowledge(Immovable, Directions, MRegions)) :-
+%  `knowledge(Kind, PushDirections, MRegions, Pushes)` with Kind as body_kind/3, the active push
+%  directions in the order of push_direction/1, the mRegions (mregions:body_mregions/4) and per
+%  direction `push(Travel, StoppedBy, Useful)` (push_effects.pl), in the same order. Fixed,
+%  immovable and jammed bodies are not pushed: no directions, mRegions or pushes.
+classify(Scene, Footprints, Body, Class, knowledge(Kind, Directions, MRegions, Pushes)) :-
     body_kind(Scene, Body, Kind),
     (   Kind == movable
-    ->  Immovable = false,
-        body_mregions(Scene, Footprints, Body, MRegions),
+    ->  body_mregions(Scene, Footprints, Body, MRegions),
         active_directions(MRegions, Directions),
         (   Directions = [_, _, _, _]
         ->  Class = 'FreelyMovableBody'
         ;   Class = 'ConstraintOrientedMovableBody'
-        )
+        ),
+        memberchk(fp(Body, Pose, Corners, BBox), Footprints),
+        travel_obstacles(Scene, Obstacles),
+        workspace(Scene, X0, Y0, X1, Y1),
+        maplist(push_of(fp(Body, Pose, Corners, BBox), Obstacles, bbox(X0, Y0, X1, Y1)),
+                MRegions, Pushes)
     ;   Class = 'FixedBody',
-        ( Kind == immovable -> Immovable = true ; Immovable = false ),
         Directions = [],
-        MRegions = []
+        MRegions = [],
+        Pushes = []
     ).
+
+push_of(Footprint, Obstacles, Workspace, mregion(D, _, Active, _, _), push(Travel, By, Useful)) :-
+    push_travel(Footprint, D, Obstacles, Workspace, Travel, By),
+    useful_push(Active, Travel, Useful).
 
 %  active_directions(+MRegions, -Directions): the directions of the active mRegions, in order.
 active_directions([], []).

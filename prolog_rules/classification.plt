@@ -19,32 +19,32 @@ test(friction_force, [true(abs(F - 49.05) < 1.0e-9)]) :-
     friction_force(cl, 'heavy-box', F).
 
 test(fixed_body) :-
-    class_of(wall, [], 'FixedBody', knowledge(false, [], [])).
+    class_of(wall, [], 'FixedBody', knowledge(fixed, [], [], [])).
 
 test(too_heavy_is_fixed_for_this_robot) :-
-    class_of('heavy-box', [], 'FixedBody', knowledge(true, [], [])).
+    class_of('heavy-box', [], 'FixedBody', knowledge(immovable, [], [], [])).
 
 test(free_in_open_floor) :-
-    class_of('free-box', [], 'FreelyMovableBody', knowledge(false, ['+x', '-x', '+y', '-y'], MRs)),
-    length(MRs, 4).
+    class_of('free-box', [], 'FreelyMovableBody', knowledge(movable, ['+x', '-x', '+y', '-y'], MRs, Pushes)),
+    length(MRs, 4), length(Pushes, 4).
 
 test(against_a_wall) :-
-    class_of('wall-box', [], 'ConstraintOrientedMovableBody', knowledge(false, ['-x', '+y', '-y'], _)).
+    class_of('wall-box', [], 'ConstraintOrientedMovableBody', knowledge(movable, ['-x', '+y', '-y'], _, _)).
 
 test(freed_when_pushed_off_the_wall) :-
     class_of('wall-box', [pose('wall-box', 3.0, 2.0, 0.0)], 'FreelyMovableBody', _).
 
 test(car_like_body_always_constraint_oriented) :-
-    class_of(cart, [], 'ConstraintOrientedMovableBody', knowledge(false, ['+x', '-x'], _)).
+    class_of(cart, [], 'ConstraintOrientedMovableBody', knowledge(movable, ['+x', '-x'], _, _)).
 
 test(near_the_border) :-
-    class_of('edge-box', [], 'ConstraintOrientedMovableBody', knowledge(false, ['+x', '+y', '-y'], _)).
+    class_of('edge-box', [], 'ConstraintOrientedMovableBody', knowledge(movable, ['+x', '+y', '-y'], _, _)).
 
 test(rotated_quarter_turn_against_the_wall) :-
     % turned by 90 degrees, the body's +y face now touches the wall: -y pushes are lost
     Yaw is pi / 2,
     class_of('wall-box', [pose('wall-box', 2.3, 2.0, Yaw)], 'ConstraintOrientedMovableBody',
-             knowledge(false, ['+x', '-x', '+y'], _)).
+             knowledge(movable, ['+x', '-x', '+y'], _, _)).
 
 :- end_tests(classification).
 

@@ -11,10 +11,12 @@
 /** <module> INFERENCE, the knowledge part of VALIDITYCHECKER, and Evaluate (Algorithm 2)
 
 The instantiated knowledge kappa of a state is, for every body in the scene's order,
-`body(Name, Class, Immovable, PushDirections, MRegions)` (see classification:classify/5), each
-mRegion as `mregion(Direction, Reason, By, [X0, Y0, X1, Y1, X2, Y2, X3, Y3])` (Reason `none`
-when it is active; the corners counter-clockwise). Only the bodies this robot can push depend
-on the state: fixed and immovable bodies are op:FixedBody without mRegions in every state.
+`body(Name, Class, Kind, PushDirections, MRegions)` (Kind as classification:body_kind/3), each
+mRegion as `mregion(Direction, Reason, By, [X0, Y0, X1, Y1, X2, Y2, X3, Y3], Push)` (Reason
+`none` when it is active; the corners counter-clockwise) with the effect of its push,
+`push(Travel, StoppedBy, Useful)` (push_effects.pl). Only the bodies this robot can push depend
+on the state: fixed, immovable and jammed bodies are op:FixedBody without mRegions in every
+state.
 INFERENCE: E_{i+1} x kappa_i -> kappa_{i+1} is the knowledge of the pushable bodies in the new
 state, together with how it changed against the previous state:
 `change(Body, FromClass, ToClass, Activated, Deactivated)` for every body whose class or push
@@ -31,6 +33,7 @@ without a pose stand at their scene pose.
 :- use_module(scene_kb).
 :- use_module(classification).
 :- use_module(mregions).
+:- use_module(rectangles).
 :- use_module(accessibility).
 :- use_module(ltl).
 
@@ -45,7 +48,7 @@ movable_kappa(Scene, State, Bodies) :-
     bodies_knowledge(Scene, State, movable, Bodies).
 
 %! static_kappa(+Scene, -Bodies:list) is det.
-%  The instantiated knowledge of the fixed and immovable bodies, the same in every state.
+%  The instantiated knowledge of the fixed, immovable and jammed bodies, the same in every state.
 static_kappa(Scene, Bodies) :-
     initial_state(Scene, State),
     kappa(Scene, State, All),
@@ -60,12 +63,12 @@ bodies_knowledge(Scene, State, Kind, Bodies) :-
     findall(B, body_kind(Scene, B, Kind), Selected),
     maplist(body_knowledge(Scene, Footprints), Selected, Bodies).
 
-body_knowledge(Scene, Footprints, B, body(B, Class, Immovable, Directions, MRegions)) :-
-    classify(Scene, Footprints, B, Class, knowledge(Immovable, Directions, Found)),
-    maplist(answer_mregion, Found, MRegions).
+body_knowledge(Scene, Footprints, B, body(B, Class, Kind, Directions, MRegions)) :-
+    classify(Scene, Footprints, B, Class, knowledge(Kind, Directions, Found, Pushes)),
+    maplist(answer_mregion, Found, Pushes, MRegions).
 
-answer_mregion(mregion(D, [[X0, Y0], [X1, Y1], [X2, Y2], [X3, Y3]], _, Reason, By),
-               mregion(D, Reason, By, [X0, Y0, X1, Y1, X2, Y2, X3, Y3])).
+answer_mregion(mregion(D, [[X0, Y0], [X1, Y1], [X2, Y2], [X3, Y3]], _, Reason, By), Push,
+               mregion(D, Reason, By, [X0, Y0, X1, Y1, X2, Y2, X3, Y3], Push)).
 
 %! inference(+Scene, +State, +Previous, -Kappa) is det.
 %
@@ -97,7 +100,7 @@ change(body(B, From, _, Old, _), body(B, To, _, New, _), Changes, Rest) :-
 %  Whether the robot's contacts with the bodies named in Contacts are allowed in State:
 %  Validity = validity(Valid, Violations), Valid `true` when Violations is empty. A violation is
 %  `violation(Body, Reason, Detail)` with Reason `'unknown-body'`, `'fixed-body'` (also an
-%  immovable body) or `'not-in-active-mregion'`, or `violation(none, 'outside-workspace', Detail)`
+%  immovable or jammed body) or `'not-in-active-mregion'`, or `violation(none, 'outside-workspace', Detail)`
 %  when the robot's reference point has left the workspace. A contact with a movable body is
 %  allowed when the robot's reference point lies in one of that body's active mRegions.
 validity(Scene, State, Contacts, validity(Valid, Violations)) :-
@@ -127,9 +130,9 @@ contact_violation(Scene, _, _, _, Body, violation(Body, 'unknown-body', D)) :-
     \+ body(Scene, Body, _), !,
     format(string(D), "the scene has no body named ~q", [Body]).
 contact_violation(Scene, Footprints, X, Y, Body, Violation) :-
-    classify(Scene, Footprints, Body, Class, knowledge(Immovable, Directions, MRegions)),
+    classify(Scene, Footprints, Body, Class, knowledge(Kind, Directions, MRegions, _)),
     (   Class == 'FixedBody'
-    ->  fixed_detail(Immovable, Scene, Body, D),
+    ->  fixed_detail(Kind, Scene, Body, D),
         Violation = violation(Body, 'fixed-body', D)
     ;   \+ ( member(mregion(_, Corners, true, _, _), MRegions),
              point_in_rectangle(X, Y, Corners) )
@@ -139,13 +142,15 @@ contact_violation(Scene, Footprints, X, Y, Body, Violation) :-
         Violation = violation(Body, 'not-in-active-mregion', D)
     ).
 
-fixed_detail(false, _, Body, D) :-
+fixed_detail(fixed, _, Body, D) :-
     format(string(D), "~w is a fixed body", [Body]).
-fixed_detail(true, Scene, Body, D) :-
+fixed_detail(immovable, Scene, Body, D) :-
     friction_force(Scene, Body, F),
     robot_max_force(Scene, Max),
     format(string(D), "~w is immovable for this robot: its friction force ~2f N exceeds ~w N",
            [Body, F, Max]).
+fixed_detail(jammed, _, Body, D) :-
+    format(string(D), "~w is jammed: no push can move it", [Body]).
 
 %! initial_state(+Scene, -State) is det.
 %  E_init: the robot at its start, every body at its scene pose.

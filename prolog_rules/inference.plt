@@ -22,8 +22,8 @@ test(state_dependent_and_static_parts,
 test(mregions_answered_with_flat_corners) :-
     initial_state(in, State),
     kappa(in, State, Bodies),
-    memberchk(body('wall-box', _, false, _, MRegions), Bodies),
-    MRegions = [mregion('+x', occupied, wall, [X0, Y0|_]), mregion('-x', none, none, Corners)|_],
+    memberchk(body('wall-box', _, movable, _, MRegions), Bodies),
+    MRegions = [mregion('+x', occupied, wall, [X0, Y0|_], _), mregion('-x', none, none, Corners, _)|_],
     abs(X0 - 1.7) < 1.0e-9, abs(Y0 - 1.8) < 1.0e-9,
     length(Corners, 8).
 

@@ -3,8 +3,6 @@
       footprints/3,              % +Scene, +State, -Footprints
       body_mregions/4,           % +Scene, +Footprints, +Body, -MRegions
       mregion_polygon/6,         % +Pose, +Size, +Radius, +Direction, -Corners, -Face
-      rectangles_overlap/2,      % +CornersA, +CornersB
-      point_in_rectangle/3,      % +X, +Y, +Corners
       inside_workspace/3         % +Scene, +X, +Y
     ]).
 /** <module> Manipulation regions (mRegions) of the movable bodies in a state
@@ -12,9 +10,10 @@
 For a push along direction D of a body's own frame (`'+x'`, `'-x'`, `'+y'`, `'-y'`) the robot
 stands beside the opposite face: the mRegion is the rectangle as wide as that face and as deep as
 the robot (2 radius), in world coordinates for the body's pose in the state. It is active when
-its axis is allowed for the body, it lies inside the workspace and no other body overlaps it with
-positive area (separating-axis test of oriented rectangles, after a bounding-box prefilter).
-Touching is not occupying: a box against a wall keeps its mRegions along the wall.
+its axis is allowed for the body, it lies inside the workspace and no other body overlaps it
+(rectangles.pl: separating axes of oriented rectangles, after a bounding-box prefilter), both
+up to rectangles:contact_slop/1. Touching is not occupying: a box against a wall keeps its
+mRegions along the wall, also when the physics has left it a little inside the wall.
 
 States are `state(robot(X, Y, Yaw), Poses)` with Poses a list of `pose(Body, X, Y, Yaw)`; a body
 without a pose stands where the scene put it. Polygons are lists of `[X, Y]` corners,
@@ -26,6 +25,7 @@ counter-clockwise.
 :- use_module(library(apply)).
 :- use_module(library(lists)).
 :- use_module(scene_kb).
+:- use_module(rectangles).
 
 %! push_direction(?Direction) is nondet.
 %  The four push directions in the body frame, in the order answers list them.
@@ -39,14 +39,6 @@ direction_axis('+x', x).
 direction_axis('-x', x).
 direction_axis('+y', y).
 direction_axis('-y', y).
-
-%  eps(-Tolerance): the tolerance (metres) below which overlaps and protrusions count as
-%  touching. Its calls are compiled to the constant (the geometry below asks for it some hundred
-%  thousand times a second).
-eps(1.0e-6).
-
-goal_expansion(eps(E), E = Tolerance) :-
-    eps(Tolerance).
 
 %! footprints(+Scene, +State, -Footprints:list) is det.
 %
@@ -134,7 +126,8 @@ mregion_status(Scene, _, Body, D, _, _, 'axis-not-allowed', none) :-
     direction_axis(D, Axis),
     \+ body_push_axis(Scene, Body, Axis), !.
 mregion_status(Scene, _, _, _, _, BBox, 'outside-workspace', none) :-
-    \+ bbox_inside_workspace(Scene, BBox), !.
+    contact_slop(Slop),
+    \+ bbox_inside_workspace(Scene, BBox, Slop), !.
 mregion_status(_, Near, _, _, Corners, BBox, occupied, By) :-
     occupants(Near, Corners, BBox, Occupants),
     Occupants \== [], !,
@@ -145,10 +138,11 @@ mregion_status(_, _, _, _, _, _, none, none).
 %  overlap the mRegion of Corners and BBox, in the order of Near.
 occupants([], _, _, []).
 occupants([fp(Other, _, OtherCorners, OtherBBox)|Near], Corners, BBox, Occupants) :-
-    (   bboxes_overlap(BBox, OtherBBox),
+    contact_slop(Slop),
+    (   bboxes_overlap(BBox, OtherBBox, Slop),
         (   axis_aligned(Corners), axis_aligned(OtherCorners)
         ->  true                              % the boxes are the rectangles: decided
-        ;   edge_axes_overlap(Corners, OtherCorners)
+        ;   edge_axes_overlap(Corners, OtherCorners, Slop)
         )
     ->  Occupants = [Other-OtherBBox|Occupants1]
     ;   Occupants = Occupants1
@@ -191,86 +185,12 @@ local_mregion('+y', HX, HY, D, XMin, XMax, YMin, YMax, '-y') :-
 local_mregion('-y', HX, HY, D, XMin, XMax, YMin, YMax, '+y') :-
     XMin is -HX, XMax is HX, YMin is HY, YMax is HY+D.
 
-%  pose_frame(+Pose, -Frame): `frame(X, Y, Cos, Sin)` of a body at Pose = pose(X, Y, Yaw), so
-%  that the rectangles of one body share one cos and sin.
-pose_frame(pose(X, Y, Yaw), frame(X, Y, C, S)) :-
-    C is cos(Yaw), S is sin(Yaw).
-
-%  frame_rectangle(+Frame, +XMin, +XMax, +YMin, +YMax, -Corners): a rectangle of the body frame
-%  in world coordinates, counter-clockwise from the body frame's (XMin, YMin) corner.
-frame_rectangle(frame(X, Y, C, S), XMin, XMax, YMin, YMax,
-                [[X0, Y0], [X1, Y1], [X2, Y2], [X3, Y3]]) :-
-    X0 is X + C*XMin - S*YMin, Y0 is Y + S*XMin + C*YMin,
-    X1 is X + C*XMax - S*YMin, Y1 is Y + S*XMax + C*YMin,
-    X2 is X + C*XMax - S*YMax, Y2 is Y + S*XMax + C*YMax,
-    X3 is X + C*XMin - S*YMax, Y3 is Y + S*XMin + C*YMax.
-
-bbox([[X0, Y0], [X1, Y1], [X2, Y2], [X3, Y3]], bbox(MinX, MinY, MaxX, MaxY)) :-
-    MinX is min(min(X0, X1), min(X2, X3)), MaxX is max(max(X0, X1), max(X2, X3)),
-    MinY is min(min(Y0, Y1), min(Y2, Y3)), MaxY is max(max(Y0, Y1), max(Y2, Y3)).
-
-bboxes_overlap(bbox(AX0, AY0, AX1, AY1), bbox(BX0, BY0, BX1, BY1)) :-
-    eps(E),
-    AX0 < BX1 - E, BX0 < AX1 - E,
-    AY0 < BY1 - E, BY0 < AY1 - E.
-
-%! rectangles_overlap(+CornersA, +CornersB) is semidet.
-%
-%  The rectangles overlap with positive area (more than the tolerance along every separating
-%  axis); rectangles that only touch do not.
-rectangles_overlap(A, B) :-
-    axis_aligned(A), axis_aligned(B), !,  % walls, doors and unturned boxes: the boxes decide
-    bbox(A, BoxA), bbox(B, BoxB),
-    bboxes_overlap(BoxA, BoxB).
-rectangles_overlap(A, B) :-
-    edge_axes_overlap(A, B).
-
-%  edge_axes_overlap(+A, +B): the projections of the rectangles overlap (by more than the
-%  tolerance) on the four axes normal to their edges: no separating axis.
-edge_axes_overlap(A, B) :-
-    edge_axis(A, 1, AxisA1), edge_axis(A, 2, AxisA2),
-    edge_axis(B, 1, AxisB1), edge_axis(B, 2, AxisB2),
-    forall(member(Axis, [AxisA1, AxisA2, AxisB1, AxisB2]), projections_overlap(Axis, A, B)).
-
-%  axis_aligned(+Corners): the rectangle's edges run along the world axes, so it equals its
-%  bounding box.
-axis_aligned([[X0, Y0], [X1, Y1]|_]) :-
-    eps(E),
-    ( abs(X1 - X0) =< E -> true ; abs(Y1 - Y0) =< E ).
-
-edge_axis([P0, P1, P2|_], I, [NX, NY]) :-
-    ( I =:= 1 -> [X0, Y0] = P0, [X1, Y1] = P1 ; [X0, Y0] = P1, [X1, Y1] = P2 ),
-    L is sqrt((X1-X0)**2 + (Y1-Y0)**2),
-    NX is -(Y1-Y0) / L, NY is (X1-X0) / L.
-
-projections_overlap(Axis, A, B) :-
-    projection(Axis, A, AMin, AMax),
-    projection(Axis, B, BMin, BMax),
-    eps(E),
-    AMin < BMax - E, BMin < AMax - E.
-
-projection([NX, NY], [[X0, Y0], [X1, Y1], [X2, Y2], [X3, Y3]], Min, Max) :-
-    P0 is NX*X0 + NY*Y0, P1 is NX*X1 + NY*Y1, P2 is NX*X2 + NY*Y2, P3 is NX*X3 + NY*Y3,
-    Min is min(min(P0, P1), min(P2, P3)),
-    Max is max(max(P0, P1), max(P2, P3)).
-
-%! point_in_rectangle(+X, +Y, +Corners) is semidet.
-%
-%  (X, Y) lies in the rectangle or on its border (within the tolerance).
-point_in_rectangle(X, Y, [[X0, Y0], [X1, Y1], _, [X3, Y3]]) :-
-    eps(E),
-    UX is X1-X0, UY is Y1-Y0, VX is X3-X0, VY is Y3-Y0,
-    PX is X-X0, PY is Y-Y0,
-    LU is sqrt(UX*UX + UY*UY), LV is sqrt(VX*VX + VY*VY),
-    A is (PX*UX + PY*UY) / LU, B is (PX*VX + PY*VY) / LV,
-    A >= -E, A =< LU + E, B >= -E, B =< LV + E.
-
 %! inside_workspace(+Scene, +X, +Y) is semidet.
 %  The point lies inside the scene's workspace (within the tolerance).
 inside_workspace(Scene, X, Y) :-
-    bbox_inside_workspace(Scene, bbox(X, Y, X, Y)).
-
-bbox_inside_workspace(Scene, bbox(MinX, MinY, MaxX, MaxY)) :-
-    workspace(Scene, X0, Y0, X1, Y1),
     eps(E),
+    bbox_inside_workspace(Scene, bbox(X, Y, X, Y), E).
+
+bbox_inside_workspace(Scene, bbox(MinX, MinY, MaxX, MaxY), E) :-
+    workspace(Scene, X0, Y0, X1, Y1),
     MinX >= X0 - E, MaxX =< X1 + E, MinY >= Y0 - E, MaxY =< Y1 + E.

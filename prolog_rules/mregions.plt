@@ -29,18 +29,6 @@ test(polygon_turns_with_the_body) :-
     mregion_polygon(pose(0.0, 0.0, Yaw), size(1.0, 0.5), 0.2, '+x', Corners, '-x'),
     close_to([[0.25, -0.9], [0.25, -0.5], [-0.25, -0.5], [-0.25, -0.9]], Corners).
 
-test(touching_is_not_overlapping) :-
-    \+ rectangles_overlap([[0, 0], [1, 0], [1, 1], [0, 1]], [[1, 0], [2, 0], [2, 1], [1, 1]]).
-
-test(overlap) :-
-    rectangles_overlap([[0, 0], [1, 0], [1, 1], [0, 1]], [[0.9, 0.9], [2, 0.9], [2, 2], [0.9, 2]]).
-
-test(separating_axis_of_a_turned_rectangle) :-
-    % a diamond whose bounding box overlaps the unit square's corner region but which does not
-    D = [[1.6, 0.8], [2.4, 1.6], [1.6, 2.4], [0.8, 1.6]],
-    \+ rectangles_overlap([[0, 0], [1, 0], [1, 1], [0, 1]], D),
-    rectangles_overlap([[0, 0], [1.3, 0], [1.3, 1.3], [0, 1.3]], D).
-
 test(all_active_in_open_floor) :-
     mregions_of('free-box', [], MRegions),
     forall(member(M, MRegions), M = mregion(_, _, true, none, none)).
@@ -63,12 +51,6 @@ test(occupied_by_a_movable_body_of_the_state) :-
 test(axis_reason_before_the_others) :-
     % the cart's -y mRegion, pushed out of the workspace, is still reported as not allowed
     status(cart, [pose(cart, 4.5, 3.9, 0.0)], '-y', false, 'axis-not-allowed', none).
-
-test(point_in_rectangle) :-
-    R = [[0, 0], [2, 0], [2, 1], [0, 1]],
-    point_in_rectangle(1, 0.5, R),
-    point_in_rectangle(2, 1, R),
-    \+ point_in_rectangle(2.1, 0.5, R).
 
 test(footprints_in_body_order_and_state_poses,
      [true(Bodies-Pose == [cart, 'edge-box', 'free-box', 'heavy-box', wall, 'wall-box']-pose(4.0, 1.0, 0.5))]) :-

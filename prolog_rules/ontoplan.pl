@@ -2,8 +2,10 @@
 
 Loaded once per process by kb.engine.get_engine(). One module per concern:
   - scene_kb: access to the semweb store (the only module that reads RDF);
-  - classification: fixed, immovable and movable bodies, their class in a state;
+  - rectangles: the planar geometry of bodies and mRegions;
+  - classification: fixed, immovable, jammed and movable bodies, their class in a state;
   - mregions: manipulation regions in a state;
+  - push_effects: how far a push along each direction carries a body;
   - accessibility: nonvalid propositions, F(K, Pi) -> M_p;
   - ltl: negation normal form, co-safety, simplification (Algorithm 1), trace satisfaction;
   - inference: INFERENCE, the knowledge part of VALIDITYCHECKER, Evaluate (Algorithm 2);
@@ -11,8 +13,10 @@ Loaded once per process by kb.engine.get_engine(). One module per concern:
 */
 
 :- use_module(scene_kb).
+:- use_module(rectangles).
 :- use_module(classification).
 :- use_module(mregions).
+:- use_module(push_effects).
 :- use_module(accessibility).
 :- use_module(ltl).
 :- use_module(inference).

@@ -146,6 +146,76 @@ def test_enclosed_and_outside_workspace(kb):
     assert result["feasible"] is False
 
 
+# --- push effects ------------------------------------------------------------------------------
+
+
+def mregion_of(knowledge, body, direction):
+    return next(m for m in knowledge["bodies"][body]["mregions"] if m["direction"] == direction)
+
+
+def test_scenario_a_push_effects(kb, scenario_a):
+    # box-2 sits in its 0.8 m door with 0.1 m to either jamb; pushed along +y it leaves through
+    # the hall and room 4's door (box-3 is pushed along) to the top edge, 10 - 3.3 m
+    bodies = kb.evaluate(scenario_a)
+    minus_x = mregion_of(bodies, "box-2", "-x")
+    assert minus_x["travel"] == pytest.approx(0.1) and minus_x["stopped_by"] == "r2-top-left"
+    assert minus_x["useful"] is False  # its mRegion lies in the other jamb
+    plus_y = mregion_of(bodies, "box-2", "+y")
+    assert plus_y["travel"] == pytest.approx(6.7) and plus_y["stopped_by"] is None
+    assert plus_y["useful"] is True
+    minus_y = mregion_of(bodies, "box-2", "-y")  # into room 2, to its floor at y = 0
+    assert minus_y["travel"] == pytest.approx(2.9) and minus_y["useful"] is True
+
+
+def test_push_effects_follow_the_state(kb, scenario_a):
+    # box-1 pushed out of its channel into room 1, 0.3 m above the room's side wall's top
+    state = {"robot": [1.5, 4.3, 0.0], "bodies": {"box-1": [1.5, 2.2, 0.0]}}
+    kappa = kb.inference(scenario_a, state)
+    plus_x = mregion_of(kappa, "box-1", "+x")  # to r1-side's left face at x = 3.0
+    assert plus_x["travel"] == pytest.approx(3.0 - 1.8) and plus_x["stopped_by"] == "r1-side"
+    assert plus_x["useful"] is True
+
+
+def test_box_flush_against_a_wall(kb):
+    # a 1.2 m box lying against the wall's left face, across the 0.8 m door: it cannot go
+    # through (blocked by the wall), its mRegion behind it lies in the wall, it slides along it
+    scene = room_scene("flush", door(0.8) + [box("crate", (2.7, 2.0), (0.4, 1.2))])
+    result = kb.evaluate(kb.load(scene), "F p1")
+    into, away = mregion_of(result, "crate", "+x"), mregion_of(result, "crate", "-x")
+    assert into["active"] and into["travel"] == pytest.approx(0.0) and into["stopped_by"] == "wall-low"
+    assert into["useful"] is False
+    assert away["active"] is False and away["travel"] == pytest.approx(2.5) and away["useful"] is False
+    up, down = mregion_of(result, "crate", "+y"), mregion_of(result, "crate", "-y")
+    assert up["useful"] and up["travel"] == pytest.approx(4.0 - 2.6)
+    assert down["useful"] and down["travel"] == pytest.approx(2.0 - 0.6)
+
+
+def test_a_jammed_box_is_fixed_and_blocks_what_it_closes(kb):
+    # a plug filling the 0.8 m door, the jambs at its ends; two small fixed pins touch its faces,
+    # one at each end: each stops the push toward it and sits in the mRegion of the other push.
+    # Without the plug a robot passes the pins (0.7 m of door beside each).
+    pins = [box("pin-behind", (3.15, 1.65), (0.1, 0.1), movable=False),
+            box("pin-ahead", (2.85, 2.35), (0.1, 0.1), movable=False)]
+    plug = box("plug", (3.0, 2.0), (0.2, 0.8))
+    reasons, result = nonvalid(kb, room_scene("pinned", door(0.8) + pins + [plug]))
+    assert result["bodies"]["plug"] == {"class": "FixedBody", "push_directions": [], "mregions": [],
+                                        "jammed": True}
+    assert reasons == {"p1": "blocked-by-immovable"}
+    assert "plug" in result["nonvalid"][0]["detail"] and "jammed" in result["nonvalid"][0]["detail"]
+    assert nonvalid(kb, room_scene("pins", door(0.8) + pins))[0] == {}
+
+
+def test_a_box_the_pins_do_not_hold_is_movable(kb):
+    # the same plug without the pin ahead, the pin behind it 2 cm off its face: the push along
+    # +x has 2 cm of travel, and its mRegion is free now
+    pins = [box("pin-behind", (3.17, 1.65), (0.1, 0.1), movable=False)]
+    result = kb.evaluate(kb.load(room_scene("loose", door(0.8) + pins + [box("plug", (3.0, 2.0), (0.2, 0.8))])),
+                         "F p1")
+    plus_x = mregion_of(result, "plug", "+x")
+    assert plus_x["travel"] == pytest.approx(0.02) and plus_x["useful"] is True
+    assert "jammed" not in result["bodies"]["plug"]
+
+
 # --- INFERENCE ---------------------------------------------------------------------------------
 
 B_START = {"robot": [1.5, 2.0, 0.0], "bodies": {"box-1": [3.0, 4.0, 0.0], "box-2": [5.0, 5.0, 0.0]}}

@@ -44,7 +44,7 @@ def render(result) -> str:
                      else "simplified  infeasible: no trace avoiding the nonvalid regions satisfies φ")
     lines.append("bodies")
     fixed = [name for name, b in result["bodies"].items()
-             if b["class"] == "FixedBody" and not b.get("immovable")]
+             if b["class"] == "FixedBody" and not (b.get("immovable") or b.get("jammed"))]
     width = max((len(name) for name in result["bodies"] if name not in fixed), default=0)
     for name, body in result["bodies"].items():
         if name in fixed:
@@ -52,11 +52,26 @@ def render(result) -> str:
         if body.get("immovable"):
             lines.append(f"  {name:<{width}}  FixedBody (too heavy for this robot to push)")
             continue
+        if body.get("jammed"):
+            lines.append(f"  {name:<{width}}  FixedBody (jammed: no push can move it)")
+            continue
         pushes = ", ".join(body["push_directions"]) or "none"
         lost = [f"{m['direction']} {m['reason']}" + (f" by {m['by']}" if "by" in m else "")
                 for m in body["mregions"] if not m["active"]]
         lines.append(f"  {name:<{width}}  {body['class']}  push {pushes}"
                      + (f"  ({'; '.join(lost)})" if lost else ""))
+        lines.append(f"  {'':<{width}}  travel {', '.join(_travel(m) for m in body['mregions'])}")
     if fixed:
         lines.append(f"  fixed: {', '.join(fixed)}")
     return "\n".join(lines)
+
+
+def _travel(mregion: dict) -> str:
+    """A push's effect: how far it carries the body, what stops it, whether the robot can make it."""
+    direction = mregion["direction"]
+    if mregion["useful"]:
+        return f"{direction} {mregion['travel']:.2f} m"
+    if not mregion["active"]:
+        return f"{direction} {mregion['travel']:.2f} m without an mRegion"
+    stopper = mregion["stopped_by"] or "the workspace edge"
+    return f"{direction} blocked by {stopper}"
