@@ -16,6 +16,10 @@ bodies are obstacles for this robot: they keep their scene pose, since nothing c
 The class of a movable body depends on the state: an op:FreelyMovableBody while all four push
 directions are available, an op:ConstraintOrientedMovableBody otherwise. Fixed, immovable and
 jammed bodies are of class op:FixedBody.
+
+A push's travel depends on the pushed body's pose alone (what stops it never moves), so each
+thread keeps the travels of the poses it has seen (travel_memo_/5, bounded): in a planner's
+states most bodies stand where they stood in the state before.
 */
 
 :- set_prolog_flag(optimise, true).
@@ -25,6 +29,11 @@ jammed bodies are of class op:FixedBody.
 :- use_module(scene_kb).
 :- use_module(mregions).
 :- use_module(push_effects).
+
+:- thread_local travel_memo_/5.
+
+%  The most poses a thread remembers the travels of, before it forgets them all.
+travel_memo_limit(20000).
 
 %! body_kind(?Scene, ?Body, ?Kind) is nondet.
 %  Kind is `fixed`, `immovable`, `jammed` or `movable` (see the module header), in the scene's
@@ -43,8 +52,9 @@ body_kinds(Scene, Kinds) :-
             ForceKinds),
     scene_footprints(Scene, Footprints),
     obstacles_of(ForceKinds, Footprints, [fixed, immovable], Obstacles),
-    workspace(Scene, X0, Y0, X1, Y1),
-    maplist(jam_kind(Scene, Footprints, Obstacles, bbox(X0, Y0, X1, Y1)), ForceKinds, Kinds).
+    scene_workspace(Scene, Workspace),
+    obstacle_index(Obstacles, Workspace, Index),
+    maplist(jam_kind(Scene, Footprints, Index, Workspace), ForceKinds, Kinds).
 
 force_kind(_, _, fixed, fixed) :- !.
 force_kind(Scene, Body, movable, Kind) :-
@@ -52,42 +62,56 @@ force_kind(Scene, Body, movable, Kind) :-
     robot_max_force(Scene, Max),
     ( F > Max -> Kind = immovable ; Kind = movable ).
 
-jam_kind(Scene, Footprints, Obstacles, Workspace, Body-Kind0, Body-Kind) :-
+jam_kind(Scene, Footprints, Index, Workspace, Body-Kind0, Body-Kind) :-
     (   Kind0 == movable,
         memberchk(fp(Body, Pose, Corners, BBox), Footprints),
-        \+ can_move(Scene, fp(Body, Pose, Corners, BBox), Obstacles, Workspace)
+        \+ can_move(Scene, fp(Body, Pose, Corners, BBox), Index, Workspace)
     ->  Kind = jammed
     ;   Kind = Kind0
     ).
 
-%  can_move(+Scene, +Footprint, +Obstacles, +Workspace): some push has travel and an mRegion
-%  that no obstacle occupies (other movable bodies could be pushed out of it).
-can_move(Scene, Footprint, Obstacles, Workspace) :-
-    Footprint = fp(Body, _, _, _),
-    body_mregions(Scene, [Footprint|Obstacles], Body, MRegions),
+%  can_move(+Scene, +Footprint, +Index, +Workspace): some push has travel and an mRegion that
+%  no obstacle of Index occupies (other movable bodies could be pushed out of it).
+can_move(Scene, Footprint, Index, Workspace) :-
+    Footprint = fp(Body, _, _, bbox(X0, Y0, X1, Y1)),
+    robot_radius(Scene, Radius),
+    Reach is 2 * Radius,
+    AX0 is X0 - Reach, AY0 is Y0 - Reach, AX1 is X1 + Reach, AY1 is Y1 + Reach,
+    indexed_obstacles(Index, bbox(AX0, AY0, AX1, AY1), Near),
+    body_mregions(Scene, [Footprint|Near], Body, MRegions),
     member(mregion(D, _, true, _, _), MRegions),
-    push_travel(Footprint, D, Obstacles, Workspace, Travel, _),
+    push_travel(Footprint, D, Index, Workspace, Travel, _),
     useful_push(true, Travel, true), !.
 
 scene_footprints(Scene, Footprints) :-
     robot_start(Scene, X, Y, Yaw),
     footprints(Scene, state(robot(X, Y, Yaw), []), Footprints).
 
+scene_workspace(Scene, bbox(X0, Y0, X1, Y1)) :-
+    workspace(Scene, X0, Y0, X1, Y1).
+
 %  obstacles_of(+Kinds, +Footprints, +Of, -Obstacles): the footprints of the bodies whose kind
 %  is one of Of.
-obstacles_of(Kinds, Footprints, Of, Obstacles) :-
-    include([fp(B, _, _, _)]>>( memberchk(B-K, Kinds), memberchk(K, Of) ), Footprints, Obstacles).
+obstacles_of([], [], _, []).
+obstacles_of([_-Kind|Kinds], [Footprint|Footprints], Of, Obstacles) :-
+    (   memberchk(Kind, Of)
+    ->  Obstacles = [Footprint|Obstacles1]
+    ;   Obstacles = Obstacles1
+    ),
+    obstacles_of(Kinds, Footprints, Of, Obstacles1).
 
-%! travel_obstacles(+Scene, -Obstacles:list) is det.
-%  The footprints of the bodies that stop a push (fixed, immovable and jammed bodies, at their
-%  scene poses), found once per load of the scene.
-travel_obstacles(Scene, Obstacles) :-
-    scene_derived(Scene, obstacle_footprints, Obstacles).
+%! travel_obstacles(+Scene, -Index) is det.
+%  The bodies that stop a push (fixed, immovable and jammed bodies, at their scene poses) as a
+%  push_effects:obstacle_index/3, made once per load of the scene.
+travel_obstacles(Scene, Index) :-
+    scene_derived(Scene, obstacle_footprints, Index).
 
-obstacle_footprints(Scene, Obstacles) :-
+obstacle_footprints(Scene, Index) :-
     scene_derived(Scene, body_kinds, Kinds),
     scene_footprints(Scene, Footprints),
-    obstacles_of(Kinds, Footprints, [fixed, immovable, jammed], Obstacles).
+    obstacles_of(Kinds, Footprints, [fixed, immovable, jammed], Obstacles),
+    scene_workspace(Scene, Workspace),
+    obstacle_index(Obstacles, Workspace, Index).
 
 %! friction_force(+Scene, +Body, -Newtons) is semidet.
 %  The floor friction force mu m g that a push of movable Body must overcome.
@@ -114,19 +138,43 @@ classify(Scene, Footprints, Body, Class, knowledge(Kind, Directions, MRegions, P
         ;   Class = 'ConstraintOrientedMovableBody'
         ),
         memberchk(fp(Body, Pose, Corners, BBox), Footprints),
-        travel_obstacles(Scene, Obstacles),
-        workspace(Scene, X0, Y0, X1, Y1),
-        maplist(push_of(fp(Body, Pose, Corners, BBox), Obstacles, bbox(X0, Y0, X1, Y1)),
-                MRegions, Pushes)
+        pose_travels(Scene, fp(Body, Pose, Corners, BBox), Travels),
+        maplist(push_of, MRegions, Travels, Pushes)
     ;   Class = 'FixedBody',
         Directions = [],
         MRegions = [],
         Pushes = []
     ).
 
-push_of(Footprint, Obstacles, Workspace, mregion(D, _, Active, _, _), push(Travel, By, Useful)) :-
-    push_travel(Footprint, D, Obstacles, Workspace, Travel, By),
+push_of(mregion(_, _, Active, _, _), Travel-By, push(Travel, By, Useful)) :-
     useful_push(Active, Travel, Useful).
+
+%  pose_travels(+Scene, +Footprint, -Travels): Travel-StoppedBy of each push direction in order,
+%  for the body of Footprint at its pose there.
+pose_travels(Scene, fp(Body, Pose, Corners, BBox), Travels) :-
+    scene_loaded(Scene, Generation),
+    term_hash(Body-Pose, Hash),
+    (   travel_memo_(Hash, Scene, Generation, Body-Pose, Found)
+    ->  Travels = Found
+    ;   travel_obstacles(Scene, Index),
+        scene_workspace(Scene, Workspace),
+        findall(Travel-By,
+                ( push_direction(D),
+                  push_travel(fp(Body, Pose, Corners, BBox), D, Index, Workspace, Travel, By) ),
+                Travels),
+        remember_travels(Hash, Scene, Generation, Body-Pose, Travels)
+    ).
+
+remember_travels(Hash, Scene, Generation, Key, Travels) :-
+    (   nb_current(ontoplan_travel_memo_size, Size) -> true ; Size = 0 ),
+    travel_memo_limit(Limit),
+    (   Size >= Limit
+    ->  retractall(travel_memo_(_, _, _, _, _)),
+        Size1 = 1
+    ;   Size1 is Size + 1
+    ),
+    nb_setval(ontoplan_travel_memo_size, Size1),
+    assertz(travel_memo_(Hash, Scene, Generation, Key, Travels)).
 
 %  active_directions(+MRegions, -Directions): the directions of the active mRegions, in order.
 active_directions([], []).

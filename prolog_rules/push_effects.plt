@@ -71,11 +71,20 @@ test(useful_from_the_least_travel) :-
 test(travel_against_an_axis_aligned_obstacle) :-
     Box = fp(b, pose(0.5, 0.5, 0.0), [[0, 0], [1, 0], [1, 1], [0, 1]], bbox(0, 0, 1, 1)),
     Obstacle = fp(o, pose(3.5, 0.5, 0.0), [[3, 0], [4, 0], [4, 1], [3, 1]], bbox(3, 0, 4, 1)),
-    push_travel(Box, '+x', [Obstacle], bbox(0, 0, 10, 10), T1, body(o)),
+    obstacle_index([Obstacle], bbox(0, 0, 10, 10), Index),
+    push_travel(Box, '+x', Index, bbox(0, 0, 10, 10), T1, body(o)),
     about(2.0, T1),
-    push_travel(Box, '+y', [Obstacle], bbox(0, 0, 10, 10), T2, workspace_edge),
+    push_travel(Box, '+y', Index, bbox(0, 0, 10, 10), T2, workspace_edge),
     about(9.0, T2),
-    push_travel(Box, '-x', [Obstacle], bbox(0, 0, 10, 10), T3, workspace_edge),
+    push_travel(Box, '-x', Index, bbox(0, 0, 10, 10), T3, workspace_edge),
     about(0.0, T3).
+
+test(the_index_finds_every_obstacle_in_a_sweep, [true(Found == [fp(c, p, [], bbox(8.5, 0.5, 9.5, 1.5)),
+                                                               fp(a, p, [], bbox(0.1, 0.1, 0.2, 9.9))])]) :-
+    % a long wall meeting many cells is listed once; an obstacle outside the box is not found
+    Obstacles = [fp(c, p, [], bbox(8.5, 0.5, 9.5, 1.5)), fp(a, p, [], bbox(0.1, 0.1, 0.2, 9.9)),
+                 fp(d, p, [], bbox(5, 8, 6, 9)), fp(e, p, [], bbox(0.5, 5, 0.6, 5.1))],
+    obstacle_index(Obstacles, bbox(0, 0, 10, 10), Index),
+    indexed_obstacles(Index, bbox(0.0, 0.5, 9.0, 1.0), Found).
 
 :- end_tests(push_effects).
