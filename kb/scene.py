@@ -26,6 +26,8 @@ NAME_RE = re.compile(r"^[a-z0-9-]+$")
 PROPOSITION_RE = re.compile(r"^[a-z_][a-z0-9_]*$")
 LTL_KEYWORDS = frozenset({"true", "false", "not", "and", "or", "xor", "implies", "iff"})
 ROBOT_MODELS = ("sphere", "car")
+#: Standard gravity (m/s²): what the floor friction μ·m·g of a body is made of.
+GRAVITY = 9.81
 PUSH_AXES = ("x", "y")
 
 

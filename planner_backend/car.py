@@ -34,7 +34,6 @@ class CarSystem:
     dt = DT
     min_steps = MIN_STEPS
     max_steps = MAX_STEPS
-    directed_probability = 0.9  # free space: the lead's next triangle is nearly always reachable
 
     def __init__(self, scene):
         if scene.robot.model != "car":

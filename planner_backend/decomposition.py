@@ -2,8 +2,10 @@
 the fixed bodies, in which every triangle lies inside exactly one propositional region or in none.
 
 Movable bodies are ignored, as the paper says (Sec. 4.3): they can be pushed away, so the space
-they cover is part of the decomposition. The triangulation is Shewchuk's Triangle (the `triangle`
-binding), as in OMPL's `TriangularDecomposition`; it differs from OMPL's in three ways:
+they cover is part of the decomposition. With knowledge (planner_backend/guidance.py) the
+space the bodies the rule base calls immovable or jammed keep the robot's centre out of are
+`obstacles` too. The triangulation is Shewchuk's Triangle (the `triangle` binding), as in
+OMPL's `TriangularDecomposition`; it differs from OMPL's in three ways:
 
 - Holes. OMPL gives every obstacle polygon to Triangle as its own closed hole, with the average
   of its vertices as the hole point; that breaks for obstacles that overlap, touch the workspace
@@ -49,7 +51,7 @@ class TriangularDecomposition:
     letter of label index k: `""` then the scene's region names; `labels[i]` is triangle i's.
     """
 
-    def __init__(self, scene, max_area: float | None = None):
+    def __init__(self, scene, max_area: float | None = None, obstacles=()):
         xmin, ymin, xmax, ymax = scene.workspace
         self.workspace = (xmin, ymin, xmax, ymax)
         workspace = shapely_box(xmin, ymin, xmax, ymax)
@@ -59,7 +61,8 @@ class TriangularDecomposition:
             raise ValueError(f"max_area must be > 0, got {max_area}")
         snap = 10.0 ** math.floor(math.log10(SNAP_FRACTION * max(xmax - xmin, ymax - ymin)))
 
-        fixed = shapely.unary_union([b.box.footprint() for b in scene.bodies if not b.movable])
+        fixed = shapely.unary_union([b.box.footprint() for b in scene.bodies if not b.movable]
+                                    + list(obstacles))
         fixed = shapely.set_precision(fixed.intersection(workspace), snap)
         free = shapely.set_precision(workspace.difference(fixed), snap)
         regions = [shapely.set_precision(r.shape.intersection(free), snap) for r in scene.regions]

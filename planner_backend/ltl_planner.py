@@ -20,11 +20,12 @@ Departures from OMPL, and why:
   (`System.sample_control(..., toward=...)`), otherwise uniformly, as OMPL always does.
   Following the lead is what the lead is for; uniform controls alone make slow progress with
   few, expensive propagations (physics), and the uniform share keeps every control reachable.
-  The probability is the system's (`System.directed_probability`), chosen by measurement
-  (BENCHMARKS.md §1): 0.9 for the kinematic car, whose lead is a reliable straight-line guide;
-  0.5 for the pushing robot, where a box in the way needs exploration around it as much as a
-  push ahead (with knowledge, medians at 0.9 / 0.5: A 4.4 / 3.0 s, B 1.7 / 0.8 s, 16 rooms
-  68 / 65 s; 0.3 was slower on the generated scenes).
+  The probability is chosen per robot model by measurement (BENCHMARKS.md, section 1).
+- Manoeuvres (knowledge mode only, planner_backend/guidance.py): a `guide` may propose, for the
+  node being expanded and the lead's passage ahead of it, a closed-loop sequence of controls
+  instead of one sampled control; each of them is propagated and added like any other. A
+  manoeuvre that brings the tree closer to acceptance than it was ends the round: the next lead
+  starts from the world it changed.
 """
 
 from __future__ import annotations
@@ -66,46 +67,51 @@ class PlanResult:
     reason: str | None = None
 
 
+@dataclass(slots=True)
+class Node:
+    """A tree node (OMPL's Motion): the world state, the node it was reached from by applying
+    `control` for `steps` steps, the automaton state and triangle there, the propagation it came
+    from (nodes of one propagation share one number) and the pushing steps booked on it."""
+
+    state: object
+    parent: int
+    control: object
+    steps: int
+    z: int
+    triangle: int
+    propagation: int
+    pushes: int = 0
+
+
 class LTLPlanner:
     """The tree planner. `automaton` is `planner_backend.automaton.Automaton` (or anything with
-    `initial`, `accepting`, `num_states`, `step(state, letter)`, `distance[state]`)."""
+    `initial`, `accepting`, `num_states`, `step(state, letter)`, `distance[state]`).
+    `triangle_cost` (a factor per triangle) and `guide` (with `propose(rng, state, passage)`,
+    giving a manoeuvre with `next_control(state)` or None) are what knowledge adds, see
+    planner_backend/guidance.py."""
 
     def __init__(self, system, decomposition, automaton, rng: np.random.Generator | None = None,
                  seed: int = 0, progress: Callable[[dict], None] | None = None,
                  should_stop: Callable[[], bool] | None = None,
-                 directed_probability: float | None = None):
+                 directed_probability: float = 0.5, triangle_cost=None, guide=None):
         self.system = system
         self.decomposition = decomposition
-        self.graph = ProductGraph(decomposition, automaton)
+        self.graph = ProductGraph(decomposition, automaton, triangle_cost)
         self.rng = rng if rng is not None else np.random.default_rng(seed)
         self.progress = progress
         self.should_stop = should_stop
-        self.directed_probability = (system.directed_probability if directed_probability is None
-                                     else directed_probability)
+        self.directed_probability = directed_probability
+        self.guide = guide
         self.stats = PlanStats()
-        # the tree, one entry per node in each list
-        self.node_state: list = []
-        self.node_parent: list[int] = []
-        self.node_control: list = []
-        self.node_steps: list[int] = []
-        self.node_z: list[int] = []
-        self.node_triangle: list[int] = []
-        self.node_propagation: list[int] = []  # nodes of one propagation share one number
-        self.node_pushes: list[int] = []
+        self.nodes: list[Node] = []
         self.node_distance_min = float("inf")
+        self.propagations = 0
 
     # --- the tree -------------------------------------------------------------------------
 
     def _add_node(self, state, parent, control, steps, z, triangle, propagation, pushes=0) -> int:
-        n = len(self.node_state)
-        self.node_state.append(state)
-        self.node_parent.append(parent)
-        self.node_control.append(control)
-        self.node_steps.append(steps)
-        self.node_z.append(z)
-        self.node_triangle.append(triangle)
-        self.node_propagation.append(propagation)
-        self.node_pushes.append(pushes)
+        n = len(self.nodes)
+        self.nodes.append(Node(state, parent, control, steps, z, triangle, propagation, pushes))
         self.node_distance_min = min(self.node_distance_min, self.graph.distance[z])
         self.graph.add_motion(self.graph.state(triangle, z), n)
         return n
@@ -134,14 +140,15 @@ class LTLPlanner:
         centroids = decomposition.centroids.tolist()
         min_steps, max_steps = system.min_steps, system.max_steps
         stats = self.stats
+        self._deadline = deadline
         next_report = begin + PROGRESS_PERIOD
-        propagation = 0
         while True:
             lead = graph.lead(start_h)
             if lead is None:
                 return self._unsolved(begin, "unreachable")
             graph.build_available(lead, rng)
             next_on_lead = {h: lead[i + 1] for i, h in enumerate(lead[:-1])}
+            passages = _Passages(lead, graph.num_states)
             for _ in range(ROUND_EXPANSIONS):
                 now = time.perf_counter()
                 if now >= deadline:
@@ -155,7 +162,17 @@ class LTLPlanner:
 
                 h = graph.select_state(rng)
                 node = graph.select_motion(rng, h)
-                state = self.node_state[node]
+                state = self.nodes[node].state
+                if self.guide is not None and h in next_on_lead:
+                    manoeuvre = self.guide.propose(rng, state, passages.ahead_of(h))
+                    if manoeuvre is not None:
+                        closest = self.node_distance_min
+                        solved = self._follow(node, manoeuvre, labels)
+                        if solved is not None:
+                            return self._solution(begin, solved)
+                        if self.node_distance_min < closest:
+                            break  # a step of the task done: lead again from what it changed
+                        continue
                 toward = None
                 if h in next_on_lead and rng.random() < self.directed_probability:
                     toward = centroids[next_on_lead[h] // graph.num_states]
@@ -166,17 +183,41 @@ class LTLPlanner:
                 stats.pushes += result.pushes
                 if len(result.states) < min_steps:
                     continue
-                propagation += 1
-                solved = self._extend(node, control, result, propagation, labels)
+                self.propagations += 1
+                solved, _ = self._extend(node, control, result, self.propagations, labels)
                 if solved is not None:
                     return self._solution(begin, solved)
 
-    def _extend(self, parent: int, control, result, propagation: int, labels) -> int | None:
+    def _follow(self, node: int, manoeuvre, labels) -> int | None:
+        """Run a manoeuvre from `node`, one control at a time, each propagated, checked and added
+        to the tree as any sampled control; return the accepting node if one is reached. It ends
+        when the manoeuvre does, when a step is invalid or leaves the lead's automaton states,
+        and at the time limit."""
+        system, stats = self.system, self.stats
+        state = self.nodes[node].state
+        while time.perf_counter() < self._deadline:
+            control = manoeuvre.next_control(state)
+            if control is None:
+                return None
+            result = system.propagate(state, control, 1)
+            stats.kb_queries += result.kb_queries
+            stats.pushes += result.pushes
+            if not result.states:
+                return None
+            self.propagations += 1
+            solved, node = self._extend(node, control, result, self.propagations, labels)
+            if solved is not None or node is None or result.stopped is not None:
+                return solved
+            state = result.states[-1]
+        return None
+
+    def _extend(self, parent: int, control, result, propagation: int, labels):
         """Add the nodes of one propagation below `parent` (UpdateHighLevelState, UpdateTree,
-        GetAutomatonState); return the accepting node if one is reached. The propagation's
-        pushes are booked on its first node, which every path through its nodes contains."""
+        GetAutomatonState): (the accepting node if one is reached, the node of the
+        propagation's last state if every state was taken, else None). The propagation's pushes
+        are booked on its first node, which every path through its nodes contains."""
         system, locate, graph = self.system, self.decomposition.locate, self.graph
-        z, triangle = self.node_z[parent], self.node_triangle[parent]
+        z, triangle = self.nodes[parent].z, self.nodes[parent].triangle
         letter = labels[triangle]
         accepting, next_state = graph.accepting, graph.next_state
         pushes = result.pushes
@@ -194,12 +235,12 @@ class LTLPlanner:
                 parent = self._add_node(state, parent, control, k - kept, new_z, t, propagation, pushes)
                 kept, pushes = k, 0
                 if new_z in accepting:
-                    return parent
+                    return parent, parent
             z, triangle, letter = new_z, t, labels[t]
         if valid > kept:
-            self._add_node(result.states[valid - 1], parent, control, valid - kept, z, triangle,
-                           propagation, pushes)
-        return None
+            parent = self._add_node(result.states[valid - 1], parent, control, valid - kept, z,
+                                    triangle, propagation, pushes)
+        return None, (parent if valid == len(result.states) else None)
 
     # --- results --------------------------------------------------------------------------
 
@@ -211,11 +252,11 @@ class LTLPlanner:
             letter = letters[labels[h // self.graph.num_states]]
             if not trace or trace[-1] != letter:
                 trace.append(letter)
-        self.progress({"elapsed": elapsed, "tree_size": len(self.node_state), "lead": trace,
+        self.progress({"elapsed": elapsed, "tree_size": len(self.nodes), "lead": trace,
                        "distance": self.node_distance_min})
 
     def _finish(self, begin: float, result: PlanResult) -> PlanResult:
-        self.stats.tree_size = len(self.node_state)
+        self.stats.tree_size = len(self.nodes)
         result.stats = self.stats
         result.planning_time = time.perf_counter() - begin
         return result
@@ -228,29 +269,52 @@ class LTLPlanner:
         path = []
         n = goal
         while n >= 0:
-            path.append(n)
-            n = self.node_parent[n]
+            path.append(self.nodes[n])
+            n = self.nodes[n].parent
         path.reverse()
         letters, labels = self.decomposition.letters, self.decomposition.label_index
-        result = PlanResult(solved=True, planning_time=0.0, states=[self.node_state[path[0]]])
-        trace = [letters[labels[self.node_triangle[path[0]]]]]
-        zs = [self.node_z[path[0]]]
+        result = PlanResult(solved=True, planning_time=0.0, states=[path[0].state])
+        trace = [letters[labels[path[0].triangle]]]
+        zs = [path[0].z]
         previous_propagation = None
-        for n in path[1:]:
-            if self.node_propagation[n] == previous_propagation:
-                result.steps[-1] += self.node_steps[n]
-                result.states[-1] = self.node_state[n]
+        for node in path[1:]:
+            if node.propagation == previous_propagation:
+                result.steps[-1] += node.steps
+                result.states[-1] = node.state
             else:
-                result.controls.append(self.node_control[n])
-                result.steps.append(self.node_steps[n])
-                result.states.append(self.node_state[n])
-            result.pushes += self.node_pushes[n]
-            previous_propagation = self.node_propagation[n]
-            letter = letters[labels[self.node_triangle[n]]]
+                result.controls.append(node.control)
+                result.steps.append(node.steps)
+                result.states.append(node.state)
+            result.pushes += node.pushes
+            previous_propagation = node.propagation
+            letter = letters[labels[node.triangle]]
             if letter != trace[-1]:
                 trace.append(letter)
-                zs.append(self.node_z[n])
+                zs.append(node.z)
         result.durations = [s * self.system.dt for s in result.steps]
         result.trace = trace
         result.automaton_states = zs
         return self._finish(begin, result)
+
+
+class _Passages:
+    """The lead's passage ahead of each of its high-level states: the triangles from that state's
+    own to where the automaton next changes state (that one included), made when first asked."""
+
+    def __init__(self, lead: list[int], num_states: int):
+        self.lead = lead
+        self.num_states = num_states
+        self.position = {h: i for i, h in enumerate(lead)}
+        self.found: dict[int, list[int]] = {}
+
+    def ahead_of(self, h: int) -> list[int]:
+        passage = self.found.get(h)
+        if passage is None:
+            z = h % self.num_states
+            passage = []
+            for later in self.lead[self.position[h]:]:
+                passage.append(later // self.num_states)
+                if later % self.num_states != z:
+                    break
+            self.found[h] = passage
+        return passage

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from kb.scene import Scene
+from kb.scene import GRAVITY, Scene
 
 ROBOT_FIELDS = 4
 BODY_FIELDS = 6
@@ -76,7 +76,7 @@ class PhysicsWorld:
     """A scene in its own pybullet client. `close()` frees it (also on garbage collection)."""
 
     def __init__(self, scene: Scene, *, time_step: float = 1.0 / 30.0, solver_iterations: int = 20,
-                 gravity: float = 9.81):
+                 gravity: float = GRAVITY):
         if scene.robot.model != "sphere":
             raise ValueError("PhysicsWorld simulates the sphere robot only")
         self.scene = scene
@@ -102,7 +102,8 @@ class PhysicsWorld:
         #: how close (centre to centre) something must come to touch a box, beyond its own reach
         self._reach = tuple(math.hypot(*b.box.size) / 2 + WAKE_MARGIN / 2 for b in scene.movable_bodies)
         self._robot_reach = scene.robot.radius + WAKE_MARGIN / 2
-        self._robot_mass = scene.robot.mass + 2 * CARRIER_MASS
+        self.robot_mass = scene.robot.mass + 2 * CARRIER_MASS  # with its joints' carriers
+        self.gravity = gravity
         self._obstacles = frozenset(self.fixed_ids) | frozenset(self.wall_ids)
         self._movable_set = frozenset(self.movable_ids)
         self.initial = self._initial_snapshot(scene)
@@ -278,7 +279,7 @@ class PhysicsWorld:
     def _speed_limited(self, fx: float, fy: float) -> tuple[float, float]:
         """The force scaled down so that one free step does not take the robot past max_speed."""
         vx, vy = self._robot_state[2:4]
-        k = self.time_step / self._robot_mass
+        k = self.time_step / self.robot_mass
         ax, ay = fx * k, fy * k
         a2 = ax * ax + ay * ay
         if a2 == 0.0 or (vx + ax) ** 2 + (vy + ay) ** 2 <= self.max_speed ** 2:

@@ -21,6 +21,10 @@ from kb.scene import Scene
 from planner_backend.system import KnowledgeBase
 
 PLANNERS = ("ltl", "rrt", "kpiece1", "est")
+#: How often the LTL planner aims a control at the lead's next triangle, per robot model, chosen
+#: by measurement (BENCHMARKS.md, section 1): the car's lead is a reliable straight-line guide;
+#: boxes in the pushing robot's way need exploration around them as much as a push ahead.
+DIRECTED_PROBABILITY = {"car": 0.9, "sphere": 0.5}
 
 
 def _check_arguments(scene: Scene, formula, planner: str, time_limit: float):
@@ -44,12 +48,18 @@ def _make_system(scene: Scene, kb: KnowledgeBase, scene_id: str, knowledge: bool
     return PushSystem(scene, kb, scene_id, knowledge=knowledge)
 
 
-def _solve(planner: str, system, decomposition, automaton, *, seed, time_limit, progress, should_stop):
+def _solve(planner: str, system, decomposition, automaton, *, seed, time_limit, progress, should_stop,
+           guidance=None):
     if planner == "ltl":
         from planner_backend.ltl_planner import LTLPlanner
 
+        knowledge = {} if guidance is None else {
+            "triangle_cost": guidance.triangle_cost(decomposition),
+            "guide": guidance.manoeuvres(system, decomposition)}
         return LTLPlanner(system, decomposition, automaton, seed=seed, progress=progress,
-                          should_stop=should_stop).solve(time_limit)
+                          should_stop=should_stop,
+                          directed_probability=DIRECTED_PROBABILITY[system.scene.robot.model],
+                          **knowledge).solve(time_limit)
     from planner_backend.ompl_planners import solve_with_ompl
 
     return solve_with_ompl(planner, system, decomposition, automaton, seed=seed, time_limit=time_limit,
@@ -119,11 +129,18 @@ def run_plan(scene: Scene, *, formula: str | None = None, seed: int = 0, time_li
     from planner_backend.decomposition import TriangularDecomposition
 
     automaton = build_automaton(ltl.normalize(psi), scene.proposition_names)
-    decomposition = TriangularDecomposition(scene)
+    guidance = None
+    if knowledge and planner == "ltl" and scene.robot.model == "sphere":
+        from planner_backend.guidance import knowledge_guidance
+
+        guidance = knowledge_guidance(scene, evaluation["bodies"])
+        decomposition = TriangularDecomposition(scene, obstacles=guidance.obstacles)
+    else:
+        decomposition = TriangularDecomposition(scene)
     system = _make_system(scene, kb, scene_id, knowledge)
     try:
         result = _solve(planner, system, decomposition, automaton, seed=seed, time_limit=time_limit,
-                        progress=progress, should_stop=should_stop)
+                        progress=progress, should_stop=should_stop, guidance=guidance)
     finally:
         if hasattr(system, "close"):
             system.close()

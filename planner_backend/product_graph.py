@@ -13,7 +13,9 @@ Weights, as OMPL's LTLPlanner computes them: every high-level state h has
     weight(h) = (motions(h) + 1) · area(t) / (autDistance(z) · (selections(h) + 1)²),
 with autDistance = the automaton's letters-to-acceptance, ε when accepting; an edge a → b costs
 1 / (weight(a) · weight(b)). The lead is the cheapest path from the start high-level state to an
-accepting one. Departures from OMPL, each for speed in Python:
+accepting one. With knowledge, a triangle may cost more (`triangle_cost`, a factor per triangle:
+planner_backend/guidance.py makes those covered by a box cost what clearing it costs): its area
+counts divided by that factor. Departures from OMPL, each for speed in Python:
 - the product graph is never built: Dijkstra generates successors on the fly from the triangle
   adjacency and a precomputed transition table, and stops at the first accepting state it
   settles (the cheapest one; OMPL runs Dijkstra to completion and then picks it);
@@ -37,7 +39,7 @@ ACCEPTING_DISTANCE = np.finfo(float).eps
 class ProductGraph:
     """Decomposition × automaton, with the coverage and selection counts of the tree in it."""
 
-    def __init__(self, decomposition, automaton):
+    def __init__(self, decomposition, automaton, triangle_cost=None):
         self.decomposition = decomposition
         self.automaton = automaton
         z_count = automaton.num_states
@@ -59,6 +61,8 @@ class ProductGraph:
         self.distance = [d if ok else math.inf for d, ok in zip(distance, live)]
         aut_weight = [max(d, ACCEPTING_DISTANCE) if ok else math.inf for d, ok in zip(distance, live)]
         areas = decomposition.areas.tolist()
+        if triangle_cost is not None:  # a triangle that costs c weighs as one of 1/c its area
+            areas = [a / c for a, c in zip(areas, triangle_cost)]
         self._area = [a for a in areas for _ in range(z_count)]
         self._aut_weight = aut_weight * len(areas)
         size = len(areas) * z_count

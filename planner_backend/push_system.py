@@ -55,8 +55,6 @@ def _rounded(value: float, quantum: float) -> float:
 class PushSystem:
     """`System` of a sphere-robot scene; counts knowledge-base queries and pushing steps."""
 
-    directed_probability = 0.5  # boxes in the way: explore around them as much as push ahead
-
     def __init__(self, scene: Scene, kb: KnowledgeBase | None, scene_id: str | None, *,
                  knowledge: bool = True, dt: float = 0.1, min_steps: int = 1, max_steps: int = 10):
         if knowledge and (kb is None or scene_id is None):
@@ -71,6 +69,9 @@ class PushSystem:
         self.min_steps = min_steps
         self.max_steps = max_steps
         self.max_force = scene.robot.max_force
+        self.max_speed = scene.robot.max_speed
+        self.robot_mass = self.world.robot_mass
+        self.gravity = self.world.gravity
         self.workspace = scene.workspace
         self.body_names = self.world.movable_names
         self._name_of = dict(zip(self.world.movable_ids, self.body_names))
@@ -113,14 +114,14 @@ class PushSystem:
         return (magnitude * math.cos(angle), magnitude * math.sin(angle))
 
     def _push_toward(self, state, heading) -> tuple[float, float] | None:
-        """The push direction of an active mRegion of κ that holds the robot's point and points
-        within 90° of `heading`, or None."""
+        """The push direction of a useful mRegion of κ (the robot can stand there, the push has
+        travel) that holds the robot's point and points within 90° of `heading`, or None."""
         key = self.body_key(state)
         x, y = float(state[0]), float(state[1])
         bodies = self.kappa(key)["bodies"]
         for (bx, by, _), name in zip(key, self.body_names):
             for mregion in bodies[name].get("mregions", ()):
-                if mregion["active"] and _in_convex(x, y, mregion["polygon"]):
+                if mregion["useful"] and _in_convex(x, y, mregion["polygon"]):
                     cx, cy = np.mean(mregion["polygon"], axis=0).tolist()
                     dx, dy = bx - cx, by - cy
                     if dx * heading[0] + dy * heading[1] > 0:
@@ -165,6 +166,10 @@ class PushSystem:
         return StepResult(states, stopped, pushes, self.kb_queries - queries_before)
 
     # --- knowledge ------------------------------------------------------------------------
+
+    def body_poses(self, state) -> list[tuple[float, float, float]]:
+        """(x, y, yaw) of every movable body in `state`, in the scene's order."""
+        return [tuple(p) for p in state[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)[:, :3].tolist()]
 
     def body_key(self, state) -> tuple:
         """The rounded body poses of `state`: the key of its κ."""

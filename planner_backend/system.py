@@ -34,8 +34,6 @@ class System(Protocol):
     dt: float  # seconds per propagation step
     min_steps: int
     max_steps: int
-    #: how often the planner aims a control at the next triangle of its lead (else uniform)
-    directed_probability: float
     #: (low, high) per control dimension; needed only by OMPL's planners (ompl_planners.py),
     #: whose control space samples uniformly in this box.
     control_bounds: tuple[Sequence[float], Sequence[float]]

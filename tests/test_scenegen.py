@@ -1,12 +1,20 @@
-"""Generated N-room scenes: valid scenes whose rooms only a push can open."""
+"""Generated scenes: the N-room scenes and the families of pushing problems are valid scenes,
+reproducible from their variant, and have what their family promises: a region only a push (or
+the longer way) opens, the knowledge the rule base gives their bodies, a nonvalid room where there
+should be one, and a decomposition of a sane size."""
 
 import pytest
 from shapely.geometry import Point, box as shapely_box
 from shapely.ops import unary_union
 
 from kb.errors import BadInput
+from kb.local import LocalKnowledgeBase
 from kb.scene import parse_scene_text, scene_from_dict
-from planner_backend.scenegen import parse_generate, rooms_scene, sequence_formula, write_scene
+from planner_backend.decomposition import TriangularDecomposition
+from planner_backend.scenegen import (FAMILIES, family_scene, generated_scene, parse_generate,
+                                      rooms_scene, sequence_formula, write_scene)
+
+VARIANTS = range(12)
 
 
 def reachable_free_space(scene, *, with_movable: bool):
@@ -54,21 +62,115 @@ def test_the_task_visits_the_rooms_in_order():
     assert xs[0].y < 5 < xs[2].y
 
 
-def test_written_scene_reads_back(tmp_path):
-    doc = rooms_scene(8)
-    path = write_scene(doc, tmp_path / "rooms-8.yaml")
+@pytest.mark.parametrize("doc", [rooms_scene(8), family_scene("turned", 2)], ids=["rooms", "turned"])
+def test_written_scene_reads_back(tmp_path, doc):
+    path = write_scene(doc, tmp_path / f"{doc['name']}.yaml")
     assert parse_scene_text(path.read_text()) == scene_from_dict(doc)
 
 
-@pytest.mark.parametrize("spec, counts", [("rooms=8", [8]), ("rooms=4,8,16", [4, 8, 16])])
-def test_generate_spec(spec, counts):
-    assert parse_generate(spec) == counts
+@pytest.mark.parametrize("spec, pairs", [("rooms=8", [("rooms", 8)]),
+                                         ("rooms=4,8,16", [("rooms", 4), ("rooms", 8), ("rooms", 16)]),
+                                         ("two-ways=0,3", [("two-ways", 0), ("two-ways", 3)])])
+def test_generate_spec(spec, pairs):
+    assert parse_generate(spec) == pairs
+    assert [generated_scene(*p)["name"] for p in pairs] == [f"{k}-{n}" for k, n in pairs]
 
 
-@pytest.mark.parametrize("spec", ["rooms=", "halls=4", "rooms=0", "rooms=4;8"])
+@pytest.mark.parametrize("spec", ["rooms=", "halls=4", "rooms=0", "rooms=4;8", "corridor=-1"])
 def test_bad_generate_spec_names_the_option(spec):
     with pytest.raises(BadInput, match="--generate"):
         parse_generate(spec)
+
+
+@pytest.fixture(scope="module")
+def kb():
+    return LocalKnowledgeBase()
+
+
+def knowledge(kb, doc):
+    scene = scene_from_dict(doc)
+    return scene, kb.evaluate(kb.load(scene))
+
+
+def unpushable(evaluation) -> set[str]:
+    return {name for name, b in evaluation["bodies"].items() if b.get("immovable") or b.get("jammed")}
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_a_variant_is_the_same_scene_every_time(family):
+    assert family_scene(family, 5) == family_scene(family, 5)
+    assert family_scene(family, 5) != family_scene(family, 6)
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_families_need_a_push_or_the_long_way(kb, family):
+    """In every variant, with the movable bodies where they are, the task's last region cannot be
+    reached; without the bodies the robot can move, every valid region can."""
+    for variant in VARIANTS:
+        scene, evaluation = knowledge(kb, family_scene(family, variant))
+        assert evaluation["feasible"], (family, variant)
+        nonvalid = {n["proposition"] for n in evaluation["nonvalid"]}
+        heavy = unpushable(evaluation)
+        closed = reachable_free_space(scene, with_movable=True)
+        last = scene.region(scene.proposition_names[-1])
+        if family != "two-ways":  # there the far door is open: the way round is what is tested
+            assert not closed.intersects(last.shape), (family, variant)
+        moved = scene_from_dict({**scene.to_dict(), "bodies": [
+            b for b in scene.to_dict()["bodies"] if not b["movable"] or b["name"] in heavy]})
+        opened = reachable_free_space(moved, with_movable=True)
+        for region in scene.regions:
+            if region.name not in nonvalid:
+                assert opened.intersection(region.shape).area > 0.05, (family, variant, region.name)
+
+
+def test_flush_boxes_go_sideways_along_the_wall(kb):
+    for variant in VARIANTS:
+        _, evaluation = knowledge(kb, family_scene("flush", variant))
+        for name, body in evaluation["bodies"].items():
+            if name.startswith("box-"):  # lying on the wall's robot side: no push through it
+                useful = {m["direction"] for m in body["mregions"] if m["useful"]}
+                assert useful == {"+x", "-x"}, (variant, name, useful)
+
+
+def test_corridor_boxes_go_along_the_corridor_only(kb):
+    for variant in VARIANTS:
+        _, evaluation = knowledge(kb, family_scene("corridor", variant))
+        box = evaluation["bodies"]["box-1"]
+        assert box["push_directions"] == ["+x", "-x"], variant  # the corridor walls beside it
+
+
+def test_two_ways_has_one_door_too_heavy_to_open(kb):
+    for variant in VARIANTS:
+        _, evaluation = knowledge(kb, family_scene("two-ways", variant))
+        assert unpushable(evaluation) == {"heavy-1"} and evaluation["nonvalid"] == []
+
+
+def test_turned_rooms_are_turned(kb):
+    import math
+
+    for variant in VARIANTS:
+        doc = family_scene("turned", variant)
+        yaws = {round(math.degrees(b["box"]["yaw"])) for b in doc["bodies"] if not b["movable"]}
+        assert len(yaws) == 1 and 15 <= yaws.pop() <= 75, variant
+
+
+def test_nonvalid_rooms_simplify_away(kb):
+    reasons = set()
+    for variant in VARIANTS:
+        _, evaluation = knowledge(kb, family_scene("nonvalid", variant))
+        [nonvalid] = evaluation["nonvalid"]
+        reasons.add(nonvalid["reason"])
+        assert nonvalid["proposition"] not in evaluation["simplified"], variant
+        assert evaluation["simplified"] != evaluation["formula"]
+    assert reasons == {"enclosed", "too-narrow"}
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_decompositions_have_no_slivers(family):
+    """Walls meant to meet do to the last digit: a crack of a micrometre would make Triangle fill
+    it with millions of triangles."""
+    for variant in VARIANTS:
+        assert len(TriangularDecomposition(scene_from_dict(family_scene(family, variant)))) < 2500
 
 
 def test_bad_room_count():

@@ -7,7 +7,7 @@ from pathlib import Path
 from kb.scene import load_scene
 from planner_backend.benchmark import (CONFIGS, DEFAULT_CONFIGS, DEFAULT_GRACE, run_campaign,
                                        validate_campaign)
-from planner_backend.scenegen import parse_generate, rooms_scene, write_scene
+from planner_backend.scenegen import generated_scene, parse_generate, write_scene
 
 
 def register(subparsers):
@@ -28,8 +28,10 @@ def register(subparsers):
     cmd.add_argument("--scheduler", default=None, metavar="ADDRESS|local",
                      help="run on Dask: a scheduler address, or 'local' for a LocalCluster of "
                           "--workers workers (default: a local process pool)")
-    cmd.add_argument("--generate", action="append", default=[], metavar="rooms=N[,N...]",
-                     help="add generated scenes with N blocked rooms (written to DIR/scenes/)")
+    cmd.add_argument("--generate", action="append", default=[], metavar="GENERATOR=N[,N...]",
+                     help="add generated scenes (written to DIR/scenes/): rooms=N with N blocked "
+                          "rooms, or FAMILY=V, variant V of a family of planner_backend.scenegen "
+                          "(flush, corridor, two-ways, series, turned, nonvalid)")
     cmd.add_argument("--seed", type=int, default=1, help="seed of run 0; run i uses seed + i (1)")
     cmd.add_argument("--memory-limit", type=float, default=None, metavar="MB",
                      help="address-space limit per run (default: none)")
@@ -42,7 +44,7 @@ def register(subparsers):
 
 def run(args):
     scenes = [load_scene(path).to_dict() for path in args.scenes]
-    generated = [rooms_scene(n) for spec in args.generate for n in parse_generate(spec)]
+    generated = [generated_scene(*pair) for spec in args.generate for pair in parse_generate(spec)]
     configs = [c.strip() for c in args.configs.split(",") if c.strip()]
     validate_campaign(scenes + generated, configs, args.runs, args.time_limit, args.workers)
     for doc in generated:  # kept beside the results, so that a run can be repeated with `plan`

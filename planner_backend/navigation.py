@@ -1,0 +1,184 @@
+"""Paths for the robot's centre through free space: how a push manoeuvre reaches its mRegion.
+
+A push manoeuvre (planner_backend/manoeuvres.py) must bring the robot to where it stands to push,
+often on the far side of the body from where the robot is. The way there is planned here, on a
+grid over a window around the robot and its goal: the rectangles of the fixed and movable bodies
+are rasterised, scipy's Euclidean distance transform gives every cell its clearance, cells with
+room for the robot are nodes of an 8-connected graph whose edges cost their length, more where
+clearance is small (so paths keep off walls where they can), scipy's Dijkstra finds the path and
+line-of-sight pruning leaves its corners. The planner's own validity checking still judges every
+step; a grid path only says where to steer.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+#: Grid cell side (m).
+RESOLUTION = 0.05
+#: Clearance beyond the robot's radius that a cell needs to be free (m): paths keep the first
+#: where they can, the second where the way is narrower.
+MARGINS = (0.06, 0.01)
+#: Clearance beyond the radius below which edges cost more, up to PENALTY times their length (m).
+COMFORT = 0.15
+PENALTY = 2.0
+#: How far around the start and the goal the window reaches (m).
+WINDOW = 1.0
+
+_STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1))
+
+
+class GridNavigator:
+    """Paths between points of a workspace with fixed rectangles, for a disc of `radius`.
+
+    Rectangles are (4, 2) arrays of corners, counter-clockwise; `path` takes the movable ones of
+    the moment besides the fixed ones given here."""
+
+    def __init__(self, workspace, fixed_rectangles, radius: float, resolution: float = RESOLUTION):
+        self.workspace = tuple(float(v) for v in workspace)
+        self.radius = radius
+        self.resolution = resolution
+        self.fixed = [np.asarray(r, dtype=float) for r in fixed_rectangles]
+        self._fixed_boxes = np.array([[r[:, 0].min(), r[:, 1].min(), r[:, 0].max(), r[:, 1].max()]
+                                      for r in self.fixed]).reshape(-1, 4)
+
+    def path(self, start, goal, movable_rectangles=()) -> list[tuple[float, float]] | None:
+        """Waypoints from `start` to `goal` (both included), or None when the goal cannot be
+        reached within the window around them."""
+        res, radius = self.resolution, self.radius
+        (sx, sy), (gx, gy) = start, goal
+        x0, y0, x1, y1 = self.workspace
+        reach = WINDOW + radius
+        wx0, wy0 = max(x0, min(sx, gx) - reach), max(y0, min(sy, gy) - reach)
+        wx1, wy1 = min(x1, max(sx, gx) + reach), min(y1, max(sy, gy) + reach)
+        nx, ny = max(1, math.ceil((wx1 - wx0) / res)), max(1, math.ceil((wy1 - wy0) / res))
+        xs = wx0 + (np.arange(nx) + 0.5) * res
+        ys = wy0 + (np.arange(ny) + 0.5) * res
+        occupied = np.zeros((nx + 2, ny + 2), dtype=bool)  # a ring of cells around the window
+        # the ring is wall where the window meets the workspace's edge, open elsewhere
+        occupied[0, :] = wx0 <= x0
+        occupied[-1, :] = wx1 >= x1
+        occupied[:, 0] |= wy0 <= y0
+        occupied[:, -1] |= wy1 >= y1
+        window = (wx0, wy0, wx1, wy1)
+        for rect in self._near(window) + [np.asarray(r, dtype=float) for r in movable_rectangles]:
+            _rasterise(rect, xs, ys, window, occupied[1:-1, 1:-1])
+        clearance = ndimage.distance_transform_edt(~occupied)[1:-1, 1:-1] * res
+        for margin in MARGINS:
+            free = clearance >= radius + margin
+            start_cell = _nearest_free(free, xs, ys, sx, sy, res)
+            goal_cell = _nearest_free(free, xs, ys, gx, gy, res)
+            if start_cell is None or goal_cell is None:
+                continue
+            cells = _grid_path(free, clearance - radius, start_cell, goal_cell, res)
+            if cells is not None:
+                points = [(float(xs[i]), float(ys[j])) for i, j in cells]
+                corners = _prune(points, free, xs, ys, res)
+                return [(sx, sy)] + corners[1:-1] + [(gx, gy)]
+        return None
+
+    def fixed_near(self, point, distance: float) -> list[np.ndarray]:
+        """The fixed rectangles whose bounding boxes come within `distance` of `point`."""
+        x, y = point
+        return self._near((x - distance, y - distance, x + distance, y + distance))
+
+    def _near(self, window) -> list[np.ndarray]:
+        wx0, wy0, wx1, wy1 = window
+        b = self._fixed_boxes
+        near = np.nonzero((b[:, 0] < wx1) & (b[:, 2] > wx0) & (b[:, 1] < wy1) & (b[:, 3] > wy0))[0]
+        return [self.fixed[i] for i in near]
+
+
+def _rasterise(rect: np.ndarray, xs, ys, window, occupied) -> None:
+    """Mark the cells whose centres lie in the convex, counter-clockwise `rect`."""
+    wx0, wy0, wx1, wy1 = window
+    bx0, by0 = rect.min(axis=0)
+    bx1, by1 = rect.max(axis=0)
+    if bx1 < wx0 or bx0 > wx1 or by1 < wy0 or by0 > wy1:
+        return
+    i0, i1 = np.searchsorted(xs, bx0), np.searchsorted(xs, bx1, side="right")
+    j0, j1 = np.searchsorted(ys, by0), np.searchsorted(ys, by1, side="right")
+    if i0 >= i1 or j0 >= j1:
+        return
+    px, py = np.meshgrid(xs[i0:i1], ys[j0:j1], indexing="ij")
+    inside = np.ones(px.shape, dtype=bool)
+    for k in range(len(rect)):
+        (ax, ay), (bx, by) = rect[k], rect[(k + 1) % len(rect)]
+        inside &= (bx - ax) * (py - ay) - (by - ay) * (px - ax) >= 0.0
+    occupied[i0:i1, j0:j1] |= inside
+
+
+def _nearest_free(free, xs, ys, x, y, res, search: float = 0.15):
+    """The free cell nearest to (x, y) within `search` metres, or None."""
+    i = int(np.clip(np.searchsorted(xs, x) - 1, 0, len(xs) - 1))
+    j = int(np.clip(np.searchsorted(ys, y) - 1, 0, len(ys) - 1))
+    k = math.ceil(search / res)
+    i0, i1, j0, j1 = max(0, i - k), min(len(xs), i + k + 2), max(0, j - k), min(len(ys), j + k + 2)
+    sub = free[i0:i1, j0:j1]
+    if not sub.any():
+        return None
+    ii, jj = np.nonzero(sub)
+    d = (xs[ii + i0] - x) ** 2 + (ys[jj + j0] - y) ** 2
+    best = int(np.argmin(d))
+    if d[best] > (search + res) ** 2:
+        return None
+    return int(ii[best] + i0), int(jj[best] + j0)
+
+
+def _grid_path(free, spare, start, goal, res):
+    """Dijkstra over the free cells, 8-connected; edges cost length x (1 + penalty near walls)."""
+    nx, ny = free.shape
+    index = np.full(free.shape, -1, dtype=np.int64)
+    index[free] = np.arange(int(free.sum()))
+    cost = 1.0 + PENALTY * np.clip((COMFORT - spare) / COMFORT, 0.0, 1.0)
+    rows, cols, weights = [], [], []
+    for di, dj in _STEPS:
+        a = free[max(0, -di):nx - max(0, di), max(0, -dj):ny - max(0, dj)]
+        b = free[max(0, di):nx - max(0, -di), max(0, dj):ny - max(0, -dj)]
+        both = a & b
+        ia = index[max(0, -di):nx - max(0, di), max(0, -dj):ny - max(0, dj)][both]
+        ib = index[max(0, di):nx - max(0, -di), max(0, dj):ny - max(0, -dj)][both]
+        ca = cost[max(0, -di):nx - max(0, di), max(0, -dj):ny - max(0, dj)][both]
+        cb = cost[max(0, di):nx - max(0, -di), max(0, dj):ny - max(0, -dj)][both]
+        rows.append(ia)
+        cols.append(ib)
+        weights.append(math.hypot(di, dj) * res * 0.5 * (ca + cb))
+    n = int(free.sum())
+    graph = csr_matrix((np.concatenate(weights), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+    source, target = index[start], index[goal]
+    distances, predecessors = dijkstra(graph, indices=source, return_predecessors=True)
+    if not np.isfinite(distances[target]):
+        return None
+    cell_of = np.argwhere(free)  # row k: the (i, j) of node k (index numbers cells in this order)
+    path, node = [], target
+    while node >= 0:
+        path.append(tuple(int(v) for v in cell_of[node]))
+        node = predecessors[node] if node != source else -1
+    return path[::-1]
+
+
+def _visible(a, b, free, xs, ys, res) -> bool:
+    """Every point of segment a-b lies in a free cell (sampled at half a cell)."""
+    n = max(1, math.ceil(math.dist(a, b) / (0.5 * res)))
+    t = np.linspace(0.0, 1.0, n + 1)
+    px, py = a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])
+    i = np.clip(((px - xs[0]) / res + 0.5).astype(int), 0, len(xs) - 1)
+    j = np.clip(((py - ys[0]) / res + 0.5).astype(int), 0, len(ys) - 1)
+    return bool(free[i, j].all())
+
+
+def _prune(points, free, xs, ys, res):
+    """The path's corners: from each kept point, the farthest later point in sight."""
+    kept, k = [points[0]], 0
+    while k < len(points) - 1:
+        far = len(points) - 1
+        while far > k + 1 and not _visible(points[k], points[far], free, xs, ys, res):
+            far -= 1
+        kept.append(points[far])
+        k = far
+    return kept
