@@ -4,7 +4,7 @@
 
 Why flask-smorest: it is maintained, and one set of marshmallow schemas (api/schemas.py) both
 validates every request and generates the OpenAPI 3 document at `/openapi.json`, so the two cannot
-drift apart. One blueprint per resource: health, scenes, reasoning, query, plans.
+drift apart. One blueprint per resource: health, scenes, reasoning, automaton, query, plans.
 
     app = create_app({"DATA_DIR": "/var/lib/ontoplan", "API_TOKEN": "s3cret"})
 """
@@ -78,9 +78,9 @@ def create_app(config: dict | None = None) -> Flask:
                                                queue=app.config["PLAN_QUEUE"])
 
     api = ProblemApi(app)
-    from api import health, plans, query, reasoning, scenes
+    from api import automaton, health, plans, query, reasoning, scenes
 
-    for module in (health, scenes, reasoning, query, plans):
+    for module in (health, scenes, reasoning, automaton, query, plans):
         api.register_blueprint(module.blp)
 
     @app.before_request

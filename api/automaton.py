@@ -1,0 +1,88 @@
+"""POST /v1/automaton: the automaton the planner uses for a formula, as `ontoplan automaton
+--json` gives it, and, for a trace, the state after each of its letters: what a client needs to
+show a task's automaton and to follow a plan's trace through it (the web page does both).
+
+Its schemas live here rather than in api/schemas.py because no other resource uses them.
+"""
+
+from __future__ import annotations
+
+import marshmallow as ma
+from flask_smorest import Blueprint
+from marshmallow import fields, validate
+
+from api.problems import Problem
+from api.schemas import Answer
+
+blp = Blueprint("automaton", __name__, url_prefix="/v1", description="the task automaton")
+
+#: Bounds on a request: the automaton of a formula can grow with its size and its letters.
+MAX_FORMULA = 2000
+MAX_LETTERS = 200
+MAX_TRACE = 10000
+
+
+class AutomatonRequest(ma.Schema):
+    formula = fields.String(required=True, validate=validate.Length(min=1, max=MAX_FORMULA),
+                            metadata={"example": "F (p1 & F p2)"})
+    props = fields.List(fields.String(), load_default=list, validate=validate.Length(max=MAX_LETTERS),
+                        metadata={"description": "letters for regions the formula does not mention "
+                                                 "(a scene's region names)"})
+    trace = fields.List(fields.String(), validate=validate.Length(max=MAX_TRACE), metadata={
+        "description": "region letters, \"\" for in no region; the answer then has `run` and `accepted`"})
+
+
+class AutomatonAnswer(Answer):
+    formula = fields.String(required=True, metadata={"description": "the formula in negation normal form"})
+    states = fields.Integer(required=True)
+    initial = fields.Integer(required=True, metadata={"description": "the state before the first letter"})
+    accepting = fields.List(fields.Integer(), required=True)
+    transitions = fields.List(fields.List(fields.Raw()), required=True, metadata={
+        "description": "[from, letter, to]; a missing transition means rejection"})
+    letters = fields.List(fields.String(), required=True)
+    distance = fields.List(fields.Integer(allow_none=True), required=True, metadata={
+        "description": "per state, the least letters to acceptance"})
+    run = fields.List(fields.Integer(allow_none=True), metadata={
+        "description": "the state after each letter of `trace`; null once the trace is rejected"})
+    accepted = fields.Boolean(metadata={"description": "whether `trace` ends in an accepting state"})
+
+
+def _checked_props(props: list[str]) -> list[str]:
+    from kb.ltl import is_proposition
+
+    for i, name in enumerate(props):
+        if not is_proposition(name):
+            raise Problem(422, "bad-letter", f"{name!r} is not a region name ([a-z_][a-z0-9_]*, "
+                          "not a keyword)", field=f"props[{i}]")
+    return props
+
+
+def _run(automaton, trace: list[str]) -> list[int | None]:
+    """The state after each letter; a letter the automaton does not know is a 422 naming it."""
+    states, state = [], automaton.initial
+    for i, letter in enumerate(trace):
+        if letter not in automaton.letters:
+            shown = ", ".join(repr(x) for x in automaton.letters)
+            raise Problem(422, "bad-letter", f"{letter!r} is not a letter of this automaton "
+                          f"({shown})", field=f"trace[{i}]")
+        state = None if state is None else automaton.step(state, letter)
+        states.append(state)
+    return states
+
+
+@blp.route("/automaton", methods=["POST"])
+@blp.arguments(AutomatonRequest())
+@blp.response(200, AutomatonAnswer)
+def automaton(body):
+    """The deterministic automaton of a co-safe formula over its propositions, `props` and ""
+    (contract section 3, `ontoplan automaton`); with `trace`, its run."""
+    from kb import ltl
+    from planner_backend.automaton import build_automaton
+
+    nnf = ltl.normalize(body["formula"])
+    found = build_automaton(nnf, _checked_props(body["props"]))
+    answer = {"formula": ltl.to_text(nnf), **found.to_json()}
+    if "trace" in body:
+        answer["run"] = _run(found, body["trace"])
+        answer["accepted"] = bool(answer["run"]) and answer["run"][-1] in found.accepting
+    return answer
