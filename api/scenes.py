@@ -1,7 +1,8 @@
 """Scenes: stored on disk, read, listed, replaced, deleted; their OWL for Protégé.
 
-A scene is sent as a contract document (JSON) or as the RDF/XML of `ontoplan formulate`
-(`Content-Type: application/rdf+xml`). Before anything is stored it is parsed (the OWL into a
+A scene is sent as a contract document (JSON, or YAML as `application/yaml`, read as the command
+line reads a scene file) or as the RDF/XML of `ontoplan formulate` (`Content-Type:
+application/rdf+xml`). Before anything is stored it is parsed (the OWL into a
 scratch rdflib graph), validated and loaded into the rule base; if any step fails the request gets
 a 4xx naming what is wrong and the stored knowledge stays as it was.
 """
@@ -21,8 +22,10 @@ from kb.scene import Scene, scene_from_dict
 blp = Blueprint("scenes", __name__, url_prefix="/v1/scenes", description="stored scenes")
 
 OWL_MIME = "application/rdf+xml"
+YAML_MIME = "application/yaml"
 SCENE_BODY = {"required": True, "content": {
     "application/json": {"schema": SceneSchema},
+    YAML_MIME: {"schema": {"type": "string", "description": "the scene document as YAML (contract section 1)"}},
     OWL_MIME: {"schema": {"type": "string", "description": "RDF/XML written by `ontoplan formulate`"}}}}
 OWL_BODY = {"required": True, "content": {OWL_MIME: {"schema": {"type": "string"}}}}
 OWL_ANSWER = {"200": {"description": "the scene's OWL (RDF/XML)",
@@ -46,6 +49,10 @@ def scene_from_request(expected_id: str | None = None) -> tuple[Scene, str | Non
 
         owl = request.get_data(as_text=True)
         scene = scene_from_owl(owl, "body")
+    elif request.mimetype == YAML_MIME:
+        from kb.scene import parse_scene_text
+
+        scene, owl = parse_scene_text(request.get_data(as_text=True), "body"), None
     else:
         doc = request.get_json()
         try:
@@ -88,7 +95,7 @@ def scene_list():
 @blp.response(201, SceneCreated)
 @blp.alt_response(200, schema=SceneCreated, description="this very scene was stored already", success=True)
 @blp.alt_response(409, "CONFLICT")
-@accepts("application/json", OWL_MIME)
+@accepts("application/json", YAML_MIME, OWL_MIME)
 def scene_create():
     """Store a new scene (its id is its name). The same scene again is a no-op (200); another
     scene of that name is a conflict (409: PUT /v1/scenes/{id} replaces it)."""
@@ -113,7 +120,7 @@ def scene_get(scene_id):
 @blp.doc(requestBody=SCENE_BODY)
 @blp.response(200, SceneCreated)
 @blp.alt_response(201, schema=SceneCreated, description="stored as a new scene", success=True)
-@accepts("application/json", OWL_MIME)
+@accepts("application/json", YAML_MIME, OWL_MIME)
 def scene_put(scene_id):
     """Store the scene under its id, replacing what was there."""
     scene, owl = scene_from_request(scene_id)
