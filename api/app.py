@@ -4,7 +4,8 @@
 
 Why flask-smorest: it is maintained, and one set of marshmallow schemas (api/schemas.py) both
 validates every request and generates the OpenAPI 3 document at `/openapi.json`, so the two cannot
-drift apart. One blueprint per resource: health, scenes, reasoning, automaton, query, plans.
+drift apart. One blueprint per resource: health, scenes, reasoning, automaton, query, plans;
+and the web page at `/` (api/page.py, a plain Flask blueprint: it is not part of the JSON API).
 
     app = create_app({"DATA_DIR": "/var/lib/ontoplan", "API_TOKEN": "s3cret"})
 """
@@ -78,10 +79,11 @@ def create_app(config: dict | None = None) -> Flask:
                                                queue=app.config["PLAN_QUEUE"])
 
     api = ProblemApi(app)
-    from api import automaton, health, plans, query, reasoning, scenes
+    from api import automaton, health, page, plans, query, reasoning, scenes
 
     for module in (health, scenes, reasoning, automaton, query, plans):
         api.register_blueprint(module.blp)
+    app.register_blueprint(page.blp)
 
     @app.before_request
     def refuse_unknown_media_types():
