@@ -11,7 +11,8 @@ OUT ?= out/scenario-a
 install: $(STAMP)
 
 # Debian packages, each installed only when its command is missing: SWI-Prolog (the rule base),
-# a Java runtime (HermiT, the OWL reasoner owlready2 ships, runs on it), venv support for Python.
+# a Java runtime (HermiT, the OWL reasoner owlready2 ships, runs on it), venv support for Python,
+# Chromium and its WebDriver (tests/test_page.py drives the web page in them, at these paths).
 SUDO := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 APT := DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq --no-install-recommends
 
@@ -19,6 +20,8 @@ system-deps:
 	@need=""; \
 	command -v swipl >/dev/null 2>&1 || need="$$need swi-prolog-nox"; \
 	command -v java >/dev/null 2>&1 || need="$$need default-jre-headless"; \
+	[ -x /usr/bin/chromium ] || need="$$need chromium"; \
+	[ -x /usr/bin/chromedriver ] || need="$$need chromium-driver"; \
 	command -v $(PYTHON) >/dev/null 2>&1 || need="$$need python3 python3-venv"; \
 	$(PYTHON) -c 'import ensurepip, venv' >/dev/null 2>&1 || need="$$need python3-venv"; \
 	if [ -n "$$need" ]; then echo "installing from Debian:$$need"; \
