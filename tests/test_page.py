@@ -3,9 +3,9 @@
 
 The steps of issue 13: upload scenario A and see p3 nonvalid (`enclosed`) and the classes and
 mRegions of its boxes; upload errors shown as the service gives them; a bad formula's error at
-its position; the simplified ψ and its automaton; a dragged box changing its mRegions; a plan
-job's live progress and its cancellation; a finished plan played back, with its trace through
-the automaton and `certified`; the page at a phone's width. What the page shows is compared with
+its position; the simplified ψ and its automaton; a dragged box changing its mRegions; pan and
+zoom; a plan job's live progress and its cancellation; a finished plan played back, with its
+trace through the automaton and `certified`; the page at a phone's width. What the page shows is compared with
 what the same service answers a REST client. Every test ends with no console errors. A
 screenshot of each step is left in out/page-screenshots/ (not committed).
 """
@@ -22,6 +22,7 @@ import requests
 import yaml
 from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
+from selenium.webdriver.common.action_chains import ActionChains, ScrollOrigin
 from selenium.webdriver.common.actions.action_builder import ActionBuilder
 from selenium.webdriver.common.by import By
 from selenium.webdriver.common.keys import Keys
@@ -285,6 +286,29 @@ def test_dragging_box_1_into_the_room_activates_its_x_mregions(page, service, sc
     page.find_element(By.ID, "probe-reset").click()
     wait(page, lambda d: "the scene's start" in text_of(d, "kappa-state"))
     assert translation(box) == pytest.approx((1.5, 3.5))
+
+
+def test_the_drawing_pans_and_zooms(page, service, scenario_a):
+    open_scene(page, service, "scenario-a")
+    svg = page.find_element(By.ID, "workspace")
+
+    def view_box():
+        return [float(v) for v in svg.get_dom_attribute("viewBox").split()]
+
+    fitted = view_box()
+    svg.send_keys("+")  # the drawing focused: + zooms in by a quarter about the centre
+    zoomed = view_box()
+    assert zoomed[2] == pytest.approx(fitted[2] / 1.25) and zoomed[3] == pytest.approx(fitted[3] / 1.25)
+    assert zoomed[0] + zoomed[2] / 2 == pytest.approx(fitted[0] + fitted[2] / 2)
+    ActionChains(page).scroll_from_origin(ScrollOrigin.from_element(svg), 0, 300).perform()
+    wait(page, lambda d: view_box()[2] > zoomed[2] * 1.2, message="the wheel did not zoom out")
+    before = view_box()
+    drag(page, (5.0, 6.5), (4.0, 6.5))  # the empty hall: dragging it moves the view, 1 m to the right
+    after = view_box()
+    assert after[0] == pytest.approx(before[0] + 1.0, abs=0.05) and after[2:] == before[2:]
+    assert "the scene's start" in text_of(page, "kappa-state")  # nothing was moved
+    page.find_element(By.ID, "zoom-fit").click()
+    assert view_box() == pytest.approx(fitted)
 
 
 def test_plan_progress_is_live_and_a_job_can_be_cancelled(page, service, scenario_a):
