@@ -196,6 +196,11 @@ def test_upload_scenario_a_shows_its_knowledge(page, service):
     occupied = mregion(page, "box-1", "+x")
     assert occupied.get_attribute("data-reason") == "occupied" and occupied.get_attribute("data-by") == "r1-channel-left"
 
+    # at 1280×800 the whole drawing is in view beside the controls
+    drawing = page.find_element(By.ID, "workspace").rect
+    assert drawing["x"] >= page.find_element(By.ID, "controls").rect["width"]
+    assert drawing["x"] + drawing["width"] <= DESKTOP["width"] and drawing["y"] + drawing["height"] <= DESKTOP["height"]
+
     # the occupant is named on hover: a point of box-1's +x mRegion beside the channel wall
     hover(page, 0.85, 3.5)
     wait(page, lambda d: "occupied by r1-channel-left" in text_of(d, "inspector"), message=text_of(page, "inspector"))
