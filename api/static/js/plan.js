@@ -68,6 +68,7 @@ export class Planner {
       $("plan-result").hidden = true;
       this.job = { id, status: "queued" };
       this.renderProgress(this.job);
+      $("plan-progress").scrollIntoView({ block: "nearest" });
       this.poll();
     } catch (error) {
       showProblem($("plan-problem"), error);
@@ -137,6 +138,7 @@ export class Planner {
     replace($("plan-downloads"), DOWNLOADS.filter(([key]) => plan[key])
       .map(([key, name]) => el("a", { href: plan[key], download: name }, name)));
     replace($("plan-trace"));
+    $("plan-result").scrollIntoView({ block: "nearest" });
     if (!plan.solved) return;
     try {
       const [trajectory, run] = await Promise.all([
