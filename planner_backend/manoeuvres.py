@@ -123,7 +123,7 @@ def overlap_intervals(rect: np.ndarray, unit: np.ndarray, triangles: np.ndarray)
     moving = np.abs(v) > 1e-12
     static_overlap = (a_min < b_max - SLOP) & (b_min < a_max - SLOP)
     never = (~moving & ~static_overlap).any(axis=1)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         enter = np.where(moving, (b_min + SLOP - a_max) / v, -np.inf)
         leave = np.where(moving, (b_max - SLOP - a_min) / v, np.inf)
     lo = np.where(moving, np.minimum(enter, leave), -np.inf).max(axis=1)
@@ -181,8 +181,14 @@ class PushManoeuvres:
         """The index of the first triangle of `passage` that a pushable body overlaps (the
         passage's length when none does) and (that body, its rectangle), or None."""
         triangles = self.triangles[passage]
+        low_corner, high_corner = triangles.min(axis=(0, 1)), triangles.max(axis=(0, 1))
         blocked, nearest = len(passage), None
         for body in self.pushable:
+            x, y, _ = poses[body.index]
+            reach = math.hypot(*body.half)
+            if (x + reach < low_corner[0] or x - reach > high_corner[0]
+                    or y + reach < low_corner[1] or y - reach > high_corner[1]):
+                continue  # nowhere near the passage
             rect = rectangle(poses[body.index], body.half)
             low, high = overlap_intervals(rect, np.zeros(2), triangles).T
             hit = np.nonzero(low < high)[0]

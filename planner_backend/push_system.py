@@ -34,6 +34,7 @@ from planner_backend.system import Control, KnowledgeBase, StepResult
 
 #: Rounding of body poses (m, rad) for the κ cache, and of the robot pose for validity answers.
 POSE_QUANTUM = (0.01, 0.01)
+_QUANTA = np.array([POSE_QUANTUM[0], POSE_QUANTUM[0], POSE_QUANTUM[1]])
 #: A body whose pose changed less than this in a step did not move (m or rad).
 MOVE_TOLERANCE = 1e-6
 
@@ -173,9 +174,9 @@ class PushSystem:
 
     def body_key(self, state) -> tuple:
         """The rounded body poses of `state`: the key of its κ."""
-        qp, qa = POSE_QUANTUM
         poses = state[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)[:, :3]
-        return tuple((_rounded(x, qp), _rounded(y, qp), _rounded(yaw, qa)) for x, y, yaw in poses.tolist())
+        rounded = np.round(np.round(poses / _QUANTA) * _QUANTA, 6)
+        return tuple(map(tuple, rounded.tolist()))
 
     def kb_state(self, key: tuple, robot=(None, None)) -> dict:
         """A knowledge-base state (ARCHITECTURE.md) for body poses `key` and a robot point."""
