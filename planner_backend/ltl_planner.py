@@ -43,6 +43,8 @@ from planner_backend.system import PlanStats
 ROUND_EXPANSIONS = 200
 #: Seconds between two progress reports.
 PROGRESS_PERIOD = 0.5
+#: Manoeuvres run one after the other from where the last ended, at most (knowledge mode).
+CHAIN = 4
 
 
 @dataclass
@@ -86,9 +88,9 @@ class Node:
 class LTLPlanner:
     """The tree planner. `automaton` is `planner_backend.automaton.Automaton` (or anything with
     `initial`, `accepting`, `num_states`, `step(state, letter)`, `distance[state]`).
-    `triangle_cost` (a factor per triangle) and `guide` (with `propose(rng, state, passage)`,
-    giving a manoeuvre with `next_control(state)` or None) are what knowledge adds, see
-    planner_backend/guidance.py."""
+    `triangle_cost` (a factor per triangle) and `guide` (with `propose(rng, state, passage,
+    draw=True)`, giving a manoeuvre with `next_control(state)` and `done_what_meant`, or None)
+    are what knowledge adds, see planner_backend/guidance.py."""
 
     def __init__(self, system, decomposition, automaton, rng: np.random.Generator | None = None,
                  seed: int = 0, progress: Callable[[dict], None] | None = None,
@@ -167,7 +169,7 @@ class LTLPlanner:
                     manoeuvre = self.guide.propose(rng, state, passages.ahead_of(h))
                     if manoeuvre is not None:
                         closest = self.node_distance_min
-                        solved = self._follow(node, manoeuvre, labels)
+                        solved = self._follow_through(node, manoeuvre, labels, passages)
                         if solved is not None:
                             return self._solution(begin, solved)
                         if self.node_distance_min < closest:
@@ -188,28 +190,47 @@ class LTLPlanner:
                 if solved is not None:
                     return self._solution(begin, solved)
 
-    def _follow(self, node: int, manoeuvre, labels) -> int | None:
+    def _follow_through(self, node: int, manoeuvre, labels, passages) -> int | None:
+        """Run a manoeuvre from `node` and, while each one does what it meant to without bringing
+        the tree closer to acceptance, the next the guide proposes from where it ended (at most
+        CHAIN in all): the way on from a cleared door is through it. Returns the accepting node
+        if one is reached."""
+        closest = self.node_distance_min
+        for _ in range(CHAIN):
+            solved, node = self._follow(node, manoeuvre, labels)
+            if solved is not None or node is None or not manoeuvre.done_what_meant:
+                return solved
+            last = self.nodes[node]
+            h = self.graph.state(last.triangle, last.z)
+            if self.node_distance_min < closest or h not in passages.position:
+                return None
+            manoeuvre = self.guide.propose(self.rng, last.state, passages.ahead_of(h), draw=False)
+            if manoeuvre is None:
+                return None
+        return None
+
+    def _follow(self, node: int, manoeuvre, labels):
         """Run a manoeuvre from `node`, one control at a time, each propagated, checked and added
-        to the tree as any sampled control; return the accepting node if one is reached. It ends
-        when the manoeuvre does, when a step is invalid or leaves the lead's automaton states,
-        and at the time limit."""
+        to the tree as any sampled control: (the accepting node if one is reached, the node the
+        manoeuvre ended in or None when it was cut short). It ends when the manoeuvre does, when a
+        step is invalid or leaves the lead's automaton states, and at the time limit."""
         system, stats = self.system, self.stats
         state = self.nodes[node].state
         while time.perf_counter() < self._deadline:
             control = manoeuvre.next_control(state)
             if control is None:
-                return None
+                return None, node
             result = system.propagate(state, control, 1)
             stats.kb_queries += result.kb_queries
             stats.pushes += result.pushes
             if not result.states:
-                return None
+                return None, None
             self.propagations += 1
             solved, node = self._extend(node, control, result, self.propagations, labels)
             if solved is not None or node is None or result.stopped is not None:
-                return solved
+                return solved, None
             state = result.states[-1]
-        return None
+        return None, None
 
     def _extend(self, parent: int, control, result, propagation: int, labels):
         """Add the nodes of one propagation below `parent` (UpdateHighLevelState, UpdateTree,

@@ -163,11 +163,11 @@ class PushManoeuvres:
         #: same; none more than ATTEMPTS times.
         self.tried: dict[tuple, list[Manoeuvre | None]] = {}
 
-    def propose(self, rng: np.random.Generator, state, passage: list[int]):
+    def propose(self, rng: np.random.Generator, state, passage: list[int], draw: bool = True):
         """A manoeuvre for the node of `state` and the lead's `passage` ahead of it (triangles
-        from the node's own), or None: the draw says a plain control this time, or no manoeuvre
-        is to be had (see `_push` and `_move`)."""
-        if rng.random() >= self.probability:
+        from the node's own), or None: the draw (made unless `draw` is false) says a plain
+        control this time, or no manoeuvre is to be had (see `_push`, `_around` and `_move`)."""
+        if draw and rng.random() >= self.probability:
             return None
         poses = self.system.body_poses(state)
         robot = np.asarray(state[:2], dtype=float)

@@ -5,16 +5,17 @@ Design (why it looks like this):
 - One pybullet client per `PhysicsWorld`, in DIRECT mode, and every call names it: several
   worlds live in one process (planner + certification) without seeing each other.
 - Determinism: fixed time step, fixed solver iterations, deterministic overlapping pairs. The
-  world's whole dynamic state is the snapshot; `restore` first parks the robot and every box
-  that can move in the step out of reach and runs one collision pass, so no contact cached from
-  an earlier, unrelated state survives into the next step. Every step (`step`) starts from such
-  a restore, so a step depends on (snapshot, control, sub-steps) only: a long-lived world and a
-  fresh one give the same floats, and the world between two steps is exactly its snapshot (the
-  paper's E_{i+1} = PROPAGATOR(E_i, u, Δt)), whatever the calls are cut into.
-- Boxes far from everything that moves stay where they are in pybullet from one step to the
-  next when the snapshot has them where pybullet has them (see "sleeping boxes" below): in a
-  planar pushing world nothing reaches them within a step, and in a scene of many rooms they
-  are most of the bodies.
+  world's whole dynamic state is the snapshot; `restore` first parks every dynamic body out of
+  reach and runs one collision pass, so no contact cached from an earlier, unrelated state
+  survives into the next step. Every step (`step`) starts from such a restore, so a step depends
+  on (snapshot, control, sub-steps) only: a long-lived world and a fresh one give the same
+  floats, and the world between two steps is exactly its snapshot (the paper's
+  E_{i+1} = PROPAGATOR(E_i, u, Δt)), whatever the calls are cut into.
+- A box that nothing can reach within the step, that pybullet holds exactly as the snapshot has
+  it and that touches nothing is not parked and set again: it would come back to the same state
+  with no contact to remember, so the floats are the same; in a scene of many rooms such boxes
+  are most of the bodies. A box resting against a wall is parked and set as always (it has a
+  contact to forget).
 - Planar motion by construction: the robot and every movable box hang on joints of a fixed,
   shapeless base (robot: prismatic x, prismatic y; box: prismatic x, prismatic y, revolute z),
   at the height that puts them on the floor. They cannot fly, tip or sink, and gravity is
@@ -111,9 +112,9 @@ class PhysicsWorld:
         self._obstacles = frozenset(self.fixed_ids) | frozenset(self.wall_ids)
         self._movable_set = frozenset(self.movable_ids)
         self.initial = self._initial_snapshot(scene)
+        #: per box: what it was last set to in pybullet, None once pybullet has moved it
         self._placed: list[list[float] | None] = [None] * len(self.movable_ids)
         self._motors_on = [True] * len(self.movable_ids)
-        self._held = [False] * len(self.movable_ids)
         self.restore(self.initial)
 
     # --- construction ---------------------------------------------------------------------
@@ -196,21 +197,25 @@ class PhysicsWorld:
                                     targetVelocities=[[v] for v in velocities], physicsClientId=self.client)
 
     def restore(self, snapshot: np.ndarray, horizon: float | None = None):
-        """Put the world into `snapshot`, with no contact remembered from before for anything
-        that can move in the next `horizon` seconds (default: one physics step), and every
-        friction motor set from the snapshot alone. A box asleep in the snapshot (see below)
-        that pybullet holds exactly as the snapshot has it is left alone."""
+        """Put the world into `snapshot`, with no contact remembered from before and every
+        friction motor set from the snapshot alone. A box that nothing can reach within
+        `horizon` seconds (default: one physics step), that pybullet holds exactly as the
+        snapshot has it and that touches nothing is left as it is: it is already so."""
         s = snapshot.tolist()
         self._robot_state = s[0:4]
         self._boxes = boxes = [s[ROBOT_FIELDS + BODY_FIELDS * k: ROBOT_FIELDS + BODY_FIELDS * (k + 1)]
                                for k in range(len(self.movable_ids))]
         self._awake = [False] * len(boxes)
         self._update_awake(range(len(boxes)), settle=False)
-        placed = [k for k, box in enumerate(boxes) if self._awake[k] or self._placed[k] != box]
+        self._wakeable = self._wakeable_boxes(self.time_step if horizon is None else horizon)
+        wakeable, c = set(self._wakeable), self.client
+        placed = [k for k, box in enumerate(boxes)
+                  if k in wakeable or self._placed[k] != box
+                  or pb.getContactPoints(bodyA=self.movable_ids[k], physicsClientId=c)]
         self._set_joints(self.robot, (FAR_AWAY, FAR_AWAY), (0.0, 0.0))
         for k in placed:
             self._set_joints(self.movable_ids[k], (FAR_AWAY * (k + 2), FAR_AWAY, 0.0), (0.0, 0.0, 0.0))
-        pb.performCollisionDetection(physicsClientId=self.client)
+        pb.performCollisionDetection(physicsClientId=c)
         self._set_joints(self.robot, s[0:2], s[2:4])
         for k in placed:
             self._set_joints(self.movable_ids[k], boxes[k][:3], boxes[k][3:])
@@ -218,8 +223,6 @@ class PhysicsWorld:
         for k, awake in enumerate(self._awake):
             if not awake and self._motors_on[k]:
                 self._motors(k, 0.0, 0.0, 0.0)
-            self._hold(k, not awake)
-        self._wakeable = self._wakeable_boxes(self.time_step if horizon is None else horizon)
 
     def snapshot(self) -> np.ndarray:
         """The current world as one float array (see the module docstring for the layout)."""
@@ -233,11 +236,8 @@ class PhysicsWorld:
     # A friction motor costs solver time in every step, so a box that is at rest and that
     # neither the robot nor a moving box can reach within a step has its motors off and is not
     # read: nothing can move it. Whether a box is awake is a function of the current state, and
-    # `restore` sets every motor, so this hidden state never outlives a step. `_placed[k]` is
-    # what box k was last set to in pybullet (None once pybullet has moved it), so that a box
-    # asleep where it was set need not be set again; only the boxes that something could reach
-    # within the step (`_wakeable`) are looked at between sub-steps. A sleeping box is asleep in
-    # pybullet too (its activation state), so that the solver skips it.
+    # `restore` sets every motor, so this hidden state never outlives a step. Only the boxes
+    # that something could reach within the step (`_wakeable`) are looked at between sub-steps.
 
     def _motors(self, k: int, fx: float, fy: float, torque: float):
         pb.setJointMotorControlArray(self.movable_ids[k], (0, 1, 2), pb.VELOCITY_CONTROL,
@@ -257,17 +257,6 @@ class PhysicsWorld:
                 else:
                     self._motors(k, force, force, torque)
 
-    def _hold(self, k: int, asleep: bool) -> None:
-        """Let pybullet skip box k while it sleeps (it then takes no time in the solver), and
-        have it simulated again when it wakes."""
-        if asleep != self._held[k]:
-            # pybullet puts a body to sleep only where sleeping is enabled for it; an awake box
-            # must never fall asleep on pybullet's own account (its timers outlive a step)
-            state = (pb.ACTIVATION_STATE_ENABLE_SLEEPING | pb.ACTIVATION_STATE_SLEEP if asleep
-                     else pb.ACTIVATION_STATE_WAKE_UP | pb.ACTIVATION_STATE_DISABLE_SLEEPING)
-            pb.changeDynamics(self.movable_ids[k], -1, activationState=state, physicsClientId=self.client)
-            self._held[k] = asleep
-
     def _read_awake_boxes(self):
         c = self.client
         for k in self._wakeable:
@@ -280,7 +269,7 @@ class PhysicsWorld:
     def _update_awake(self, candidates, settle: bool = True):
         """Wake every box of `candidates` that something could touch in the next step; put the
         others to sleep (at exactly zero velocity, motors off) when `settle` (between sub-steps;
-        `restore` sets the boxes itself). A box woken here is set where the state has it."""
+        `restore` sets the boxes itself)."""
         rx, ry = self._robot_state[0:2]
         boxes, reach, robot_reach = self._boxes, self._reach, self._robot_reach
         moving = [k for k in candidates if abs(boxes[k][3]) + abs(boxes[k][4]) + abs(boxes[k][5]) > REST_SPEED]
@@ -294,18 +283,11 @@ class PhysicsWorld:
                 near = (x - boxes[j][0]) ** 2 + (y - boxes[j][1]) ** 2 < (reach[k] + reach[j]) ** 2
             if near != self._awake[k]:
                 self._awake[k] = near
-                if not settle:
-                    continue
-                if not near:
+                if settle and not near:
                     box[3:6] = [0.0, 0.0, 0.0]
                     self._set_joints(self.movable_ids[k], box[:3], box[3:])
-                    self._placed[k] = list(box)
+                    self._placed[k] = None  # pybullet moves it on until the step ends
                     self._motors(k, 0.0, 0.0, 0.0)
-                else:
-                    self._hold(k, False)
-                    if self._placed[k] != box:
-                        self._set_joints(self.movable_ids[k], box[:3], box[3:])
-                        self._placed[k] = list(box)
 
     def _wakeable_boxes(self, horizon: float) -> list[int]:
         """The boxes that the robot or a moving box could come to touch within `horizon`

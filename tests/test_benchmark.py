@@ -144,6 +144,20 @@ def test_small_campaign_through_the_cli(tmp_path, capsys):
     assert all(r["certified"] for r in records)
 
 
+def test_cli_benchmarks_a_generated_family_scene(tmp_path, capsys):
+    from kb.scene import load_scene, scene_from_dict
+    from planner_backend.scenegen import family_scene
+
+    out = tmp_path / "out"
+    code = cli_main(["bench", "--generate", "turned=3", "--runs", "1", "--time-limit", "20",
+                     "--configs", "knowledge", "--out", str(out), "--json"])
+    summary = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert [(r["scene"], r["solved"], r["certified"]) for r in summary["results"]] == [("turned-3", 1, 1)]
+    # the scene is kept beside the results, and is the family's variant 3
+    assert load_scene(out / "scenes" / "turned-3.yaml") == scene_from_dict(family_scene("turned", 3))
+
+
 def test_a_crashing_run_is_recorded_unsolved_and_the_others_go_on():
     # 64 MB of address space: the run's process dies while importing the planner
     crashing = RunSpec(TINY, "knowledge", 0, 1, time_limit=5.0, memory_limit_mb=64)

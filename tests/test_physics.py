@@ -123,3 +123,32 @@ def test_a_sliding_box_stops_by_friction(world):
     # deceleration μ·g: it stops after v²/(2μg) ≈ 0.10 m
     assert box(states[-1])[3] == 0.0
     assert box(states[-1])[0] - BOX_CENTER[0] == pytest.approx(1.0 / (2 * 0.5 * 9.81), rel=0.25)
+
+
+@pytest.mark.parametrize("family, variant", [("flush", 1), ("series", 2)])
+def test_a_step_is_the_same_whatever_the_world_did_before(family, variant):
+    """A planner's world jumps between the states of its tree, a replay's world walks one path:
+    both must give the same floats for the same step. The scenes have boxes lying against walls
+    and boxes far from the robot, which restore leaves alone where it can."""
+    from kb.scene import scene_from_dict
+    from planner_backend.scenegen import family_scene
+
+    scene = scene_from_dict(family_scene(family, variant))
+    tree, replay = PhysicsWorld(scene), PhysicsWorld(scene)
+    rng = np.random.default_rng(7)
+    states = [tree.initial.copy()]
+    for _ in range(400):
+        state = states[rng.integers(len(states))] if rng.random() < 0.3 else states[-1]
+        k = rng.integers(len(scene.movable_bodies))  # mostly toward a box, to push it about
+        toward = state[ROBOT_FIELDS + BODY_FIELDS * k: ROBOT_FIELDS + BODY_FIELDS * k + 2] - state[:2]
+        force = 10 * toward / (np.linalg.norm(toward) + 1e-9) + rng.normal(0, 3, 2)
+        step = tree.step(state, tuple(force), 3)
+        replay.step(states[rng.integers(len(states))], (0.0, 0.0), 3)  # somewhere else first
+        again = replay.step(state, tuple(force), 3)
+        assert (step.fixed_contact, step.touched) == (again.fixed_contact, again.touched)
+        if step.snapshot is not None:
+            assert step.snapshot.tolist() == again.snapshot.tolist()
+            states.append(step.snapshot)
+    assert len(states) > 200
+    tree.close()
+    replay.close()
