@@ -55,21 +55,23 @@ def accepts(formula: str, scene: Scene, trace: Sequence[str]) -> bool:
 
 
 def certify(scene: Scene, controls: Sequence, steps: Sequence[int], formula: str,
-            system=None) -> tuple[bool, list[str], list]:
+            system=None, trace_prefix: Sequence[str] = ()) -> tuple[bool, list[str], list]:
     """Replay `controls[i]` for `steps[i]` steps from E_init; return `(certified, trace, states)`,
-    `states` being E_init and every replayed step (up to where the replay became invalid)."""
+    `states` being E_init and every replayed step (up to where the replay became invalid).
+    With `trace_prefix` (the letters read before E_init, its own region last) the formula is
+    judged on the prefix followed by the replay's trace; `trace` is the replay's."""
     if len(controls) != len(steps):
         raise ValueError("one step count per control is needed")
     owned = system is None
     system = replay_system(scene) if owned else system
     try:
-        return _replay(scene, controls, steps, formula, system)
+        return _replay(scene, controls, steps, formula, system, trace_prefix)
     finally:
         if owned and hasattr(system, "close"):
             system.close()
 
 
-def _replay(scene, controls, steps, formula, system):
+def _replay(scene, controls, steps, formula, system, trace_prefix):
     state = system.start()
     states = [state]
     complete = True
@@ -81,4 +83,4 @@ def _replay(scene, controls, steps, formula, system):
             break
         state = result.states[-1]
     trace = collapse(region_letters(scene, [system.position(s) for s in states]))
-    return complete and accepts(formula, scene, trace), trace, states
+    return complete and accepts(formula, scene, collapse([*trace_prefix, *trace])), trace, states

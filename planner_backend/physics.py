@@ -76,13 +76,16 @@ class PhysicsWorld:
     """A scene in its own pybullet client. `close()` frees it (also on garbage collection)."""
 
     def __init__(self, scene: Scene, *, time_step: float = 1.0 / 30.0, solver_iterations: int = 20,
-                 gravity: float = GRAVITY):
+                 gravity: float = GRAVITY, force_scale: float = 1.0):
+        """`force_scale` multiplies every control force after clamping: an actuator that is not
+        what the scene says (a true world of planner_backend/model_error.py), 1 for the scene's."""
         if scene.robot.model != "sphere":
             raise ValueError("PhysicsWorld simulates the sphere robot only")
         self.scene = scene
         self.time_step = time_step
         self.max_force = scene.robot.max_force
         self.max_speed = scene.robot.max_speed
+        self.force_scale = force_scale
         self.movable_names = tuple(b.name for b in scene.movable_bodies)
         self.client = pb.connect(pb.DIRECT)
         c = self.client
@@ -322,6 +325,7 @@ class PhysicsWorld:
         at the first sub-step that touches a fixed body (the snapshot is then None)."""
         self.restore(snapshot)
         fx, fy = self.clamp_force(*control)
+        fx, fy = fx * self.force_scale, fy * self.force_scale
         touched: set[int] = set()
         for _ in range(substeps):
             contacts = self.substep(fx, fy)

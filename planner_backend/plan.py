@@ -8,10 +8,12 @@ certification by replay against φ and, with `out_dir`, `trajectory.json`, `plan
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -101,6 +103,18 @@ def _write_trajectory(path: Path, scene: Scene, result, robot, bodies, dt: float
     return path
 
 
+@dataclass
+class Solution:
+    """What `solve_plan` found: the `plan` JSON (run_plan's, without the files), the planner's
+    result (None when it never ran: an infeasible formula) and the certifying replay's states,
+    E_init first, one per step; `dt` the seconds per step."""
+
+    plan: dict
+    result: object | None = None
+    states: list = field(default_factory=list)
+    dt: float = 0.0
+
+
 def run_plan(scene: Scene, *, formula: str | None = None, seed: int = 0, time_limit: float = 60.0,
              knowledge: bool = True, planner: str = "ltl", kb: KnowledgeBase | None = None,
              out_dir: str | Path | None = None,
@@ -109,6 +123,34 @@ def run_plan(scene: Scene, *, formula: str | None = None, seed: int = 0, time_li
     """Plan `formula` (default: the scene's) in `scene`; the contract's `plan` JSON plus
     `exit_code` (0 solved, 1 not solved in time, 2 infeasible), `tree_size`, `iterations`, `seed`,
     `planner`, `knowledge`, `reason` (why unsolved). Nothing is written when `out_dir` is None."""
+    solution = solve_plan(scene, formula=formula, seed=seed, time_limit=time_limit, knowledge=knowledge,
+                          planner=planner, kb=kb, progress=progress, should_stop=should_stop)
+    out, result = solution.plan, solution.result
+    if out_dir is not None and out["solved"]:
+        from planner_backend.render import draw, plan_title
+
+        robot, bodies = _robot_and_bodies(scene, solution.states)
+        out_dir = Path(out_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        trajectory = _write_trajectory(out_dir / "trajectory.json", scene, result, robot, bodies,
+                                       solution.dt, out["formula"], out["simplified"])
+        title = plan_title(out["formula"], out["simplified"], result.planning_time, result.solved)
+        picture, animation = draw(scene, robot[:, :2], bodies, _pushing_steps(bodies), title, out_dir,
+                                  solution.dt)
+        out.update(trajectory=str(trajectory), picture=str(picture), animation=str(animation))
+    return out
+
+
+def solve_plan(scene: Scene, *, formula: str | None = None, seed: int = 0, time_limit: float = 60.0,
+               knowledge: bool = True, planner: str = "ltl", kb: KnowledgeBase | None = None,
+               progress: Callable[[dict], None] | None = None,
+               should_stop: Callable[[], bool] | None = None, trace_prefix: Sequence[str] = ()) -> Solution:
+    """`run_plan` without the files, keeping the planner's result and the replay's states.
+
+    `trace_prefix` plans the rest of a task already under way (planner_backend/execution.py):
+    the letters the trace has read so far, the region of the scene's start last; the planner
+    starts from the automaton state they lead to, and certification judges φ on the prefix
+    followed by the replay's trace (`trace` is the replay's own)."""
     formula = _check_arguments(scene, formula, planner, time_limit)
     if kb is None:
         from kb.local import LocalKnowledgeBase
@@ -122,13 +164,18 @@ def run_plan(scene: Scene, *, formula: str | None = None, seed: int = 0, time_li
            "picture": None, "animation": None, "exit_code": 2, "tree_size": 0, "iterations": 0,
            "seed": seed, "planner": planner, "knowledge": knowledge, "reason": "infeasible"}
     if not evaluation["feasible"] or psi is None:
-        return out
+        return Solution(out)
 
     from planner_backend.automaton import build_automaton
     from planner_backend.certify import certify
     from planner_backend.decomposition import TriangularDecomposition
 
     automaton = build_automaton(ltl.normalize(psi), scene.proposition_names)
+    if trace_prefix:
+        initial = automaton.run(trace_prefix)
+        if initial is None:
+            return Solution({**out, "exit_code": 1, "reason": "start-rejected"})
+        automaton = dataclasses.replace(automaton, initial=initial)
     guidance = None
     if knowledge and planner == "ltl" and scene.robot.model == "sphere":
         from planner_backend.guidance import knowledge_guidance
@@ -151,21 +198,10 @@ def run_plan(scene: Scene, *, formula: str | None = None, seed: int = 0, time_li
                iterations=result.stats.iterations, exit_code=0 if result.solved else 1,
                reason=result.reason)
     if not result.solved:
-        return out
+        return Solution(out, result, dt=system.dt)
 
-    certified, trace, states = certify(scene, result.controls, result.steps, phi)
+    certified, trace, states = certify(scene, result.controls, result.steps, phi, trace_prefix=trace_prefix)
     robot, bodies = _robot_and_bodies(scene, states)
-    pushing = _pushing_steps(bodies)
-    out.update(trace=trace, certified=certified, pushes=int(pushing.sum()),
+    out.update(trace=trace, certified=certified, pushes=int(_pushing_steps(bodies).sum()),
                path_length=round(float(np.hypot(*np.diff(robot[:, :2], axis=0).T).sum()), 4))
-    if out_dir is not None:
-        from planner_backend.render import draw, plan_title
-
-        out_dir = Path(out_dir)
-        out_dir.mkdir(parents=True, exist_ok=True)
-        trajectory = _write_trajectory(out_dir / "trajectory.json", scene, result, robot, bodies,
-                                       system.dt, phi, psi)
-        title = plan_title(phi, psi, result.planning_time, result.solved)
-        picture, animation = draw(scene, robot[:, :2], bodies, pushing, title, out_dir, system.dt)
-        out.update(trajectory=str(trajectory), picture=str(picture), animation=str(animation))
-    return out
+    return Solution(out, result, states, system.dt)

@@ -56,14 +56,15 @@ class PushSystem:
     """`System` of a sphere-robot scene; counts knowledge-base queries and pushing steps."""
 
     def __init__(self, scene: Scene, kb: KnowledgeBase | None, scene_id: str | None, *,
-                 knowledge: bool = True, dt: float = 0.1, min_steps: int = 1, max_steps: int = 10):
+                 knowledge: bool = True, dt: float = 0.1, min_steps: int = 1, max_steps: int = 10,
+                 force_scale: float = 1.0):
         if knowledge and (kb is None or scene_id is None):
             raise ValueError("knowledge mode needs a knowledge base and a loaded scene id")
         self.scene = scene
         self.kb = kb
         self.scene_id = scene_id
         self.knowledge = knowledge
-        self.world = PhysicsWorld(scene)
+        self.world = PhysicsWorld(scene, force_scale=force_scale)
         self.substeps = max(1, round(dt / self.world.time_step))
         self.dt = self.substeps * self.world.time_step
         self.min_steps = min_steps

@@ -1,0 +1,537 @@
+"""Closed-loop execution of a plan in a true world (planner_backend/model_error.py).
+
+A plan is a sequence of open-loop forces that certifies in the world it was planned in. The
+executor carries it out in a world whose masses, frictions, poses and actuator differ, observing
+the true state after every control (one step of the plan's dt):
+
+- tracking: the control is the plan's force plus a feedback on the robot's deviation from the
+  reference (the plan's predicted states): a discrete PD law whose error dynamics have a double
+  pole at `POLE` for the robot alone, with the mass the robot moves (its own and, in contact, the
+  bodies it touches, as the scene knows them);
+- checking: when the true state has drifted from the reference by more than `TOLERANCE` (robot
+  position, or a body's position plus its turn at its corners), the rest of the plan is rolled
+  out from the observed state in the executor's model (the scene: masses and frictions as
+  known), tracked with the same feedback (an open-loop roll-out is as fragile as the plan
+  itself). If it still satisfies φ (the trace so far followed by the roll-out's, without
+  touching a fixed body), the roll-out becomes the new reference (re-anchoring); if not, the
+  rest of the plan is invalid or useless:
+- re-planning: the robot brakes until it and every body are at rest (backing off a body it
+  touches, so that the plan starts clear of everything), and the planner (`solve_plan`,
+  knowledge mode, the executor's model) plans from the observed poses, starting from the
+  automaton state of the true trace so far; its certified plan becomes the reference;
+- the end: a plan ends where φ is just satisfied, often just inside the last region, so every
+  reference ends with TAIL_STEPS steps that hold the robot where the plan ends (feeding forward
+  the floor friction of a body it pushes there), and a robot a little behind still gets there;
+- stalls: before re-planning or re-anchoring, a body the robot has been pushing for `STALL_STEPS`
+  steps that has not moved while the reference moved it is probed with the robot's full force
+  for `PROBE_STEPS` steps; if it still does not move, it is too heavy for this robot in this
+  world. The executor's model then says so (its friction raised so that μ·m·g exceeds the force
+  bound by `IMMOVABLE_MARGIN`), so the rule base classifies it immovable when re-planning: the
+  planner goes another way, or Evaluate finds φ infeasible and execution ends with that reason.
+
+Execution ends when the true trace satisfies φ (success), or with a reason: `collision` (the
+robot touched a fixed body), `outside-workspace`, `rejected` (the trace violates φ),
+`infeasible`, `no-plan` (a re-plan found nothing in its time limit), `replans-exhausted`
+(`max_replans`), `steps-exhausted` (STEP_BUDGET times the plan's steps), `stopped`
+(cancelled). Every count is bounded, so it always ends. With a zero error model the true world
+is the nominal one, the feedback is zero and no check is ever due: the execution is the plan's
+replay, float for float.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+import shapely
+
+from kb import ltl
+from kb.scene import GRAVITY, Scene
+from planner_backend.automaton import build_automaton
+from planner_backend.physics import BODY_FIELDS, ROBOT_FIELDS
+from planner_backend.push_system import PushSystem
+
+#: Deviation (m) from the reference beyond which the rest of the plan is checked.
+TOLERANCE = 0.02
+#: Double pole of the robot's tracking-error dynamics per step (0: deadbeat, 1: no feedback).
+POLE = 0.3
+#: Steps at the end of a reference that hold the robot where the plan ends.
+TAIL_STEPS = 10
+#: Re-plans one execution may make, and its steps, as a multiple of the first plan's (at least
+#: `MIN_STEP_BUDGET`).
+MAX_REPLANS = 6
+STEP_BUDGET = 4
+MIN_STEP_BUDGET = 600
+#: Speed (m/s, rad/s) below which the robot and a body are at rest, and the most braking steps.
+REST_SPEED = 1e-3
+BRAKE_STEPS = 20
+#: Clearance (m) the robot keeps from every body when it re-plans, and its speed (m/s) to get it.
+BACK_OFF = 0.02
+BACK_OFF_SPEED = 0.2
+#: A stall: steps in contact with a body that moved less than STALL_MOTION (m) while the
+#: reference moved it more than STALL_EXPECTED (m); the probe's steps at full force.
+STALL_STEPS = 5
+STALL_MOTION = 1e-3
+STALL_EXPECTED = 0.01
+PROBE_STEPS = 5
+#: How far beyond the force bound a body found too heavy is made in the executor's model.
+IMMOVABLE_MARGIN = 1.5
+
+
+@dataclass
+class Reference:
+    """What the executor tracks: one control per step and the predicted states, `states[0]`
+    where the first control starts (so `len(states) == len(controls) + 1`)."""
+
+    controls: list[tuple[float, float]]
+    states: list[np.ndarray]
+    planned: int = -1  # the steps before the tail (-1: all of them)
+
+    def __post_init__(self):
+        if self.planned < 0:
+            self.planned = len(self.controls)
+
+    @classmethod
+    def from_segments(cls, controls: Sequence, steps: Sequence[int], states: Sequence) -> "Reference":
+        """A plan's controls, `controls[i]` held for `steps[i]` steps, and its replayed states,
+        with a tail."""
+        per_step = [(float(c[0]), float(c[1])) for c, n in zip(controls, steps) for _ in range(int(n))]
+        return cls(per_step, [np.asarray(s, dtype=float) for s in states[:len(per_step) + 1]]).with_tail()
+
+    def with_tail(self, end=None) -> "Reference":
+        """This reference followed by TAIL_STEPS steps that hold the robot at rest where it ends
+        (or where the state `end` has it):
+        a plan ends where the task is just done, often just inside the last region, and a robot
+        a little behind its reference still gets there."""
+        rest = np.array(self.states[-1] if end is None else end, dtype=float)
+        rest[2:4] = 0.0
+        return Reference(self.controls + [(0.0, 0.0)] * TAIL_STEPS, self.states + [rest] * TAIL_STEPS,
+                         len(self.controls))
+
+    def __len__(self) -> int:
+        return len(self.controls)
+
+
+@dataclass
+class Execution:
+    """One execution: whether the true trace satisfied φ, why it ended (`reason`: "accepted" or
+    a failure of the module docstring, with `detail`), the re-plans and re-anchorings made, the
+    steps taken, its wall-clock time (planning included), the true trace, and the true states
+    and the controls applied (E_init of the true world first)."""
+
+    succeeded: bool
+    reason: str
+    detail: str | None
+    replans: int
+    reanchors: int
+    steps: int
+    time: float
+    trace: list[str]
+    events: list[dict] = field(default_factory=list)
+    states: list[np.ndarray] = field(default_factory=list, repr=False)
+    controls: list[tuple[float, float]] = field(default_factory=list, repr=False)
+
+    def to_dict(self) -> dict:
+        return {"succeeded": self.succeeded, "reason": self.reason, "detail": self.detail,
+                "replans": self.replans, "reanchors": self.reanchors, "steps": self.steps,
+                "time": round(self.time, 4), "trace": self.trace, "events": self.events}
+
+
+class _Ended(Exception):
+    """Execution is over (raised from deep inside a step, caught by `Executor.run`)."""
+
+    def __init__(self, reason: str, detail: str | None = None):
+        super().__init__(reason)
+        self.reason, self.detail = reason, detail
+
+
+def _advance(system: PushSystem, state, control):
+    """One step of `system`'s physics from `state`: (the new state, the movable bodies touched),
+    or (None, "collision" | "outside-workspace")."""
+    outcome = system.world.step(state, control, system.substeps)
+    if outcome.fixed_contact:
+        return None, "collision"
+    new = outcome.snapshot
+    x0, y0, x1, y1 = system.workspace
+    if not (x0 <= new[0] <= x1 and y0 <= new[1] <= y1):
+        return None, "outside-workspace"
+    return new, outcome.touched
+
+
+class Letters:
+    """The region letter of a point ("" for none), for a scene's regions: the same as
+    certify.region_letters, asked once a step (bounding boxes first: most points are far from
+    most regions)."""
+
+    def __init__(self, scene: Scene):
+        self.regions = [(r.name, r.shape.bounds, r.shape) for r in scene.regions]
+        for _, _, shape in self.regions:
+            shapely.prepare(shape)
+
+    def __call__(self, x: float, y: float) -> str:
+        for name, (x0, y0, x1, y1), shape in self.regions:
+            if x0 <= x <= x1 and y0 <= y <= y1 and shapely.contains_xy(shape, x, y):
+                return name
+        return ""
+
+
+class Executor:
+    """Executes plans of `scene` for `formula` (φ) in true worlds; re-plans through `kb` (see the
+    module docstring). `time_limit` bounds each re-plan, `seed` seeds them."""
+
+    def __init__(self, scene: Scene, formula: str, kb, *, seed: int = 0, time_limit: float = 60.0,
+                 max_replans: int = MAX_REPLANS, tolerance: float = TOLERANCE):
+        self.scene = scene
+        self.formula = formula
+        self.kb = kb
+        self.seed = seed
+        self.time_limit = time_limit
+        self.max_replans = max_replans
+        self.tolerance = tolerance
+        self.automaton = build_automaton(ltl.normalize(formula), scene.proposition_names)
+        self.letter = Letters(scene)
+        self.halves = [(b.box.size[0] / 2, b.box.size[1] / 2) for b in scene.movable_bodies]
+        self.reach = [math.hypot(*h) for h in self.halves]
+        #: the model's physics, for roll-outs (a run that learns has its own)
+        self.nominal = PushSystem(scene, None, None, knowledge=False)
+
+    def close(self):
+        self.nominal.close()
+
+    # --- one world ------------------------------------------------------------------------
+
+    def run(self, world, reference: Reference, should_stop: Callable[[], bool] | None = None,
+            system: PushSystem | None = None) -> Execution:
+        """Execute `reference` (a plan of the nominal scene) in `world` (a model_error.TrueWorld),
+        acting in `system` (default: a new `world.physics()`, closed at the end)."""
+        begin = time.perf_counter()
+        run = _Run(self, world, reference, should_stop, system)
+        try:
+            run.execute()
+            reason, detail = "accepted", None
+        except _Ended as ended:
+            reason, detail = ended.reason, ended.detail
+        finally:
+            run.close()
+        return Execution(reason == "accepted", reason, detail, run.replans, run.reanchors, len(run.controls),
+                         time.perf_counter() - begin, run.trace, run.events, run.states, run.controls)
+
+
+class _Run:
+    """The state of one execution."""
+
+    def __init__(self, executor: Executor, world, reference: Reference, should_stop, system):
+        self.x = executor
+        self.should_stop = should_stop
+        self.owned = [] if system is not None else [world.physics()]  # systems to close at the end
+        self.true = system if system is not None else self.owned[0]
+        self.model = executor.scene  # the executor's model: the scene, and what it learned
+        self.nominal = executor.nominal
+        self.reference = reference
+        self.k = 0  # index of the next control in the reference
+        self.budget = max(MIN_STEP_BUDGET, STEP_BUDGET * len(reference))
+        self.replans = self.reanchors = 0
+        self.events: list[dict] = []  # the re-plans: at which step, why
+        state = self.true.start()
+        self.states = [state]
+        self.controls: list[tuple[float, float]] = []
+        self.touched: list[frozenset[int]] = [frozenset()]  # per state: bodies touched reaching it
+        self.expected: list[np.ndarray] = []  # per step: how far the reference moved each body
+        letter = executor.letter(*state[:2])
+        self.trace = [letter]
+        self.z = executor.automaton.step(executor.automaton.initial, letter)
+        ids = self.true.world.movable_ids
+        self.index_of = {uid: k for k, uid in enumerate(ids)}
+        self._know_bodies()
+
+    def _know_bodies(self):
+        """Masses and floor friction forces μ·m·g of the movable bodies in the model, by id."""
+        ids, bodies = self.true.world.movable_ids, self.model.movable_bodies
+        self.body_mass = {uid: b.mass for uid, b in zip(ids, bodies)}
+        self.friction_force = {uid: b.friction * b.mass * GRAVITY for uid, b in zip(ids, bodies)}
+
+    def close(self):
+        for system in self.owned:
+            system.close()
+
+    # --- the loop -------------------------------------------------------------------------
+
+    def execute(self):
+        accepting = self.x.automaton.accepting
+        if self.z is None:
+            raise _Ended("rejected", "the start region already violates the formula")
+        if self._deviation(self.states[-1], self.reference.states[0]) > self.x.tolerance:
+            self._check()
+        while self.z not in accepting:
+            if self.should_stop is not None and self.should_stop():
+                raise _Ended("stopped", "execution was cancelled")
+            reference, k = self.reference, self.k
+            if k >= len(reference):
+                self._replan("the plan ended before the task was done")
+                continue
+            control = self._tracked(self.states[-1], self.touched[-1], reference, k)
+            self.k += 1
+            self._step(control, self._motions(reference.states[k], reference.states[k + 1]))
+            if self.k < reference.planned and \
+                    self._deviation(self.states[-1], reference.states[self.k]) > self.x.tolerance:
+                self._check()
+
+    def _step(self, control, expected=None):
+        """Apply `control` for one step in the true world; observe, read the letter, step φ.
+        `expected`: how far the reference moved each body in this step (none: not tracking)."""
+        if len(self.controls) >= self.budget:
+            raise _Ended("steps-exhausted", f"{self.budget} steps taken")
+        state, touched = _advance(self.true, self.states[-1], control)
+        self.controls.append(control)
+        if state is None:
+            raise _Ended(touched, "the robot touched a fixed body" if touched == "collision"
+                         else "the robot left the workspace")
+        self.states.append(state)
+        self.touched.append(touched)
+        self.expected.append(np.zeros(len(self.x.reach)) if expected is None else expected)
+        letter = self.x.letter(*state[:2])
+        if letter != self.trace[-1]:
+            self.trace.append(letter)
+            self.z = self.x.automaton.step(self.z, letter)
+            if self.z is None:
+                raise _Ended("rejected", f"entering {letter or 'no region'} violates the formula")
+
+    def _tracked(self, state, touched, reference: Reference, k: int) -> tuple[float, float]:
+        """`reference`'s control k plus the feedback on the deviation of `state` from its state k;
+        `touched`: the bodies the robot touched in the step that reached `state`. In the tail, the
+        floor friction of the bodies it pushes is fed forward along the way left to go."""
+        fx, fy = reference.controls[k]
+        target = reference.states[k]
+        ex, ey = target[0] - state[0], target[1] - state[1]
+        evx, evy = target[2] - state[2], target[3] - state[3]
+        if ex == ey == evx == evy == 0.0:
+            return fx, fy
+        dt = self.true.dt
+        alpha = (1 - POLE) ** 2
+        beta = 1 + alpha / 3 - POLE ** 2
+        gain = (self.true.robot_mass + sum(self.body_mass[uid] for uid in touched)) / dt ** 2
+        fx += gain * (alpha * ex + beta * evx * dt)
+        fy += gain * (alpha * ey + beta * evy * dt)
+        gap = math.hypot(ex, ey)
+        if touched and k >= reference.planned and gap > STALL_MOTION:
+            feed = sum(self.friction_force[uid] for uid in touched) / gap
+            fx, fy = fx + feed * ex, fy + feed * ey
+        return self.true.world.clamp_force(fx, fy)
+
+    # --- deviation, roll-out, re-anchoring ------------------------------------------------
+
+    def _deviation(self, state, target) -> float:
+        """The largest of the robot's distance from `target` and every body's (its position's
+        distance plus its turn times its half diagonal)."""
+        worst = math.hypot(state[0] - target[0], state[1] - target[1])
+        a = state[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)
+        b = target[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)
+        if len(a):
+            body = np.hypot(a[:, 0] - b[:, 0], a[:, 1] - b[:, 1]) + np.abs(a[:, 2] - b[:, 2]) * self.x.reach
+            worst = max(worst, float(body.max()))
+        return worst
+
+    def _check(self):
+        """Track the rest of the reference from the observed state in the model: the prediction
+        becomes the new reference when it still satisfies φ, else re-plan."""
+        if self._stalled_body() is not None:
+            return
+        rolled = self._roll_out()
+        if isinstance(rolled, str):
+            self._replan(f"tracking the rest of the plan from the observed state {rolled}")
+        else:
+            self.reference, self.k = rolled, 0
+            self.reanchors += 1
+
+    def _roll_out(self) -> Reference | str:
+        """The rest of the reference's planned steps tracked from the observed state in the
+        model, then its tail, as a new reference (the controls the tracking gave, the states
+        predicted, and the same tail: where the plan ends, not where the prediction does); or what goes wrong before φ is satisfied: a fixed
+        body touched, the workspace left, φ violated, or φ still unsatisfied at the end."""
+        automaton = self.x.automaton
+        state, touched = self.states[-1], self.touched[-1]
+        z, letter = self.z, self.trace[-1]
+        states, controls = [state], []
+
+        def advance(reference, k):
+            nonlocal state, touched, z, letter
+            control = self._tracked(state, touched, reference, k)
+            state, touched = _advance(self.nominal, state, control)
+            if state is None:
+                return f"touches a fixed body {k - self.k + 1} steps ahead" if touched == "collision" \
+                    else f"leaves the workspace {k - self.k + 1} steps ahead"
+            new = self.x.letter(*state[:2])
+            if new != letter and z not in automaton.accepting:
+                z, letter = automaton.step(z, new), new
+                if z is None:
+                    return f"violates the formula {k - self.k + 1} steps ahead, entering {new or 'no region'}"
+            return control
+
+        for k in range(self.k, self.reference.planned):
+            control = advance(self.reference, k)
+            if isinstance(control, str):
+                if z in automaton.accepting:
+                    break  # done before: execution ends there
+                return control
+            states.append(state)
+            controls.append(control)
+        rolled = Reference(controls, states).with_tail(self.reference.states[-1])
+        for k in range(len(controls), len(rolled)):
+            if z in automaton.accepting:
+                break
+            if isinstance(advance(rolled, k), str):
+                break
+        return rolled if z in automaton.accepting else "ends with the formula unsatisfied"
+
+    # --- stalls ---------------------------------------------------------------------------
+
+    def _stalled_body(self) -> int | None:
+        """A body found too heavy (see the module docstring): its index, after re-planning
+        with the model that says so; None when no body stalled or the probe moved it."""
+        if len(self.expected) < STALL_STEPS:
+            return None
+        common = frozenset.intersection(*self.touched[-STALL_STEPS:])
+        expected = np.sum(self.expected[-STALL_STEPS:], axis=0)
+        moved = self._motions(self.states[-STALL_STEPS - 1], self.states[-1])
+        for uid in common:
+            k = self.index_of[uid]
+            if moved[k] >= STALL_MOTION or expected[k] < STALL_EXPECTED:
+                continue
+            if self._probe(k):
+                self._learn_immovable(k)
+                self._replan(f"{self.model.movable_bodies[k].name} did not move under the robot's full force")
+                return k
+        return None
+
+    @staticmethod
+    def _motions(before, after) -> np.ndarray:
+        """How far each body moved between two states (m)."""
+        a = before[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)
+        b = after[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)
+        return np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
+
+    def _probe(self, k: int) -> bool:
+        """Push body k with the robot's full force toward its centre for PROBE_STEPS steps:
+        whether it stayed where it was."""
+        before = self.states[-1]
+        i = ROBOT_FIELDS + BODY_FIELDS * k
+        for _ in range(PROBE_STEPS):
+            state = self.states[-1]
+            dx, dy = state[i] - state[0], state[i + 1] - state[1]
+            norm = math.hypot(dx, dy)
+            force = self.true.max_force / norm
+            self._step((dx * force, dy * force))
+        return self._motions(before, self.states[-1])[k] < STALL_MOTION
+
+    def _learn_immovable(self, k: int):
+        """The model now holds body k too heavy to push: friction with μ·m·g = the force bound
+        times IMMOVABLE_MARGIN."""
+        body = self.model.movable_bodies[k]
+        friction = IMMOVABLE_MARGIN * self.model.robot.max_force / (body.mass * GRAVITY)
+        learned = dataclasses.replace(body, friction=max(body.friction, friction))
+        self.model = dataclasses.replace(self.model, bodies=tuple(learned if b.name == body.name else b
+                                                                  for b in self.model.bodies))
+        self.nominal = PushSystem(self.model, None, None, knowledge=False)
+        self.owned.append(self.nominal)
+        self._know_bodies()
+
+    # --- re-planning ----------------------------------------------------------------------
+
+    def _replan(self, why: str):
+        """Brake to rest, then plan the rest of the task from the observed poses."""
+        from planner_backend.plan import solve_plan
+
+        if self.replans >= self.x.max_replans:
+            raise _Ended("replans-exhausted", f"{why}, after {self.replans} re-plans")
+        self.replans += 1
+        self.events.append({"step": len(self.controls), "replan": why})
+        self._brake()
+        self._back_off()
+        state = self.states[-1]
+        scene = self.scene_at(state)
+        solution = solve_plan(scene, formula=self.x.formula, seed=self.x.seed + self.replans,
+                              time_limit=self.x.time_limit, kb=self.x.kb, trace_prefix=self.trace,
+                              should_stop=self.should_stop)
+        plan = solution.plan
+        if plan["exit_code"] == 2:
+            nonvalid = self.x.kb.evaluate(self.x.kb.load(scene), self.x.formula)["nonvalid"]
+            closed = ", ".join(f"{n['proposition']} {n['reason']}" for n in nonvalid) or "none"
+            raise _Ended("infeasible", f"{why}; in the observed world the formula is infeasible "
+                                       f"(nonvalid: {closed})")
+        if not plan["solved"]:
+            raise _Ended("no-plan", f"{why}; re-planning found no plan ({plan['reason']})")
+        result = solution.result
+        self.reference = Reference.from_segments(result.controls, result.steps, solution.states)
+        self.k = 0
+        self.budget = max(self.budget, len(self.controls) + STEP_BUDGET * len(self.reference))
+
+    def _brake(self):
+        """Steps that bring the robot to rest, until every body is at rest too."""
+        true = self.true
+        for _ in range(BRAKE_STEPS):
+            state = self.states[-1]
+            speeds = np.abs(state[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)[:, 3:6])
+            if math.hypot(state[2], state[3]) < REST_SPEED and (not len(speeds) or speeds.max() < REST_SPEED):
+                return
+            mass = true.robot_mass / true.dt
+            self._step(true.world.clamp_force(-mass * state[2], -mass * state[3]))
+
+    def _back_off(self):
+        """Steps that move the robot BACK_OFF clear of the bodies it touches, then to rest: a
+        plan starts from rest and, in the rule base, from a robot that overlaps nothing."""
+        state = self.states[-1]
+        close = [k for k in range(len(self.x.reach)) if self._clearance(state, k) < BACK_OFF]
+        if not close:
+            return
+        true = self.true
+        for _ in range(BRAKE_STEPS):
+            state = self.states[-1]
+            away = np.zeros(2)
+            for k in close:
+                gap = self._clearance(state, k)
+                if gap < BACK_OFF:
+                    away += self._away_from(state, k)
+            if not away.any():
+                break
+            desired = away / np.hypot(*away) * BACK_OFF_SPEED
+            mass = true.robot_mass / true.dt
+            self._step(true.world.clamp_force(mass * (desired[0] - state[2]), mass * (desired[1] - state[3])))
+        self._brake()
+
+    def _box_frame(self, state, k: int):
+        """Body k's half sizes and the robot's centre in the body's frame."""
+        i = ROBOT_FIELDS + BODY_FIELDS * k
+        x, y, yaw = state[i:i + 3]
+        c, s = math.cos(yaw), math.sin(yaw)
+        dx, dy = state[0] - x, state[1] - y
+        return self.x.halves[k], (c * dx + s * dy, -s * dx + c * dy), (c, s)
+
+    def _clearance(self, state, k: int) -> float:
+        """Distance between the robot's disc and body k's rectangle (negative: overlap)."""
+        (hx, hy), (u, v), _ = self._box_frame(state, k)
+        return math.hypot(max(abs(u) - hx, 0.0), max(abs(v) - hy, 0.0)) - self.model.robot.radius
+
+    def _away_from(self, state, k: int) -> np.ndarray:
+        """The unit vector from body k's point nearest to the robot toward the robot's centre."""
+        (hx, hy), (u, v), (c, s) = self._box_frame(state, k)
+        du, dv = u - max(-hx, min(hx, u)), v - max(-hy, min(hy, v))
+        if du == dv == 0.0:  # the centre inside the rectangle: out through the nearest side
+            du, dv = (math.copysign(1.0, u), 0.0) if hx - abs(u) < hy - abs(v) else (0.0, math.copysign(1.0, v))
+        world = np.array([c * du - s * dv, s * du + c * dv])
+        return world / np.hypot(*world)
+
+    def scene_at(self, state) -> Scene:
+        """The executor's model with the robot and the movable bodies where `state` has them."""
+        poses = iter(state[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)[:, :3].tolist())
+        bodies = []
+        for body in self.model.bodies:
+            if body.movable:
+                x, y, yaw = next(poses)
+                body = dataclasses.replace(body, box=dataclasses.replace(body.box, center=(x, y), yaw=yaw))
+            bodies.append(body)
+        robot = dataclasses.replace(self.model.robot, start=(float(state[0]), float(state[1]), 0.0))
+        return dataclasses.replace(self.model, robot=robot, bodies=tuple(bodies))
