@@ -30,6 +30,10 @@ OVERRUN = 120.0
 CANCEL_GRACE = 3.0
 #: Finished jobs remembered (the oldest are forgotten first; their files stay).
 KEEP_FINISHED = 200
+#: Request fields that ask for executions under model error (not options of `run_plan`), and
+#: the seconds a job may take per world executed beyond its re-plans' time limits.
+EXECUTION_FIELDS = ("robustness", "worlds", "model_error", "pose_error", "actuation_error")
+OVERRUN_PER_WORLD = 30.0
 
 
 @dataclass
@@ -73,14 +77,45 @@ def run_job(scene_doc: dict, options: dict, out_dir: str, events, cancel) -> Non
     try:
         from planner_backend.plan import run_plan
 
-        plan = run_plan(scene_from_dict(scene_doc, "scene"), out_dir=out_dir,
-                        progress=lambda p: events.put(("progress", _json_safe(p))),
+        asked = {k: options.pop(k) for k in EXECUTION_FIELDS if k in options}
+        scene = scene_from_dict(scene_doc, "scene")
+        plan = run_plan(scene, out_dir=out_dir, progress=lambda p: events.put(("progress", _json_safe(p))),
                         should_stop=cancel.is_set, **options)
+        if plan["solved"] and (asked.get("robustness") or asked.get("worlds")):
+            plan.update(_under_model_error(scene, plan, asked, options, events, cancel))
         events.put(("done", _json_safe(plan)))
     except OntoplanError as exc:
         events.put(("failed", from_ontoplan_error(exc).body()))
     except Exception as exc:  # noqa: BLE001 - reported to the client as the job's failure
         events.put(("failed", Problem(500, "plan-crashed", f"{type(exc).__name__}: {exc}").body()))
+
+
+def _under_model_error(scene, plan: dict, asked: dict, options: dict, events, cancel) -> dict:
+    """The plan's `robustness` and `execution` (planner_backend/execution.py), as asked, with the
+    progress of every world executed sent as `{"execution": ...}`."""
+    from planner_backend.execution import under_model_error
+    from planner_backend.model_error import ErrorModel
+
+    relative = asked.get("model_error", 0.1)
+    model = ErrorModel.checked(mass=relative, friction=relative, pose=asked.get("pose_error", 0.02),
+                               actuation=asked.get("actuation_error", relative))
+    return under_model_error(scene, plan["trajectory"], model, robustness_worlds=asked.get("robustness"),
+                             worlds=asked.get("worlds"), seed=options.get("seed", 0),
+                             time_limit=options.get("time_limit", 60.0), planning_time=plan["planning_time"],
+                             progress=lambda p: events.put(("progress", {"execution": p})),
+                             should_stop=cancel.is_set)
+
+
+def job_deadline(request: dict) -> float:
+    """Seconds a job may run before it counts as overrun: its planning time limit and OVERRUN,
+    and for each world it executes every re-plan's time limit and OVERRUN_PER_WORLD."""
+    from planner_backend.execution import MAX_REPLANS
+
+    time_limit = request.get("time_limit", 60.0)
+    worlds = request.get("worlds") or 0
+    robustness = request.get("robustness") or 0
+    return (time_limit + OVERRUN + worlds * (MAX_REPLANS * time_limit + OVERRUN_PER_WORLD)
+            + robustness * OVERRUN_PER_WORLD / 10)
 
 
 class PlanJobs:
@@ -154,7 +189,7 @@ class PlanJobs:
                              name=f"monitor-{job.id}", daemon=True).start()
 
     def _monitor(self, job: Job, process, events, cancel) -> None:
-        deadline = job.started + job.request.get("time_limit", 60.0) + OVERRUN
+        deadline = job.started + job_deadline(job.request)
         cancelled_at = None
         outcome = None
         while outcome is None:

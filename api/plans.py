@@ -9,6 +9,7 @@ from flask_smorest import Blueprint
 from api.app import get_jobs, get_knowledge
 from api.auth import requires_token
 from api.schemas import PlanCreated, PlanJob, PlanRequest
+from planner_backend.model_error import check_scene
 
 blp = Blueprint("plans", __name__, url_prefix="/v1/plans", description="plan jobs (Algorithm 3)")
 
@@ -22,8 +23,12 @@ FILES = {"picture": ("plan.png", "image/png"), "animation": ("plan.gif", "image/
 @blp.response(202, PlanCreated)
 @blp.alt_response(429, "TOO_MANY_REQUESTS")
 def plan_start(body):
-    """Start planning on a stored scene; poll GET /v1/plans/{id}."""
+    """Start planning on a stored scene; poll GET /v1/plans/{id}. With `robustness` or `worlds`,
+    the plan is then replayed and executed in sampled true worlds (pushing robots only)."""
     scene = get_knowledge().stored_scene(body["scene_id"])
+    for asked in ("worlds", "robustness"):
+        if body.get(asked):
+            check_scene(scene, asked)
     job = get_jobs().submit(scene, body)
     return {"id": job.id}, 202, {"Location": f"/v1/plans/{job.id}"}
 

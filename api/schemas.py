@@ -19,6 +19,9 @@ from marshmallow import fields, validate
 
 #: The largest time limit a plan job may ask for, in seconds.
 MAX_PLAN_TIME = 600.0
+#: The most true worlds a plan job may execute in, and replay its plan in.
+MAX_EXECUTION_WORLDS = 100
+MAX_ROBUSTNESS_WORLDS = 1000
 #: Answer and time limits of `/v1/query`.
 MAX_QUERY_ANSWERS = 1000
 MAX_QUERY_SECONDS = 10.0
@@ -356,6 +359,21 @@ class PlanRequest(ma.Schema):
     time_limit = number(load_default=60.0, validate=validate.Range(min=0, max=MAX_PLAN_TIME, min_inclusive=False))
     knowledge = fields.Boolean(load_default=True, truthy={True}, falsy={False})
     planner = fields.String(load_default="ltl", validate=validate.OneOf(["ltl", "rrt", "kpiece1", "est"]))
+    # execution under model error (planner_backend/model_error.py, execution.py), as `ontoplan
+    # plan --robustness` and `ontoplan execute` take it; the plan gets `robustness`, `execution`
+    robustness = fields.Integer(validate=validate.Range(min=1, max=MAX_ROBUSTNESS_WORLDS), metadata={
+        "description": "replay the plan open-loop in this many sampled true worlds; the plan's "
+                       "`robustness` says in how many it is still accepted"})
+    worlds = fields.Integer(validate=validate.Range(min=1, max=MAX_EXECUTION_WORLDS), metadata={
+        "description": "execute the plan closed-loop in this many sampled true worlds; the plan's "
+                       "`execution` is what `ontoplan execute --json` gives, without its `plan`"})
+    model_error = number(validate=validate.Range(min=0, max=0.9), metadata={
+        "description": "relative error of the movable bodies' masses and frictions and of the robot's "
+                       "force (default 0.1)"})
+    pose_error = number(validate=validate.Range(min=0, max=1.0), metadata={
+        "description": "metres by which initial positions may be off (default 0.02)"})
+    actuation_error = number(validate=validate.Range(min=0, max=0.9), metadata={
+        "description": "relative error of the robot's force alone (default: model_error)"})
 
 
 class PlanCreated(Answer):
@@ -368,7 +386,9 @@ class PlanJob(Answer):
         ["queued", "running", "done", "failed", "cancelled"]))
     request = fields.Dict(required=True)
     progress = fields.Dict(allow_none=True, metadata={
-        "description": "live: elapsed, tree_size, lead, distance"})
+        "description": "live: elapsed, tree_size, lead, distance; while executing in sampled worlds, "
+                       "`execution`: the world last done (world, worlds, succeeded, "
+                       "open_loop_succeeded, reason, replans, time)"})
     plan = fields.Dict(allow_none=True, metadata={"description": "the plan JSON of `ontoplan plan`, when done"})
     error = fields.Nested(ProblemSchema, allow_none=True)
     created = fields.Float(required=True)

@@ -50,6 +50,7 @@ import numpy as np
 import shapely
 
 from kb import ltl
+from kb.errors import BadInput
 from kb.scene import GRAVITY, Scene
 from planner_backend.automaton import build_automaton
 from planner_backend.physics import BODY_FIELDS, ROBOT_FIELDS
@@ -535,3 +536,151 @@ class _Run:
             bodies.append(body)
         robot = dataclasses.replace(self.model.robot, start=(float(state[0]), float(state[1]), 0.0))
         return dataclasses.replace(self.model, robot=robot, bodies=tuple(bodies))
+
+
+# --- plans in many worlds --------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A plan to execute: φ, `controls[i]` held for `steps[i]` steps, and the states of its
+    replay in the scene (E_init first, one per step)."""
+
+    formula: str
+    controls: list
+    steps: list[int]
+    states: list
+
+    def reference(self) -> Reference:
+        return Reference.from_segments(self.controls, self.steps, self.states)
+
+
+def plan_from_trajectory(scene: Scene, doc, where: str = "plan") -> Plan:
+    """The plan of a `trajectory.json` document (what `ontoplan plan` writes) for `scene`,
+    replayed in it; BadInput naming the field at fault, or when it does not replay to its end."""
+    from planner_backend.certify import certify
+
+    if not isinstance(doc, dict):
+        raise BadInput("expected a trajectory.json object", where)
+    if doc.get("scene") != scene.name:
+        raise BadInput(f"the plan is for scene {doc.get('scene')!r}, not {scene.name!r}", f"{where}.scene")
+    formula, controls, steps = doc.get("formula"), doc.get("controls"), doc.get("steps")
+    if not isinstance(formula, str):
+        raise BadInput("expected the plan's formula as a string", f"{where}.formula")
+    if not isinstance(controls, list) or not controls:
+        raise BadInput("expected a non-empty list of controls", f"{where}.controls")
+    for i, control in enumerate(controls):
+        if (not isinstance(control, list) or len(control) != 2
+                or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                           for v in control)):
+            raise BadInput(f"expected [fx, fy], got {control!r}", f"{where}.controls[{i}]")
+    if not isinstance(steps, list) or len(steps) != len(controls):
+        raise BadInput("expected one step count per control", f"{where}.steps")
+    for i, n in enumerate(steps):
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise BadInput(f"expected a positive number of steps, got {n!r}", f"{where}.steps[{i}]")
+    try:
+        ltl.normalize(formula, scene.proposition_names)
+    except BadInput as exc:
+        raise BadInput(str(exc), f"{where}.formula") from None
+    _, _, states = certify(scene, controls, steps, formula)
+    if len(states) != sum(steps) + 1:
+        raise BadInput(f"the plan does not replay in this scene: it stops after {len(states) - 1} of its "
+                       f"{sum(steps)} steps (a fixed body touched, or the workspace left)", where)
+    return Plan(formula, controls, steps, states)
+
+
+def open_loop_succeeds(world, plan: Plan, system: PushSystem) -> bool:
+    """Whether `plan`, replayed blindly in `world` (acting in `system`), satisfies φ."""
+    from planner_backend.certify import certify
+
+    return certify(world.scene, plan.controls, plan.steps, plan.formula, system=system)[0]
+
+
+def robustness(scene: Scene, plan: Plan, model, worlds: int, seed: int = 0) -> dict:
+    """The share of `worlds` true worlds (model_error.sample_worlds) in which `plan`, replayed
+    open-loop, is still accepted: `plan --robustness`."""
+    from planner_backend.model_error import sample_world
+
+    accepted = 0
+    for k in range(worlds):
+        world = sample_world(scene, model, seed, k)
+        system = world.physics()
+        try:
+            accepted += open_loop_succeeds(world, plan, system)
+        finally:
+            system.close()
+    return {"worlds": worlds, "accepted": accepted, "fraction": round(accepted / worlds, 4) if worlds else None,
+            "model_error": model.to_dict(), "seed": seed}
+
+
+def execute_in_worlds(scene: Scene, plan: Plan, model, *, worlds: int, seed: int = 0, kb=None,
+                      time_limit: float = 60.0, planning_time: float = 0.0,
+                      progress: Callable[[dict], None] | None = None,
+                      should_stop: Callable[[], bool] | None = None) -> dict:
+    """`plan` executed closed-loop and replayed open-loop in `worlds` true worlds of `scene`
+    under `model`, seeded: the JSON of `ontoplan execute` (without its `plan`). `progress` is
+    called after every world; `planning_time` (the plan's, 0 for a given plan) counts in
+    `time_median`."""
+    from planner_backend.model_error import sample_world
+
+    if kb is None:
+        from kb.local import LocalKnowledgeBase
+
+        kb = LocalKnowledgeBase()
+    executor = Executor(scene, plan.formula, kb, seed=seed, time_limit=time_limit)
+    reference = plan.reference()
+    records = []
+    try:
+        for k in range(worlds):
+            world = sample_world(scene, model, seed, k)
+            system = world.physics()
+            try:
+                blind = open_loop_succeeds(world, plan, system)
+                execution = executor.run(world, reference, should_stop, system)
+            finally:
+                system.close()
+            records.append({"world": k, **execution.to_dict(), "open_loop_succeeded": blind,
+                            "deviation": world.deviation})
+            if progress is not None:
+                progress({"world": k + 1, "worlds": worlds, "succeeded": execution.succeeded,
+                          "open_loop_succeeded": blind, "reason": execution.reason,
+                          "replans": execution.replans, "time": round(execution.time, 4)})
+            if execution.reason == "stopped":
+                break
+    finally:
+        executor.close()
+    replans = [r["replans"] for r in records]
+    times = [planning_time + r["time"] for r in records]
+    return {"formula": plan.formula, "model_error": model.to_dict(), "seed": seed, "worlds": len(records),
+            "succeeded": sum(r["succeeded"] for r in records),
+            "open_loop_succeeded": sum(r["open_loop_succeeded"] for r in records),
+            "replans": {"median": _median(replans), "max": max(replans, default=None)},
+            "time_median": None if not times else round(_median(times), 4),
+            "planning_time": planning_time, "records": records}
+
+
+def _median(values):
+    return None if not values else float(np.median(values))
+
+
+def under_model_error(scene: Scene, trajectory, model, *, robustness_worlds: int | None = None,
+                      worlds: int | None = None, seed: int = 0, kb=None, time_limit: float = 60.0,
+                      planning_time: float = 0.0, progress: Callable[[dict], None] | None = None,
+                      should_stop: Callable[[], bool] | None = None) -> dict:
+    """What `plan --robustness` and the plan jobs add to a solved plan, from its `trajectory`
+    (the path of the trajectory.json written): `robustness` (open-loop replays in
+    `robustness_worlds` worlds) and `execution` (closed-loop in `worlds` worlds), each when
+    asked for."""
+    import json
+    from pathlib import Path
+
+    plan = plan_from_trajectory(scene, json.loads(Path(trajectory).read_text(encoding="utf-8")))
+    out = {}
+    if robustness_worlds:
+        out["robustness"] = robustness(scene, plan, model, robustness_worlds, seed)
+    if worlds:
+        out["execution"] = execute_in_worlds(scene, plan, model, worlds=worlds, seed=seed, kb=kb,
+                                             time_limit=time_limit, planning_time=planning_time,
+                                             progress=progress, should_stop=should_stop)
+    return out

@@ -39,6 +39,13 @@ SHORTEN_STEPS = 12
 MAX_RELATIVE = 0.9
 
 
+def check_scene(scene: Scene, where: str = "scene") -> None:
+    """True worlds are simulated for the pushing robot: BadInput for a car scene."""
+    if scene.robot.model != "sphere":
+        raise BadInput("execution under model error needs the pushing (sphere) robot; this scene's "
+                       f"robot is a {scene.robot.model}", where)
+
+
 @dataclass(frozen=True)
 class ErrorModel:
     """Relative errors of masses, frictions and the robot's force, absolute error (m) of the

@@ -195,3 +195,43 @@ def test_plan_job_done_with_downloads(server):
         assert job["plan"][kind] == f"/v1/plans/{job['id']}/{kind}"
         download = requests.get(f"{server.url}{job['plan'][kind]}", timeout=10)
         assert download.status_code == 200 and download.headers["Content-Type"].startswith(mimetype)
+
+
+def test_plan_job_executes_in_sampled_worlds(server):
+    """`robustness` and `worlds` on a plan job: the plan then carries what `ontoplan plan
+    --robustness` and `ontoplan execute` report; bad values and a car scene are refused by name."""
+    from test_push_system import push_scene
+
+    doc = push_scene().to_dict()
+    requests.put(f"{server.url}/v1/scenes/{doc['name']}", json=doc, headers=server.headers, timeout=30).raise_for_status()
+    url = f"{server.url}/v1/plans"
+    for body, field in (({"worlds": 0}, "worlds"), ({"robustness": 5000}, "robustness"),
+                        ({"model_error": 2}, "model_error"), ({"pose_error": -0.1}, "pose_error")):
+        refused = requests.post(url, json={"scene_id": doc["name"], **body}, headers=server.headers, timeout=10)
+        assert problem(refused, 422)["field"] == field
+    import yaml
+
+    from kb.paths import SCENES
+
+    car = yaml.safe_load((SCENES / "car-ltl-demo.yaml").read_text())
+    requests.put(f"{server.url}/v1/scenes/{car['name']}", json=car, headers=server.headers, timeout=30).raise_for_status()
+    refused = requests.post(url, json={"scene_id": car["name"], "worlds": 2}, headers=server.headers, timeout=10)
+    assert problem(refused, 422)["field"] == "worlds"
+
+    r = requests.post(url, json={"scene_id": doc["name"], "seed": 2, "time_limit": 30, "worlds": 2,
+                                 "robustness": 3, "model_error": 0.1, "pose_error": 0.02},
+                      headers=server.headers, timeout=10)
+    assert r.status_code == 202, r.text
+    job_url = f"{url}/{r.json()['id']}"
+    deadline = time.monotonic() + 180
+    while (job := requests.get(job_url, timeout=10).json())["status"] in ("queued", "running"):
+        assert time.monotonic() < deadline
+        time.sleep(0.3)
+    assert job["status"] == "done", job
+    plan = job["plan"]
+    assert plan["solved"] and plan["robustness"]["worlds"] == 3
+    execution = plan["execution"]
+    assert execution["worlds"] == len(execution["records"]) == 2
+    assert execution["succeeded"] == sum(r["succeeded"] for r in execution["records"])
+    assert execution["model_error"] == {"mass": 0.1, "friction": 0.1, "pose": 0.02, "actuation": 0.1}
+    assert job["progress"]["execution"]["world"] == 2  # the last report: the second world done

@@ -9,6 +9,7 @@ human-readable text printed without `--json`. Errors are raised as `kb.errors.On
 MODULES = (
     "evaluate",
     "plan",
+    "execute",
     "automaton",
     "check_trace",
     "formulate",

@@ -33,8 +33,37 @@ def register(subparsers):
     cmd.add_argument("--out", default=None, metavar="DIR",
                      help="write trajectory.json, plan.png and plan.gif here (default: out/<scene>)")
     cmd.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    cmd.add_argument("--robustness", type=int, default=None, metavar="N",
+                     help="also replay the plan open-loop in N true worlds sampled from the error "
+                          "model below, and report the share that still accepts it")
+    add_error_options(cmd)
     cmd.set_defaults(run=run)
     return cmd
+
+
+def add_error_options(cmd):
+    """The error model's options (planner_backend/model_error.py), shared with `execute`."""
+    cmd.add_argument("--model-error", type=float, default=0.1, metavar="REL",
+                     help="relative error of every movable body's mass and friction and of the "
+                          "robot's force: each scaled by 1 + U(-REL, REL) (0.1)")
+    cmd.add_argument("--pose-error", type=float, default=0.02, metavar="M",
+                     help="initial positions of the movable bodies and the robot shifted by up to "
+                          "M metres (0.02)")
+    cmd.add_argument("--actuation-error", type=float, default=None, metavar="REL",
+                     help="relative error of the robot's force alone (default: --model-error)")
+
+
+def error_model(args):
+    """The ErrorModel of the parsed options; BadInput names the option at fault."""
+    from planner_backend.model_error import ErrorModel
+
+    actuation = args.model_error if args.actuation_error is None else args.actuation_error
+    return ErrorModel.checked(mass=args.model_error, friction=args.model_error, pose=args.pose_error,
+                              actuation=actuation,
+                              names={"mass": "--model-error", "friction": "--model-error",
+                                     "pose": "--pose-error",
+                                     "actuation": "--model-error" if args.actuation_error is None
+                                     else "--actuation-error"})
 
 
 class ProgressLine:
@@ -48,8 +77,11 @@ class ProgressLine:
     def __call__(self, report: dict):
         lead = " ".join(letter or "∅" for letter in report.get("lead", [])) or "-"
         distance = report.get("distance")
-        text = (f"{report.get('elapsed', 0.0):6.1f} s  tree {report.get('tree_size', 0):6d}  "
-                f"distance {'-' if distance is None else distance}  lead {lead}")
+        self.write(f"{report.get('elapsed', 0.0):6.1f} s  tree {report.get('tree_size', 0):6d}  "
+                   f"distance {'-' if distance is None else distance}  lead {lead}")
+
+    def write(self, text: str):
+        """Show one line of progress."""
         if self.in_place:
             self.stream.write("\r" + text.ljust(self.width))
             self.width = max(self.width, len(text))
@@ -81,7 +113,14 @@ def run(args):
 
     if not args.time_limit > 0:
         raise BadInput(f"must be > 0, got {args.time_limit}", "--time-limit")
+    if args.robustness is not None and args.robustness < 1:
+        raise BadInput(f"must be a positive number of worlds, got {args.robustness}", "--robustness")
+    model = error_model(args) if args.robustness is not None else None
     scene = load_scene(args.scene)
+    if model is not None:
+        from planner_backend.model_error import check_scene
+
+        check_scene(scene, "--robustness")
     out_dir = args.out if args.out is not None else f"out/{scene.name}"
     progress = None if args.quiet else ProgressLine()
     try:
@@ -91,6 +130,11 @@ def run(args):
     finally:
         if progress is not None:
             progress.close()
+    if model is not None and result["solved"]:
+        from planner_backend.execution import under_model_error
+
+        result.update(under_model_error(scene, result["trajectory"], model, robustness_worlds=args.robustness,
+                                        seed=args.seed))
     return result, result["exit_code"]
 
 
@@ -111,5 +155,18 @@ def render(result: dict) -> str:
               f"trace       {trace}",
               f"certified   {'yes' if result['certified'] else 'NO'}",
               f"pushes      {result['pushes']} steps, path {result['path_length']:.2f} m"]
+    robust = result.get("robustness")
+    if robust is not None:
+        lines.append(f"robustness  {robust['accepted']}/{robust['worlds']} worlds accept the plan "
+                     f"open-loop ({describe_error(robust['model_error'])})")
     lines += [f"{name:<11} {result[name]}" for name in ("trajectory", "picture", "animation")]
     return "\n".join(lines)
+
+
+def describe_error(model: dict) -> str:
+    """`±10 % mass, ±10 % friction, ±10 % force, 2 cm poses` for an error model's JSON."""
+    parts = [f"±{model[key] * 100:g} % {name}" for key, name in
+             (("mass", "mass"), ("friction", "friction"), ("actuation", "force")) if model[key]]
+    if model["pose"]:
+        parts.append(f"{model['pose'] * 100:g} cm poses")
+    return ", ".join(parts) or "no error"
