@@ -6,8 +6,8 @@ the true state after every control (one step of the plan's dt):
 
 - tracking: the control is the plan's force plus a feedback on the robot's deviation from the
   reference (the plan's predicted states): a discrete PD law whose error dynamics have a double
-  pole at `POLE` for the robot alone, with the mass the robot moves (its own and, in contact, the
-  bodies it touches, as the scene knows them);
+  pole at `POLE`, for the mass the robot moves (its own, and along the normal of a contact the
+  body it touches, as the scene knows it);
 - checking: when the true state has drifted from the reference by more than `TOLERANCE` (robot
   position, or a body's position plus its turn at its corners), the rest of the plan is rolled
   out from the observed state in the executor's model (the scene: masses and frictions as
@@ -53,7 +53,7 @@ from kb import ltl
 from kb.errors import BadInput
 from kb.scene import GRAVITY, Scene
 from planner_backend.automaton import build_automaton
-from planner_backend.physics import BODY_FIELDS, ROBOT_FIELDS
+from planner_backend.physics import BODY_FIELDS, ROBOT_FIELDS, WALL_THICKNESS
 from planner_backend.push_system import PushSystem
 
 #: Deviation (m) from the reference beyond which the rest of the plan is checked.
@@ -73,6 +73,8 @@ BRAKE_STEPS = 20
 #: Clearance (m) the robot keeps from every body when it re-plans, and its speed (m/s) to get it.
 BACK_OFF = 0.02
 BACK_OFF_SPEED = 0.2
+#: Clearance (m) the tracking keeps from fixed bodies and walls (see `_Run._kept_clear`).
+CLEARANCE = 0.015
 #: A stall: steps in contact with a body that moved less than STALL_MOTION (m) while the
 #: reference moved it more than STALL_EXPECTED (m); the probe's steps at full force.
 STALL_STEPS = 5
@@ -163,6 +165,27 @@ def _advance(system: PushSystem, state, control):
     return new, outcome.touched
 
 
+def nearest_points(point, centres, yaws, halves) -> tuple[np.ndarray, np.ndarray]:
+    """For rectangles (centres (n, 2), yaws (n,), half sizes (n, 2)): the distance from `point`
+    to each (0 inside) and the unit vector from each one's nearest point toward `point` (out
+    through the nearest side when inside)."""
+    c, s = np.cos(yaws), np.sin(yaws)
+    d = np.asarray(point, dtype=float) - centres
+    u = c * d[:, 0] + s * d[:, 1]
+    v = -s * d[:, 0] + c * d[:, 1]
+    du = u - np.clip(u, -halves[:, 0], halves[:, 0])
+    dv = v - np.clip(v, -halves[:, 1], halves[:, 1])
+    distance = np.hypot(du, dv)
+    inside = distance == 0.0
+    if inside.any():  # out through the nearest side
+        through_u = halves[:, 0] - np.abs(u) < halves[:, 1] - np.abs(v)
+        du = np.where(inside & through_u, np.copysign(1.0, u), du)
+        dv = np.where(inside & ~through_u, np.copysign(1.0, v), dv)
+    norm = np.hypot(du, dv)
+    away = np.column_stack([c * du - s * dv, s * du + c * dv]) / norm[:, None]
+    return distance, away
+
+
 class Letters:
     """The region letter of a point ("" for none), for a scene's regions: the same as
     certify.region_letters, asked once a step (bounding boxes first: most points are far from
@@ -195,8 +218,9 @@ class Executor:
         self.tolerance = tolerance
         self.automaton = build_automaton(ltl.normalize(formula), scene.proposition_names)
         self.letter = Letters(scene)
-        self.halves = [(b.box.size[0] / 2, b.box.size[1] / 2) for b in scene.movable_bodies]
-        self.reach = [math.hypot(*h) for h in self.halves]
+        self.halves = np.array([(b.box.size[0] / 2, b.box.size[1] / 2) for b in scene.movable_bodies]).reshape(-1, 2)
+        self.reach = np.hypot(self.halves[:, 0], self.halves[:, 1])
+        self.fixed = _fixed_rectangles(scene)
         #: the model's physics, for roll-outs (a run that learns has its own)
         self.nominal = PushSystem(scene, None, None, knowledge=False)
 
@@ -220,6 +244,32 @@ class Executor:
             run.close()
         return Execution(reason == "accepted", reason, detail, run.replans, run.reanchors, len(run.controls),
                          time.perf_counter() - begin, run.trace, run.events, run.states, run.controls)
+
+
+def _bounded(fx: float, fy: float, nx: float, ny: float, bound: float) -> tuple[float, float]:
+    """(fx, fy) within `bound`, its component along the unit (nx, ny) kept first, the rest cut."""
+    if math.hypot(fx, fy) <= bound:
+        return fx, fy
+    along = max(-bound, min(bound, fx * nx + fy * ny))
+    tx, ty = fx - along * nx, fy - along * ny
+    room = math.sqrt(max(0.0, bound ** 2 - along ** 2))
+    scale = min(1.0, room / math.hypot(tx, ty)) if tx or ty else 0.0
+    return along * nx + tx * scale, along * ny + ty * scale
+
+
+def _fixed_rectangles(scene: Scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(centres, yaws, half sizes) of the fixed bodies and of the workspace's walls (as the
+    physics builds them): what the robot must never touch."""
+    x0, y0, x1, y1 = scene.workspace
+    t = WALL_THICKNESS
+    boxes = [((b.box.center[0], b.box.center[1]), b.box.yaw, (b.box.size[0] / 2, b.box.size[1] / 2))
+             for b in scene.bodies if not b.movable]
+    boxes += [(((x0 + x1) / 2, y0 - t / 2), 0.0, ((x1 - x0) / 2 + t, t / 2)),
+              (((x0 + x1) / 2, y1 + t / 2), 0.0, ((x1 - x0) / 2 + t, t / 2)),
+              ((x0 - t / 2, (y0 + y1) / 2), 0.0, (t / 2, (y1 - y0) / 2)),
+              ((x1 + t / 2, (y0 + y1) / 2), 0.0, (t / 2, (y1 - y0) / 2))]
+    return (np.array([c for c, _, _ in boxes]), np.array([y for _, y, _ in boxes]),
+            np.array([h for _, _, h in boxes]))
 
 
 class _Run:
@@ -303,8 +353,10 @@ class _Run:
 
     def _tracked(self, state, touched, reference: Reference, k: int) -> tuple[float, float]:
         """`reference`'s control k plus the feedback on the deviation of `state` from its state k;
-        `touched`: the bodies the robot touched in the step that reached `state`. In the tail, the
-        floor friction of the bodies it pushes is fed forward along the way left to go."""
+        `touched`: the bodies the robot touched in the step that reached `state`. The mass the
+        feedback moves is the robot's, and along the normal of each contact the touched body's
+        too (the robot slides along a face, and pushes along its normal). In the tail, the floor
+        friction of the bodies it pushes is fed forward along the way left to go."""
         fx, fy = reference.controls[k]
         target = reference.states[k]
         ex, ey = target[0] - state[0], target[1] - state[1]
@@ -314,14 +366,41 @@ class _Run:
         dt = self.true.dt
         alpha = (1 - POLE) ** 2
         beta = 1 + alpha / 3 - POLE ** 2
-        gain = (self.true.robot_mass + sum(self.body_mass[uid] for uid in touched)) / dt ** 2
-        fx += gain * (alpha * ex + beta * evx * dt)
-        fy += gain * (alpha * ey + beta * evy * dt)
+        ax = (alpha * ex + beta * evx * dt) / dt ** 2
+        ay = (alpha * ey + beta * evy * dt) / dt ** 2
+        mass = self.true.robot_mass
+        fx, fy = fx + mass * ax, fy + mass * ay
+        if touched:
+            _, away = self._bodies_near(state, [self.index_of[uid] for uid in touched])
+            for uid, (nx, ny) in zip(touched, away):
+                along = self.body_mass[uid] * (nx * ax + ny * ay)
+                fx, fy = fx + along * nx, fy + along * ny
         gap = math.hypot(ex, ey)
         if touched and k >= reference.planned and gap > STALL_MOTION:
             feed = sum(self.friction_force[uid] for uid in touched) / gap
             fx, fy = fx + feed * ex, fy + feed * ey
-        return self.true.world.clamp_force(fx, fy)
+        return self._kept_clear(state, *self.true.world.clamp_force(fx, fy))
+
+    def _kept_clear(self, state, fx: float, fy: float) -> tuple[float, float]:
+        """The force changed as little as it takes for the robot, as the model predicts its next
+        step free of contacts (x' = x + v·dt + (2/3)·(f/m)·dt², three physics sub-steps), to keep
+        CLEARANCE from every fixed body and wall it is near, or not to come closer where it is
+        closer already; within the force bound, the component away from the walls first. An
+        actuator 10 % off moves the robot about 7 mm in a step at full force: plans that graze
+        a wall by less than that collide in a world that is not the scene."""
+        dt, mass = self.true.dt, self.true.robot_mass
+        x, y, vx, vy = state[0:4]
+        reach = self.model.robot.radius + CLEARANCE + math.hypot(vx, vy) * dt + self.true.max_force / mass * dt ** 2
+        distance, away = nearest_points((x, y), *self.x.fixed)
+        for i in np.nonzero(distance < reach)[0][np.argsort(distance[distance < reach])]:
+            gap = distance[i] - self.model.robot.radius
+            nx, ny = away[i]
+            target = min(CLEARANCE, gap)
+            predicted = gap + (nx * vx + ny * vy) * dt + (2 / 3) * (nx * fx + ny * fy) / mass * dt ** 2
+            if predicted < target:
+                push = (target - predicted) * mass / ((2 / 3) * dt ** 2)
+                fx, fy = _bounded(fx + push * nx, fy + push * ny, nx, ny, self.true.max_force)
+        return fx, fy
 
     # --- deviation, roll-out, re-anchoring ------------------------------------------------
 
@@ -484,46 +563,24 @@ class _Run:
     def _back_off(self):
         """Steps that move the robot BACK_OFF clear of the bodies it touches, then to rest: a
         plan starts from rest and, in the rule base, from a robot that overlaps nothing."""
-        state = self.states[-1]
-        close = [k for k in range(len(self.x.reach)) if self._clearance(state, k) < BACK_OFF]
-        if not close:
-            return
-        true = self.true
+        true, everyone = self.true, list(range(len(self.x.reach)))
         for _ in range(BRAKE_STEPS):
             state = self.states[-1]
-            away = np.zeros(2)
-            for k in close:
-                gap = self._clearance(state, k)
-                if gap < BACK_OFF:
-                    away += self._away_from(state, k)
-            if not away.any():
+            gaps, away = self._bodies_near(state, everyone)
+            if not (gaps < BACK_OFF).any():
                 break
+            away = away[gaps < BACK_OFF].sum(axis=0)
             desired = away / np.hypot(*away) * BACK_OFF_SPEED
             mass = true.robot_mass / true.dt
             self._step(true.world.clamp_force(mass * (desired[0] - state[2]), mass * (desired[1] - state[3])))
         self._brake()
 
-    def _box_frame(self, state, k: int):
-        """Body k's half sizes and the robot's centre in the body's frame."""
-        i = ROBOT_FIELDS + BODY_FIELDS * k
-        x, y, yaw = state[i:i + 3]
-        c, s = math.cos(yaw), math.sin(yaw)
-        dx, dy = state[0] - x, state[1] - y
-        return self.x.halves[k], (c * dx + s * dy, -s * dx + c * dy), (c, s)
-
-    def _clearance(self, state, k: int) -> float:
-        """Distance between the robot's disc and body k's rectangle (negative: overlap)."""
-        (hx, hy), (u, v), _ = self._box_frame(state, k)
-        return math.hypot(max(abs(u) - hx, 0.0), max(abs(v) - hy, 0.0)) - self.model.robot.radius
-
-    def _away_from(self, state, k: int) -> np.ndarray:
-        """The unit vector from body k's point nearest to the robot toward the robot's centre."""
-        (hx, hy), (u, v), (c, s) = self._box_frame(state, k)
-        du, dv = u - max(-hx, min(hx, u)), v - max(-hy, min(hy, v))
-        if du == dv == 0.0:  # the centre inside the rectangle: out through the nearest side
-            du, dv = (math.copysign(1.0, u), 0.0) if hx - abs(u) < hy - abs(v) else (0.0, math.copysign(1.0, v))
-        world = np.array([c * du - s * dv, s * du + c * dv])
-        return world / np.hypot(*world)
+    def _bodies_near(self, state, indices) -> tuple[np.ndarray, np.ndarray]:
+        """Clearance between the robot's disc and each of the movable bodies `indices` (negative:
+        overlap), and the unit vectors from them toward the robot."""
+        poses = state[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)[indices]
+        distance, away = nearest_points(state[:2], poses[:, :2], poses[:, 2], self.x.halves[indices])
+        return distance - self.model.robot.radius, away
 
     def scene_at(self, state) -> Scene:
         """The executor's model with the robot and the movable bodies where `state` has them."""
