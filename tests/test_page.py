@@ -5,7 +5,8 @@ The steps of issue 13: upload scenario A and see p3 nonvalid (`enclosed`) and th
 mRegions of its boxes; upload errors shown as the service gives them; a bad formula's error at
 its position; the simplified ψ and its automaton; a dragged box changing its mRegions; pan and
 zoom; a plan job's live progress and its cancellation; a finished plan played back, with its
-trace through the automaton and `certified`; the page at a phone's width. What the page shows is compared with
+trace through the automaton and `certified`; a plan executed in sampled worlds, listed world by
+world; the page at a phone's width. What the page shows is compared with
 what the same service answers a REST client. Every test ends with no console errors. A
 screenshot of each step is left in out/page-screenshots/ (not committed).
 """
@@ -413,3 +414,33 @@ def test_the_page_fits_a_phone(page, service, scenario_a):
         shot(page, "08-phone")
     finally:
         page.execute_cdp_cmd("Emulation.setDeviceMetricsOverride", DESKTOP)
+
+
+def test_a_plan_executed_in_sampled_worlds_is_listed_world_by_world(page, service):
+    """`worlds` on the plan form: the job executes the plan in that many true worlds, and the page
+    lists what the service's `execution` says, world by world."""
+    doc = push_scene().to_dict()
+    requests.put(f"{service.url}/v1/scenes/{doc['name']}", json=doc, headers=service.headers,
+                 timeout=30).raise_for_status()
+    open_scene(page, service, doc["name"])
+    for field, value in (("seed", "2"), ("time-limit", "30"), ("worlds", "2"), ("model-error", "10"),
+                         ("pose-error", "2")):
+        page.find_element(By.ID, field).clear()
+        page.find_element(By.ID, field).send_keys(value)
+    page.find_element(By.ID, "plan-start").click()
+    status = page.find_element(By.ID, "plan-status")
+    wait(page, lambda d: status.get_attribute("data-status") in ("done", "failed"), timeout=240)
+    job = requests.get(f"{service.url}/v1/plans/{status.text.split(':')[0]}", timeout=10).json()
+    assert job["status"] == "done", job
+    assert job["request"]["worlds"] == 2 and job["request"]["model_error"] == 0.1
+    execution = job["plan"]["execution"]
+    assert execution["model_error"] == {"mass": 0.1, "friction": 0.1, "pose": 0.02, "actuation": 0.1}
+    wait(page, lambda d: d.find_element(By.ID, "plan-execution").is_displayed())
+    assert text_of(page, "exec-closed") == f"{execution['succeeded']}/2 worlds succeeded"
+    assert text_of(page, "exec-open").startswith(f"{execution['open_loop_succeeded']}/2 worlds")
+    assert text_of(page, "exec-replans") == f"median {execution['replans']['median']:g}, max {execution['replans']['max']}"
+    worlds = page.find_elements(By.CSS_SELECTOR, "#exec-worlds li")
+    assert [(li.get_attribute("data-succeeded"), li.get_attribute("data-open-loop")) for li in worlds] == [
+        (str(r["succeeded"]).lower(), str(r["open_loop_succeeded"]).lower()) for r in execution["records"]]
+    assert text_of(page, "plan-execution-progress").startswith("world 2 of 2 done")
+    shot(page, "09-plan-executed")

@@ -1,7 +1,8 @@
 // Plan jobs: POST /v1/plans starts one, GET /v1/plans/{id} is polled for its live progress and
 // then its plan, DELETE cancels. A finished plan's trajectory (its `trajectory` download) is
 // played back on the drawing, its trace followed through the automaton of ψ, and its files
-// offered for download.
+// offered for download. A job asked to execute its plan in sampled worlds (`worlds`) reports
+// each world as it is done, and the plan's `execution` is listed world by world.
 
 import { $, el, letter, num, replace } from "./dom.js";
 import { call, ServiceProblem, showProblem } from "./api.js";
@@ -58,6 +59,11 @@ export class Planner {
       knowledge: $("knowledge").checked, planner: $("planner").value,
       ...(this.task.formula ? { formula: this.task.formula } : {}),
     };
+    const worlds = Number($("worlds").value);
+    if (worlds > 0) {
+      Object.assign(request, { worlds, model_error: Number($("model-error").value) / 100,
+        pose_error: Number($("pose-error").value) / 100 });
+    }
     try {
       const { id } = await call("POST", "/v1/plans", { json: request, auth: true });
       showProblem($("plan-problem"), null);
@@ -118,6 +124,10 @@ export class Planner {
     $("plan-tree").textContent = progress.tree_size ?? "—";
     $("plan-lead").textContent = progress.lead ? progress.lead.map(letter).join(" → ") : "—";
     $("plan-distance").textContent = progress.distance ?? "—";
+    const world = progress.execution;
+    $("plan-execution-progress").textContent = world
+      ? `world ${world.world} of ${world.worlds} done: ${world.succeeded ? "succeeded" : `failed (${world.reason})`}`
+      : "—";
   }
 
   async finished(job) {
@@ -138,6 +148,7 @@ export class Planner {
     replace($("plan-downloads"), DOWNLOADS.filter(([key]) => plan[key])
       .map(([key, name]) => el("a", { href: plan[key], download: name }, name)));
     replace($("plan-trace"));
+    this.showExecution(plan.execution);
     $("plan-result").scrollIntoView({ block: "nearest" });
     if (!plan.solved) return;
     try {
@@ -149,6 +160,23 @@ export class Planner {
     } catch (error) {
       showProblem($("plan-problem"), error);
     }
+  }
+
+  /** The plan's `execution` (null: none was asked for): the counts, then one item per world. */
+  showExecution(execution) {
+    $("plan-execution").hidden = !execution;
+    if (!execution) return;
+    const n = execution.worlds;
+    $("exec-closed").textContent = `${execution.succeeded}/${n} worlds succeeded`;
+    $("exec-open").textContent = `${execution.open_loop_succeeded}/${n} worlds (the plan replayed blindly)`;
+    $("exec-replans").textContent = `median ${execution.replans.median ?? "—"}, max ${execution.replans.max ?? "—"}`;
+    $("exec-time").textContent = execution.time_median === null ? "—" : `${num(execution.time_median, 2)} s`;
+    replace($("exec-worlds"), execution.records.map((r) => el("li", {
+      "data-world": String(r.world), "data-succeeded": String(r.succeeded),
+      "data-open-loop": String(r.open_loop_succeeded) },
+      el("strong", {}, `world ${r.world}: `),
+      r.succeeded ? "succeeded" : `failed, ${r.reason}${r.detail ? `: ${r.detail}` : ""}`,
+      ` (${r.replans} re-plans, ${num(r.time, 2)} s); open loop ${r.open_loop_succeeded ? "succeeded" : "failed"}`)));
   }
 
   showTrace(trace, automaton) {
