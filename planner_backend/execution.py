@@ -7,7 +7,8 @@ the true state after every control (one step of the plan's dt):
 - tracking: the control is the plan's force plus a feedback on the robot's deviation from the
   reference (the plan's predicted states): a discrete PD law whose error dynamics have a double
   pole at `POLE`, for the mass the robot moves (its own, and along the normal of a contact the
-  body it touches, as the scene knows it);
+  body it touches, as the scene knows it), then changed as little as it takes to keep
+  `CLEARANCE` from fixed bodies and walls in the next step as the model predicts it;
 - checking: when the true state has drifted from the reference by more than `TOLERANCE` (robot
   position, or a body's position plus its turn at its corners), the rest of the plan is rolled
   out from the observed state in the executor's model (the scene: masses and frictions as
@@ -107,9 +108,7 @@ class Reference:
 
     def with_tail(self, end=None) -> "Reference":
         """This reference followed by TAIL_STEPS steps that hold the robot at rest where it ends
-        (or where the state `end` has it):
-        a plan ends where the task is just done, often just inside the last region, and a robot
-        a little behind its reference still gets there."""
+        (or where the state `end` has it)."""
         rest = np.array(self.states[-1] if end is None else end, dtype=float)
         rest[2:4] = 0.0
         return Reference(self.controls + [(0.0, 0.0)] * TAIL_STEPS, self.states + [rest] * TAIL_STEPS,
@@ -123,7 +122,7 @@ class Reference:
 class Execution:
     """One execution: whether the true trace satisfied φ, why it ended (`reason`: "accepted" or
     a failure of the module docstring, with `detail`), the re-plans and re-anchorings made, the
-    steps taken, its wall-clock time (planning included), the true trace, and the true states
+    steps taken, its wall-clock time (re-planning included), the true trace, and the true states
     and the controls applied (E_init of the true world first)."""
 
     succeeded: bool
