@@ -53,7 +53,8 @@ def _rounded(value: float, quantum: float) -> float:
 
 
 class PushSystem:
-    """`System` of a sphere-robot scene; counts knowledge-base queries and pushing steps."""
+    """`System` of a sphere-robot scene; counts knowledge-base queries and pushing steps.
+    `force_scale` is the physics' (PhysicsWorld): 1 but in a true world of model_error.py."""
 
     def __init__(self, scene: Scene, kb: KnowledgeBase | None, scene_id: str | None, *,
                  knowledge: bool = True, dt: float = 0.1, min_steps: int = 1, max_steps: int = 10,

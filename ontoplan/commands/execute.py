@@ -6,7 +6,7 @@ re-anchoring on roll-outs, re-planning from the observed state when the rest of 
 longer does the task (planner_backend/execution.py), and judging the true trace against φ. The
 same plan is also replayed blindly in the same worlds, for comparison. Exit codes as `plan`: 0
 when every world succeeded, 1 when some did not (or no plan was found), 2 when the formula is
-infeasible in the scene, 3 bad input, 4 the knowledge service could not be reached.
+infeasible in the scene, 3 bad input.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 
 from kb.errors import BadInput
-from ontoplan.commands.plan import ProgressLine, _knowledge_base, add_error_options, describe_error, error_model
+from ontoplan.commands.plan import ProgressLine, add_error_options, describe_error, error_model
 
 #: The most worlds one command executes.
 MAX_WORLDS = 10000
@@ -35,8 +35,6 @@ def register(subparsers):
                      help="the task (default: the plan's, or the scene's)")
     cmd.add_argument("--time-limit", type=float, default=60.0, metavar="S",
                      help="planning time limit of the plan and of every re-plan, seconds (60)")
-    cmd.add_argument("--kb-url", default=None, metavar="URL",
-                     help="use the HTTP knowledge service at URL instead of the in-process one")
     cmd.add_argument("--quiet", action="store_true", help="no progress on stderr")
     add_error_options(cmd)
     cmd.set_defaults(run=run)
@@ -56,7 +54,7 @@ def run(args):
     model = error_model(args)
     scene = load_scene(args.scene)
     check_scene(scene, "SCENE")
-    kb = _knowledge_base(args.kb_url) or LocalKnowledgeBase()
+    kb = LocalKnowledgeBase()
     progress = None if args.quiet else ProgressLine()
     try:
         if args.plan is not None:
