@@ -31,6 +31,7 @@ from selenium.webdriver.support.ui import WebDriverWait
 
 from conftest import ServerProcess
 from kb.paths import ROOT, SCENES
+from planner_backend.scenegen import family_scene
 from test_push_system import push_scene
 
 CHROMIUM = "/usr/bin/chromium"
@@ -317,12 +318,20 @@ def test_the_drawing_pans_and_zooms(page, service, scenario_a):
     assert view_box() == pytest.approx(fitted)
 
 
-def test_plan_progress_is_live_and_a_job_can_be_cancelled(page, service, scenario_a):
-    open_scene(page, service, "scenario-a")
+def test_plan_progress_is_live_and_a_job_can_be_cancelled(page, service):
+    # A job that lasts: the simple planner (no knowledge) on a box flush against a wall across
+    # a door spends tens of seconds where the knowledge-guided one needs about one.
+    doc = family_scene("flush", 1)
+    r = requests.post(f"{service.url}/v1/scenes", json=doc, timeout=30, headers=service.headers)
+    assert r.status_code in (200, 201), r.text
+    open_scene(page, service, doc["name"])
     for field, value in (("seed", "1"), ("time-limit", "300")):
         element = page.find_element(By.ID, field)
         element.clear()
         element.send_keys(value)
+    knowledge = page.find_element(By.ID, "knowledge")
+    if knowledge.is_selected():
+        knowledge.click()
     page.find_element(By.ID, "plan-start").click()
     status = page.find_element(By.ID, "plan-status")
     wait(page, lambda d: status.get_attribute("data-status") == "running", timeout=60)
@@ -332,6 +341,7 @@ def test_plan_progress_is_live_and_a_job_can_be_cancelled(page, service, scenari
     job_id = status.text.split(":")[0]
     job = requests.get(f"{service.url}/v1/plans/{job_id}", timeout=10).json()
     assert job["status"] == "running" and job["request"]["seed"] == 1 and job["request"]["time_limit"] == 300
+    assert job["request"]["knowledge"] is False
     assert text_of(page, "plan-distance") != "—" and "∅" in text_of(page, "plan-lead")
     shot(page, "06-plan-progress")
     page.find_element(By.ID, "plan-cancel").click()
