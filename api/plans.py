@@ -11,6 +11,7 @@ from api.auth import requires_token
 from api.problems import Problem
 from api.schemas import FORMULA_RULES, PlanCreated, PlanJob, PlanRequest
 from kb import ltl
+from planner_backend.model_error import check_scene
 
 blp = Blueprint("plans", __name__, url_prefix="/v1/plans", description="plan jobs (Algorithm 3)")
 
@@ -25,12 +26,16 @@ FILES = {"picture": ("plan.png", "image/png"), "animation": ("plan.gif", "image/
 @blp.response(202, PlanCreated)
 @blp.alt_response(429, "TOO_MANY_REQUESTS")
 def plan_start(body):
-    """Start planning on a stored scene; poll GET /v1/plans/{id}."""
+    """Start planning on a stored scene; poll GET /v1/plans/{id}. With `robustness` or `worlds`,
+    the plan is then replayed and executed in sampled true worlds (pushing robots only)."""
     scene = get_knowledge().stored_scene(body["scene_id"])
     formula = body.get("formula", scene.formula)
     if formula is None:
         raise Problem(422, "bad-input", "no formula: the scene has none and none was given", field="formula")
     ltl.normalize(formula, scene.proposition_names)  # refused now rather than as a failed job
+    for asked in ("worlds", "robustness"):
+        if body.get(asked):
+            check_scene(scene, asked)
     job = get_jobs().submit(scene, body)
     return {"id": job.id}, 202, {"Location": f"/v1/plans/{job.id}"}
 

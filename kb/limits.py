@@ -21,7 +21,7 @@ import reprlib
 
 import yaml
 
-from kb.errors import LimitExceeded
+from kb.errors import BadInput, LimitExceeded
 
 #: The largest scene file the command line reads, in bytes (the service takes bodies of 4 MiB).
 MAX_SCENE_FILE_BYTES = 16 * 1024 * 1024
@@ -54,6 +54,15 @@ MAX_AUTOMATON_TRANSITIONS = 1_000_000
 #: The largest random seed of a plan (numpy's and OMPL's seeds are unsigned 32-bit; the HTTP
 #: schema has always said 2³¹ - 1).
 MAX_SEED = 2**31 - 1
+
+
+
+def check_seed(seed: int, where: str, runs: int = 1) -> None:
+    """Refuse a seed outside 0..MAX_SEED, or whose `runs` consecutive seeds (run i seeded with
+    `seed` + i) would leave it."""
+    if not 0 <= seed <= MAX_SEED - (runs - 1):
+        raise BadInput(f"expected a seed in 0..{MAX_SEED - (runs - 1)}, got {seed}", where)
+
 
 _shown = reprlib.Repr()
 _shown.maxlevel = 2

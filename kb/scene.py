@@ -32,6 +32,8 @@ ROBOT_MODELS = ("sphere", "car")
 #: Distances (m) and areas (m²) below these count as zero where positions are checked.
 TOLERANCE = 1e-9
 AREA_TOLERANCE = 1e-12
+#: Standard gravity (m/s²): what the floor friction μ·m·g of a body is made of.
+GRAVITY = 9.81
 PUSH_AXES = ("x", "y")
 
 

@@ -35,6 +35,7 @@ from typing import Callable, Iterable, TextIO
 import yaml
 
 from kb.errors import BadInput, OntoplanError, ServiceUnavailable
+from kb.limits import check_seed
 
 #: Configuration name -> the keyword arguments of `run_plan` it stands for. "knowledge" is the
 #: paper's planner (Algorithm 3), "no-knowledge" its "simple physics-based LTL planner"; the OMPL
@@ -482,7 +483,7 @@ def campaign_specs(scenes: list[dict], configs: list[str], runs: int, time_limit
 
 
 def validate_campaign(scenes: list[dict], configs: list[str], runs: int, time_limit: float,
-                      workers: int | None) -> None:
+                      workers: int | None, seed: int = 1) -> None:
     """Refuse a campaign that cannot run, before any run starts."""
     unknown = [c for c in configs if c not in CONFIGS]
     if unknown or not configs:
@@ -492,6 +493,7 @@ def validate_campaign(scenes: list[dict], configs: list[str], runs: int, time_li
         raise BadInput("a configuration is named twice", "--configs")
     if runs < 1:
         raise BadInput(f"expected at least one run, got {runs}", "--runs")
+    check_seed(seed, "--seed", runs)
     if not time_limit > 0:
         raise BadInput(f"expected a positive time limit, got {time_limit}", "--time-limit")
     if workers is not None and workers < 1:
@@ -514,7 +516,7 @@ def run_campaign(scenes: list[dict], *, configs: Iterable[str] = DEFAULT_CONFIGS
     """Benchmark `scenes` (scene documents) and write the logs, database, plot and summary into
     `out_dir`; returns the contract's JSON summary."""
     configs = list(configs)
-    validate_campaign(scenes, configs, runs, time_limit, workers)
+    validate_campaign(scenes, configs, runs, time_limit, workers, seed)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     machine = machine_description()

@@ -11,6 +11,11 @@ Design (why it looks like this):
   on (snapshot, control, sub-steps) only: a long-lived world and a fresh one give the same
   floats, and the world between two steps is exactly its snapshot (the paper's
   E_{i+1} = PROPAGATOR(E_i, u, Δt)), whatever the calls are cut into.
+- A box that nothing can reach within the step, that pybullet holds exactly as the snapshot has
+  it and that touches nothing is not parked and set again: it would come back to the same state
+  with no contact to remember, so the floats are the same; in a scene of many rooms such boxes
+  are most of the bodies. A box resting against a wall is parked and set as always (it has a
+  contact to forget).
 - Planar motion by construction: the robot and every movable box hang on joints of a fixed,
   shapeless base (robot: prismatic x, prismatic y; box: prismatic x, prismatic y, revolute z),
   at the height that puts them on the floor. They cannot fly, tip or sink, and gravity is
@@ -41,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from kb.scene import Scene
+from kb.scene import GRAVITY, Scene
 
 ROBOT_FIELDS = 4
 BODY_FIELDS = 6
@@ -76,13 +81,16 @@ class PhysicsWorld:
     """A scene in its own pybullet client. `close()` frees it (also on garbage collection)."""
 
     def __init__(self, scene: Scene, *, time_step: float = 1.0 / 30.0, solver_iterations: int = 20,
-                 gravity: float = 9.81):
+                 gravity: float = GRAVITY, force_scale: float = 1.0):
+        """`force_scale` multiplies every control force after clamping: an actuator that is not
+        what the scene says (a true world of planner_backend/model_error.py), 1 for the scene's."""
         if scene.robot.model != "sphere":
             raise ValueError("PhysicsWorld simulates the sphere robot only")
         self.scene = scene
         self.time_step = time_step
         self.max_force = scene.robot.max_force
         self.max_speed = scene.robot.max_speed
+        self.force_scale = force_scale
         self.movable_names = tuple(b.name for b in scene.movable_bodies)
         self.client = pb.connect(pb.DIRECT)
         c = self.client
@@ -102,10 +110,14 @@ class PhysicsWorld:
         #: how close (centre to centre) something must come to touch a box, beyond its own reach
         self._reach = tuple(math.hypot(*b.box.size) / 2 + WAKE_MARGIN / 2 for b in scene.movable_bodies)
         self._robot_reach = scene.robot.radius + WAKE_MARGIN / 2
-        self._robot_mass = scene.robot.mass + 2 * CARRIER_MASS
+        self.robot_mass = scene.robot.mass + 2 * CARRIER_MASS  # with its joints' carriers
+        self.gravity = gravity
         self._obstacles = frozenset(self.fixed_ids) | frozenset(self.wall_ids)
         self._movable_set = frozenset(self.movable_ids)
         self.initial = self._initial_snapshot(scene)
+        #: per box: what it was last set to in pybullet, None once pybullet has moved it
+        self._placed: list[list[float] | None] = [None] * len(self.movable_ids)
+        self._motors_on = [True] * len(self.movable_ids)
         self.restore(self.initial)
 
     # --- construction ---------------------------------------------------------------------
@@ -187,24 +199,32 @@ class PhysicsWorld:
         pb.resetJointStatesMultiDof(uid, joints, targetValues=[[q] for q in positions],
                                     targetVelocities=[[v] for v in velocities], physicsClientId=self.client)
 
-    def restore(self, snapshot: np.ndarray):
+    def restore(self, snapshot: np.ndarray, horizon: float | None = None):
         """Put the world into `snapshot`, with no contact remembered from before and every
-        friction motor set from the snapshot alone."""
-        self._set_joints(self.robot, (FAR_AWAY, FAR_AWAY), (0.0, 0.0))
-        for k, uid in enumerate(self.movable_ids):
-            self._set_joints(uid, (FAR_AWAY * (k + 2), FAR_AWAY, 0.0), (0.0, 0.0, 0.0))
-        pb.performCollisionDetection(physicsClientId=self.client)
+        friction motor set from the snapshot alone. A box that nothing can reach within
+        `horizon` seconds (default: one physics step), that pybullet holds exactly as the
+        snapshot has it and that touches nothing is left as it is: it is already so."""
         s = snapshot.tolist()
-        self._set_joints(self.robot, s[0:2], s[2:4])
         self._robot_state = s[0:4]
-        self._boxes = [s[ROBOT_FIELDS + BODY_FIELDS * k: ROBOT_FIELDS + BODY_FIELDS * (k + 1)]
-                       for k in range(len(self.movable_ids))]
-        for uid, box in zip(self.movable_ids, self._boxes):
-            self._set_joints(uid, box[:3], box[3:])
-        self._awake = [False] * len(self.movable_ids)
-        self._update_awake()
+        self._boxes = boxes = [s[ROBOT_FIELDS + BODY_FIELDS * k: ROBOT_FIELDS + BODY_FIELDS * (k + 1)]
+                               for k in range(len(self.movable_ids))]
+        self._awake = [False] * len(boxes)
+        self._update_awake(range(len(boxes)), settle=False)
+        self._wakeable = self._wakeable_boxes(self.time_step if horizon is None else horizon)
+        wakeable, c = set(self._wakeable), self.client
+        placed = [k for k, box in enumerate(boxes)
+                  if k in wakeable or self._placed[k] != box
+                  or pb.getContactPoints(bodyA=self.movable_ids[k], physicsClientId=c)]
+        self._set_joints(self.robot, (FAR_AWAY, FAR_AWAY), (0.0, 0.0))
+        for k in placed:
+            self._set_joints(self.movable_ids[k], (FAR_AWAY * (k + 2), FAR_AWAY, 0.0), (0.0, 0.0, 0.0))
+        pb.performCollisionDetection(physicsClientId=c)
+        self._set_joints(self.robot, s[0:2], s[2:4])
+        for k in placed:
+            self._set_joints(self.movable_ids[k], boxes[k][:3], boxes[k][3:])
+            self._placed[k] = list(boxes[k])
         for k, awake in enumerate(self._awake):
-            if not awake:
+            if not awake and self._motors_on[k]:
                 self._motors(k, 0.0, 0.0, 0.0)
 
     def snapshot(self) -> np.ndarray:
@@ -219,17 +239,19 @@ class PhysicsWorld:
     # A friction motor costs solver time in every step, so a box that is at rest and that
     # neither the robot nor a moving box can reach within a step has its motors off and is not
     # read: nothing can move it. Whether a box is awake is a function of the current state, and
-    # `restore` sets every motor, so this hidden state never outlives a step.
+    # `restore` sets every motor, so this hidden state never outlives a step. Only the boxes
+    # that something could reach within the step (`_wakeable`) are looked at between sub-steps.
 
     def _motors(self, k: int, fx: float, fy: float, torque: float):
         pb.setJointMotorControlArray(self.movable_ids[k], (0, 1, 2), pb.VELOCITY_CONTROL,
                                      targetVelocities=(0, 0, 0), forces=(fx, fy, torque),
                                      physicsClientId=self.client)
+        self._motors_on[k] = fx != 0.0 or fy != 0.0 or torque != 0.0
 
     def _apply_floor_friction(self):
         """Coulomb friction on every awake box, opposite its current sliding direction."""
-        for k, awake in enumerate(self._awake):
-            if awake:
+        for k in self._wakeable:
+            if self._awake[k]:
                 force, torque = self._friction[k]
                 vx, vy = self._boxes[k][3:5]
                 speed = math.hypot(vx, vy)
@@ -240,19 +262,22 @@ class PhysicsWorld:
 
     def _read_awake_boxes(self):
         c = self.client
-        for k, awake in enumerate(self._awake):
-            if awake:
+        for k in self._wakeable:
+            if self._awake[k]:
                 (x, vx, *_), (y, vy, *_), (yaw, wz, *_) = pb.getJointStates(self.movable_ids[k], (0, 1, 2),
                                                                             physicsClientId=c)
                 self._boxes[k] = [x, y, yaw, vx, vy, wz]
+                self._placed[k] = None
 
-    def _update_awake(self):
-        """Wake every box that something could touch in the next step; put the others to sleep
-        (at exactly zero velocity, motors off)."""
+    def _update_awake(self, candidates, settle: bool = True):
+        """Wake every box of `candidates` that something could touch in the next step; put the
+        others to sleep (at exactly zero velocity, motors off) when `settle` (between sub-steps;
+        `restore` sets the boxes itself)."""
         rx, ry = self._robot_state[0:2]
         boxes, reach, robot_reach = self._boxes, self._reach, self._robot_reach
-        moving = [k for k, b in enumerate(boxes) if abs(b[3]) + abs(b[4]) + abs(b[5]) > REST_SPEED]
-        for k, box in enumerate(boxes):
+        moving = [k for k in candidates if abs(boxes[k][3]) + abs(boxes[k][4]) + abs(boxes[k][5]) > REST_SPEED]
+        for k in candidates:
+            box = boxes[k]
             x, y = box[0], box[1]
             near = k in moving or (x - rx) ** 2 + (y - ry) ** 2 < (reach[k] + robot_reach) ** 2
             for j in moving:
@@ -261,10 +286,24 @@ class PhysicsWorld:
                 near = (x - boxes[j][0]) ** 2 + (y - boxes[j][1]) ** 2 < (reach[k] + reach[j]) ** 2
             if near != self._awake[k]:
                 self._awake[k] = near
-                if not near:
+                if settle and not near:
                     box[3:6] = [0.0, 0.0, 0.0]
                     self._set_joints(self.movable_ids[k], box[:3], box[3:])
+                    self._placed[k] = None  # pybullet moves it on until the step ends
                     self._motors(k, 0.0, 0.0, 0.0)
+
+    def _wakeable_boxes(self, horizon: float) -> list[int]:
+        """The boxes that the robot or a moving box could come to touch within `horizon`
+        seconds: those within reach of what can move, grown by twice as far as it moves."""
+        rx, ry = self._robot_state[0:2]
+        boxes, reach = self._boxes, self._reach
+        travel = 2 * self.max_speed * horizon + WAKE_MARGIN
+        movers = [(rx, ry, self._robot_reach + travel)]
+        movers += [(b[0], b[1], reach[k] + travel + 2 * math.hypot(b[3], b[4]) * horizon)
+                   for k, b in enumerate(boxes) if self._awake[k]]
+        return [k for k, b in enumerate(boxes)
+                if self._awake[k] or any((b[0] - x) ** 2 + (b[1] - y) ** 2 < (reach[k] + r) ** 2
+                                         for x, y, r in movers)]
 
     # --- stepping -------------------------------------------------------------------------
 
@@ -278,7 +317,7 @@ class PhysicsWorld:
     def _speed_limited(self, fx: float, fy: float) -> tuple[float, float]:
         """The force scaled down so that one free step does not take the robot past max_speed."""
         vx, vy = self._robot_state[2:4]
-        k = self.time_step / self._robot_mass
+        k = self.time_step / self.robot_mass
         ax, ay = fx * k, fy * k
         a2 = ax * ax + ay * ay
         if a2 == 0.0 or (vx + ax) ** 2 + (vy + ay) ** 2 <= self.max_speed ** 2:
@@ -308,7 +347,7 @@ class PhysicsWorld:
             pb.resetJointState(robot, 1, y, vy, physicsClientId=c)
         self._robot_state = [x, y, vx, vy]
         self._read_awake_boxes()
-        self._update_awake()
+        self._update_awake(self._wakeable)
         touched = {pt[2] for pt in pb.getContactPoints(bodyA=robot, physicsClientId=c)}
         return Contacts(fixed=not touched.isdisjoint(self._obstacles),
                         movable=frozenset(touched & self._movable_set))
@@ -319,8 +358,9 @@ class PhysicsWorld:
         steps is exactly its snapshot: n steps chained are n single steps (which is how OMPL's
         planners propagate, one step per call) and any segmentation replays identically. Stops
         at the first sub-step that touches a fixed body (the snapshot is then None)."""
-        self.restore(snapshot)
+        self.restore(snapshot, substeps * self.time_step)
         fx, fy = self.clamp_force(*control)
+        fx, fy = fx * self.force_scale, fy * self.force_scale
         touched: set[int] = set()
         for _ in range(substeps):
             contacts = self.substep(fx, fy)

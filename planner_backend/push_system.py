@@ -34,6 +34,7 @@ from planner_backend.system import Control, KnowledgeBase, StepResult
 
 #: Rounding of body poses (m, rad) for the κ cache, and of the robot pose for validity answers.
 POSE_QUANTUM = (0.01, 0.01)
+_QUANTA = np.array([POSE_QUANTUM[0], POSE_QUANTUM[0], POSE_QUANTUM[1]])
 #: A body whose pose changed less than this in a step did not move (m or rad).
 MOVE_TOLERANCE = 1e-6
 
@@ -53,24 +54,27 @@ def _rounded(value: float, quantum: float) -> float:
 
 
 class PushSystem:
-    """`System` of a sphere-robot scene; counts knowledge-base queries and pushing steps."""
-
-    directed_probability = 0.5  # boxes in the way: explore around them as much as push ahead
+    """`System` of a sphere-robot scene; counts knowledge-base queries and pushing steps.
+    `force_scale` is the physics' (PhysicsWorld): 1 but in a true world of model_error.py."""
 
     def __init__(self, scene: Scene, kb: KnowledgeBase | None, scene_id: str | None, *,
-                 knowledge: bool = True, dt: float = 0.1, min_steps: int = 1, max_steps: int = 10):
+                 knowledge: bool = True, dt: float = 0.1, min_steps: int = 1, max_steps: int = 10,
+                 force_scale: float = 1.0):
         if knowledge and (kb is None or scene_id is None):
             raise ValueError("knowledge mode needs a knowledge base and a loaded scene id")
         self.scene = scene
         self.kb = kb
         self.scene_id = scene_id
         self.knowledge = knowledge
-        self.world = PhysicsWorld(scene)
+        self.world = PhysicsWorld(scene, force_scale=force_scale)
         self.substeps = max(1, round(dt / self.world.time_step))
         self.dt = self.substeps * self.world.time_step
         self.min_steps = min_steps
         self.max_steps = max_steps
         self.max_force = scene.robot.max_force
+        self.max_speed = scene.robot.max_speed
+        self.robot_mass = self.world.robot_mass
+        self.gravity = self.world.gravity
         self.workspace = scene.workspace
         self.body_names = self.world.movable_names
         self._name_of = dict(zip(self.world.movable_ids, self.body_names))
@@ -113,14 +117,14 @@ class PushSystem:
         return (magnitude * math.cos(angle), magnitude * math.sin(angle))
 
     def _push_toward(self, state, heading) -> tuple[float, float] | None:
-        """The push direction of an active mRegion of κ that holds the robot's point and points
-        within 90° of `heading`, or None."""
+        """The push direction of a useful mRegion of κ (the robot can stand there, the push has
+        travel) that holds the robot's point and points within 90° of `heading`, or None."""
         key = self.body_key(state)
         x, y = float(state[0]), float(state[1])
         bodies = self.kappa(key)["bodies"]
         for (bx, by, _), name in zip(key, self.body_names):
             for mregion in bodies[name].get("mregions", ()):
-                if mregion["active"] and _in_convex(x, y, mregion["polygon"]):
+                if mregion["useful"] and _in_convex(x, y, mregion["polygon"]):
                     cx, cy = np.mean(mregion["polygon"], axis=0).tolist()
                     dx, dy = bx - cx, by - cy
                     if dx * heading[0] + dy * heading[1] > 0:
@@ -166,11 +170,15 @@ class PushSystem:
 
     # --- knowledge ------------------------------------------------------------------------
 
+    def body_poses(self, state) -> list[tuple[float, float, float]]:
+        """(x, y, yaw) of every movable body in `state`, in the scene's order."""
+        return [tuple(p) for p in state[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)[:, :3].tolist()]
+
     def body_key(self, state) -> tuple:
         """The rounded body poses of `state`: the key of its κ."""
-        qp, qa = POSE_QUANTUM
         poses = state[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)[:, :3]
-        return tuple((_rounded(x, qp), _rounded(y, qp), _rounded(yaw, qa)) for x, y, yaw in poses.tolist())
+        rounded = np.round(np.round(poses / _QUANTA) * _QUANTA, 6)
+        return tuple(map(tuple, rounded.tolist()))
 
     def kb_state(self, key: tuple, robot=(None, None)) -> dict:
         """A knowledge-base state (ARCHITECTURE.md) for body poses `key` and a robot point."""

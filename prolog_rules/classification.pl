@@ -1,16 +1,25 @@
 :- module(classification,
     [ body_kind/3,             % ?Scene, ?Body, ?Kind
       friction_force/3,        % +Scene, +Body, -Newtons
+      travel_obstacles/2,      % +Scene, -Obstacles
       classify/5               % +Scene, +Footprints, +Body, -Class, -Knowledge
     ]).
 /** <module> Classification of the rigid bodies (the paper's B_fixed, B_free, B_co)
 
 A body's kind is fixed by the scene and this robot: `fixed` (op:FixedBody), `immovable` (an
-op:MovableBody whose floor friction force mu m g exceeds the robot's force bound, so for this
-robot it is an obstacle) or `movable`. The class of a movable body depends on the state: an
-op:FreelyMovableBody while all four push directions are available, an
-op:ConstraintOrientedMovableBody otherwise. Fixed and immovable bodies are of class
-op:FixedBody.
+op:MovableBody whose floor friction force mu m g exceeds the robot's force bound), `jammed` (an
+op:MovableBody that no push can move from where the scene put it: along every allowed push
+direction either the push has no travel before a fixed or immovable body or the workspace edge,
+or its mRegion lies in such a body or outside the workspace) or `movable`. Immovable and jammed
+bodies are obstacles for this robot: they keep their scene pose, since nothing can move them.
+
+The class of a movable body depends on the state: an op:FreelyMovableBody while all four push
+directions are available, an op:ConstraintOrientedMovableBody otherwise. Fixed, immovable and
+jammed bodies are of class op:FixedBody.
+
+A push's travel depends on the pushed body's pose alone (what stops it never moves), so each
+thread keeps the travels of the poses it has seen (travel_memo_/5, bounded): in a planner's
+states most bodies stand where they stood in the state before.
 */
 
 :- set_prolog_flag(optimise, true).
@@ -20,12 +29,18 @@ op:FixedBody.
 :- use_module(library(lists)).
 :- use_module(scene_kb).
 :- use_module(mregions).
+:- use_module(push_effects).
+
+:- thread_local travel_memo_/5.
+
+%  The most poses a thread remembers the travels of, before it forgets them all.
+travel_memo_limit(20000).
 
 %! body_kind(?Scene, ?Body, ?Kind) is nondet.
-%  Kind is `fixed`, `immovable` or `movable` (see the module header), in the scene's body order;
-%  the kinds are found once per load of the scene (body_kinds/2), and a named body's kind is
-%  looked up in an AVL tree of them (a list took time in the number of bodies per lookup, and
-%  the knowledge of a scene of 10^4 bodies looks up every one).
+%  Kind is `fixed`, `immovable`, `jammed` or `movable` (see the module header), in the scene's
+%  body order; the kinds are found once per load of the scene (body_kinds/2), and a named body's
+%  kind is looked up in an AVL tree of them (a list took time in the number of bodies per lookup,
+%  and the knowledge of a scene of 10^4 bodies looks up every one).
 body_kind(Scene, Body, Kind) :-
     (   nonvar(Body)
     ->  scene_derived(Scene, body_kind_tree, Tree),
@@ -39,18 +54,74 @@ body_kind_tree(Scene, Tree) :-
     scene_derived(Scene, body_kinds, Kinds),
     list_to_assoc(Kinds, Tree).
 
-%  body_kinds(+Scene, -Kinds): Body-Kind for every body of Scene, in the scene's order.
+%  body_kinds(+Scene, -Kinds): Body-Kind for every body of Scene, in the scene's order. Jammed
+%  is judged against the fixed and immovable bodies (a body held only by jammed ones is not).
 body_kinds(Scene, Kinds) :-
-    findall(Body-Kind,
-            ( body(Scene, Body, Declared),
-              (   Declared == fixed -> Kind = fixed
-              ;   friction_force(Scene, Body, F),
-                  robot_max_force(Scene, Max),
-                  F > Max
-              ->  Kind = immovable
-              ;   Kind = movable
-              ) ),
-            Kinds).
+    findall(Body-Kind, ( body(Scene, Body, Declared), force_kind(Scene, Body, Declared, Kind) ),
+            ForceKinds),
+    scene_footprints(Scene, Footprints),
+    obstacles_of(ForceKinds, Footprints, [fixed, immovable], Obstacles),
+    scene_workspace(Scene, Workspace),
+    obstacle_index(Obstacles, Workspace, Index),
+    maplist(jam_kind(Scene, Index, Workspace), ForceKinds, Footprints, Kinds).
+
+force_kind(_, _, fixed, fixed) :- !.
+force_kind(Scene, Body, movable, Kind) :-
+    friction_force(Scene, Body, F),
+    robot_max_force(Scene, Max),
+    ( F > Max -> Kind = immovable ; Kind = movable ).
+
+%  jam_kind(+Scene, +Index, +Workspace, +ForceKind, +Footprint, -Kind): the footprints are in
+%  the order of the kinds, the scene's body order.
+jam_kind(Scene, Index, Workspace, Body-Kind0, Footprint, Body-Kind) :-
+    (   Kind0 == movable,
+        \+ can_move(Scene, Footprint, Index, Workspace)
+    ->  Kind = jammed
+    ;   Kind = Kind0
+    ).
+
+%  can_move(+Scene, +Footprint, +Index, +Workspace): some push has travel and an mRegion that
+%  no obstacle of Index occupies (other movable bodies could be pushed out of it).
+can_move(Scene, Footprint, Index, Workspace) :-
+    Footprint = fp(Body, _, _, bbox(X0, Y0, X1, Y1)),
+    robot_radius(Scene, Radius),
+    Reach is 2 * Radius,
+    AX0 is X0 - Reach, AY0 is Y0 - Reach, AX1 is X1 + Reach, AY1 is Y1 + Reach,
+    indexed_obstacles(Index, bbox(AX0, AY0, AX1, AY1), Near),
+    body_mregions(Scene, [Footprint|Near], Body, MRegions),
+    member(mregion(D, _, true, _, _), MRegions),
+    push_travel(Footprint, D, Index, Workspace, Travel, _),
+    useful_push(true, Travel, true), !.
+
+scene_footprints(Scene, Footprints) :-
+    robot_start(Scene, X, Y, Yaw),
+    footprints(Scene, state(robot(X, Y, Yaw), []), Footprints).
+
+scene_workspace(Scene, bbox(X0, Y0, X1, Y1)) :-
+    workspace(Scene, X0, Y0, X1, Y1).
+
+%  obstacles_of(+Kinds, +Footprints, +Of, -Obstacles): the footprints of the bodies whose kind
+%  is one of Of.
+obstacles_of([], [], _, []).
+obstacles_of([_-Kind|Kinds], [Footprint|Footprints], Of, Obstacles) :-
+    (   memberchk(Kind, Of)
+    ->  Obstacles = [Footprint|Obstacles1]
+    ;   Obstacles = Obstacles1
+    ),
+    obstacles_of(Kinds, Footprints, Of, Obstacles1).
+
+%! travel_obstacles(+Scene, -Index) is det.
+%  The bodies that stop a push (fixed, immovable and jammed bodies, at their scene poses) as a
+%  push_effects:obstacle_index/3, made once per load of the scene.
+travel_obstacles(Scene, Index) :-
+    scene_derived(Scene, obstacle_footprints, Index).
+
+obstacle_footprints(Scene, Index) :-
+    scene_derived(Scene, body_kinds, Kinds),
+    scene_footprints(Scene, Footprints),
+    obstacles_of(Kinds, Footprints, [fixed, immovable, jammed], Obstacles),
+    scene_workspace(Scene, Workspace),
+    obstacle_index(Obstacles, Workspace, Index).
 
 %! friction_force(+Scene, +Body, -Newtons) is semidet.
 %  The floor friction force mu m g that a push of movable Body must overcome.
@@ -63,24 +134,57 @@ friction_force(Scene, Body, F) :-
 %! classify(+Scene, +Footprints, +Body, -Class, -Knowledge) is det.
 %
 %  The class of Body in the state of Footprints and what it rests on:
-%  `knowledge(Immovable, PushDirections, MRegions)` with Immovable `true`/`false`, the active push
-%  directions in the order of push_direction/1, and the mRegions (`[]` for fixed and immovable
-%  bodies, which are not pushed).
-classify(Scene, Footprints, Body, Class, knowledge(Immovable, Directions, MRegions)) :-
+%  `knowledge(Kind, PushDirections, MRegions, Pushes)` with Kind as body_kind/3, the active push
+%  directions in the order of push_direction/1, the mRegions (mregions:body_mregions/4) and per
+%  direction `push(Travel, StoppedBy, Useful)` (push_effects.pl), in the same order. Fixed,
+%  immovable and jammed bodies are not pushed: no directions, mRegions or pushes.
+classify(Scene, Footprints, Body, Class, knowledge(Kind, Directions, MRegions, Pushes)) :-
     body_kind(Scene, Body, Kind),
     (   Kind == movable
-    ->  Immovable = false,
-        body_mregions(Scene, Footprints, Body, MRegions),
+    ->  body_mregions(Scene, Footprints, Body, MRegions),
         active_directions(MRegions, Directions),
         (   Directions = [_, _, _, _]
         ->  Class = 'FreelyMovableBody'
         ;   Class = 'ConstraintOrientedMovableBody'
-        )
+        ),
+        body_footprint(Footprints, Body, Footprint),
+        pose_travels(Scene, Footprint, Travels),
+        maplist(push_of, MRegions, Travels, Pushes)
     ;   Class = 'FixedBody',
-        ( Kind == immovable -> Immovable = true ; Immovable = false ),
         Directions = [],
-        MRegions = []
+        MRegions = [],
+        Pushes = []
     ).
+
+push_of(mregion(_, _, Active, _, _), Travel-By, push(Travel, By, Useful)) :-
+    useful_push(Active, Travel, Useful).
+
+%  pose_travels(+Scene, +Footprint, -Travels): Travel-StoppedBy of each push direction in order,
+%  for the body of Footprint at its pose there.
+pose_travels(Scene, fp(Body, Pose, Corners, BBox), Travels) :-
+    scene_loaded(Scene, Generation),
+    term_hash(Body-Pose, Hash),
+    (   travel_memo_(Hash, Scene, Generation, Body-Pose, Found)
+    ->  Travels = Found
+    ;   travel_obstacles(Scene, Index),
+        scene_workspace(Scene, Workspace),
+        findall(Travel-By,
+                ( push_direction(D),
+                  push_travel(fp(Body, Pose, Corners, BBox), D, Index, Workspace, Travel, By) ),
+                Travels),
+        remember_travels(Hash, Scene, Generation, Body-Pose, Travels)
+    ).
+
+remember_travels(Hash, Scene, Generation, Key, Travels) :-
+    (   nb_current(ontoplan_travel_memo_size, Size) -> true ; Size = 0 ),
+    travel_memo_limit(Limit),
+    (   Size >= Limit
+    ->  retractall(travel_memo_(_, _, _, _, _)),
+        Size1 = 1
+    ;   Size1 is Size + 1
+    ),
+    nb_setval(ontoplan_travel_memo_size, Size1),
+    assertz(travel_memo_(Hash, Scene, Generation, Key, Travels)).
 
 %  active_directions(+MRegions, -Directions): the directions of the active mRegions, in order.
 active_directions([], []).

@@ -10,7 +10,7 @@ import pytest
 import requests
 
 from conftest import ServerProcess
-from kb.limits import MAX_DOCUMENT_DEPTH, MAX_FORMULA_DEPTH, MAX_INTEGER_DIGITS, MAX_MAGNITUDE
+from kb.limits import MAX_DOCUMENT_DEPTH, MAX_DOCUMENT_VALUES, MAX_FORMULA_DEPTH, MAX_INTEGER_DIGITS, MAX_MAGNITUDE
 from kb.local import SCENES_KEPT
 
 PROBLEM = "application/problem+json"
@@ -60,6 +60,22 @@ def test_formulas_beyond_the_depth_limit_are_422(server, stored, formula):
     for path in ("/v1/evaluate", "/v1/plans"):  # a plan job is refused, not started to fail
         body = problem(post(server, path, {"scene_id": stored, "formula": formula}), 422, "limit-exceeded")
         assert body["limit"] == MAX_FORMULA_DEPTH and 0 < body["position"] < len(formula)
+
+
+def test_yaml_uploads_nested_or_alias_bombs_are_422(server, scene_doc):
+    import yaml
+
+    levels = "a0: &a0 [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n" + "".join(
+        f"a{i}: &a{i} [{', '.join([f'*a{i - 1}'] * 9)}]\n" for i in range(1, 9))  # 9^9 values
+    bomb = levels + yaml.safe_dump({**scene_doc, "name": "BOMB"}).replace("BOMB", "*a8")
+    deep = "name: " + "[" * 100_000 + "]" * 100_000 + "\n"
+    def upload(text):
+        return requests.post(f"{server.url}/v1/scenes", data=text, timeout=60,
+                             headers={"Content-Type": "application/yaml", **server.headers})
+
+    assert problem(upload(bomb), 422, "limit-exceeded")["limit"] == MAX_DOCUMENT_VALUES
+    assert "nesting depth" in problem(upload(deep), 422, "bad-scene")["detail"]  # libyaml stops at 1000
+    assert "BOMB" not in requests.get(f"{server.url}/v1/scenes", timeout=10).text
 
 
 def test_huge_coordinates_are_422(server, scene_doc):
@@ -164,8 +180,12 @@ def test_reasoning_past_its_time_limit_is_503_and_leaves_the_service_answering(s
 
 def test_expensive_requests_beyond_the_slots_are_503_while_small_ones_answer(strict):
     spin = {"goal": "between(1, inf, X), X < 0", "time_limit": 3}
-    first = threading.Thread(target=requests.post, args=(f"{strict.url}/v1/query",),
-                             kwargs={"json": spin, "timeout": 30})
+
+    def hold_the_slot():  # asked again while a small request below holds the slot
+        while requests.post(f"{strict.url}/v1/query", json=spin, timeout=30).status_code == 503:
+            pass
+
+    first = threading.Thread(target=hold_the_slot)
     first.start()
     busy = health = None
     while first.is_alive() and busy is None:  # the first holds the one slot for 3 s

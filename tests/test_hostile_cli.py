@@ -158,8 +158,15 @@ def test_scene_limits_are_counted_before_the_items_are_read(scene_a):
 # --- options ----------------------------------------------------------------------------------
 
 
-def test_a_negative_seed_is_refused(capsys):
-    assert refused(["plan", SCENARIO_A, "--seed", "-1"], capsys, "bad-input")["where"] == "--seed"
+@pytest.mark.parametrize("argv", [
+    ["plan", SCENARIO_A, "--seed", "-1"],
+    ["plan", SCENARIO_A, "--seed", str(2**31)],
+    ["execute", SCENARIO_A, "--seed", "-1"],
+    ["bench", SCENARIO_A, "--seed", "-1"],
+    ["bench", SCENARIO_A, "--seed", str(2**31 - 5), "--runs", "10"]],  # run 9's seed past the limit
+    ids=["plan", "plan-too-large", "execute", "bench", "bench-runs-past"])
+def test_a_seed_out_of_range_is_refused(argv, capsys):
+    assert refused(argv, capsys, "bad-input")["where"] == "--seed"
 
 
 def run(*argv, timeout=120):

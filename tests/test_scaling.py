@@ -107,8 +107,9 @@ def test_the_footprint_index_gives_the_mregions_of_the_plain_list():
     (footprints,) = engine.once("mregions", "footprints", sid, state, Var())
     (indexed,) = engine.once("mregions", "indexed_footprints", footprints, Var())
     assert isinstance(indexed, Compound) and indexed.name == "indexed"
-    movable = [b for b in kappa if b.args[1] != "FixedBody"]
-    assert len(movable) == 50
+    movable = [b for b in kappa if b.args[2] == "movable"]  # the jammed ones have no mRegions
+    kinds = [kind for _, kind in engine.all("classification", "body_kind", sid, Var(), Var())]
+    assert len(movable) == kinds.count("movable") > 0 and kinds.count("movable") + kinds.count("jammed") == 50
     occupied = 0
     for body in movable:
         (plain,) = engine.once("mregions", "body_mregions", sid, footprints, body.args[0], Var())
