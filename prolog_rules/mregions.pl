@@ -147,11 +147,14 @@ indexed_footprints(Footprints, indexed(Array, ByName, Cell, Grid, Large)) :-
     eps(E),
     Cell is max(Median, E),
     foldl(cells_entries(Cell), Boxes, Entries, []),
-    partition([Key-_]>>(Key \== large), Entries, Small, LargeEntries),
+    partition(small_entry, Entries, Small, LargeEntries),
     pairs_values(LargeEntries, Large),
     msort(Small, Keyed),
     group_pairs_by_key(Keyed, Groups),
     list_to_assoc(Groups, Grid).
+
+small_entry(Key-_) :-
+    Key \== large.
 
 length_above(List, N) :-
     length(Prefix, N), append(Prefix, [_|_], List), !.

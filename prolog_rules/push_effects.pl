@@ -40,69 +40,113 @@ min_travel(0.01).
 %
 %  Obstacles (footprints `fp(Body, Pose, Corners, BBox)`, mregions:footprints/3) in a grid over
 %  Workspace (`bbox(XMin, YMin, XMax, YMax)`) of about one obstacle per cell; each obstacle is
-%  listed in every cell its bounding box meets.
-obstacle_index(Obstacles, bbox(X0, Y0, X1, Y1), index(X0, Y0, Cell, Cells)) :-
+%  listed, numbered by its place in Obstacles, in every cell its bounding box meets. The cells
+%  are the arguments of one term, row by row, so that a cell is found by arg/3.
+obstacle_index(Obstacles, bbox(X0, Y0, X1, Y1), index(X0, Y0, Cell, Columns, Rows, Grid)) :-
     length(Obstacles, N),
     Cell is max(0.25, sqrt((X1 - X0) * (Y1 - Y0) / max(1, N))),
+    Columns is floor((X1 - X0) / Cell) + 1,
+    Rows is floor((Y1 - Y0) / Cell) + 1,
+    Index = index(X0, Y0, Cell, Columns, Rows, _),
     findall(Key-(I-Footprint),
             ( nth1(I, Obstacles, Footprint),
               Footprint = fp(_, _, _, BBox),
-              cell_range(index(X0, Y0, Cell, _), BBox, CX0, CY0, CX1, CY1),
-              between(CX0, CX1, CX), between(CY0, CY1, CY),
-              Key = CX-CY ),
+              cell_range(Index, BBox, CX0, CY0, CX1, CY1),
+              between(CY0, CY1, CY), between(CX0, CX1, CX),
+              Key is CY * Columns + CX + 1 ),
             Entries),
     keysort(Entries, Sorted),
     group_pairs_by_key(Sorted, Grouped),
-    list_to_assoc(Grouped, Cells).
+    Size is Columns * Rows,
+    filled_cells(1, Size, Grouped, Cells),
+    Grid =.. [cells|Cells].
 
-cell_range(index(X0, Y0, Cell, _), bbox(MinX, MinY, MaxX, MaxY), CX0, CY0, CX1, CY1) :-
-    CX0 is floor((MinX - X0) / Cell), CX1 is floor((MaxX - X0) / Cell),
-    CY0 is floor((MinY - Y0) / Cell), CY1 is floor((MaxY - Y0) / Cell).
+%  filled_cells(+K, +Size, +Grouped, -Cells): the entries of cells K..Size, [] where none.
+filled_cells(K, Size, _, []) :-
+    K > Size, !.
+filled_cells(K, Size, Grouped, [Entries|Cells]) :-
+    (   Grouped = [K-Entries|Rest]
+    ->  true
+    ;   Entries = [], Rest = Grouped
+    ),
+    K1 is K + 1,
+    filled_cells(K1, Size, Rest, Cells).
+
+%  cell_range(+Index, +BBox, -CX0, -CY0, -CX1, -CY1): the cells BBox meets, within the grid.
+cell_range(index(X0, Y0, Cell, Columns, Rows, _), bbox(MinX, MinY, MaxX, MaxY), CX0, CY0, CX1, CY1) :-
+    LastX is Columns - 1, LastY is Rows - 1,
+    CX0 is max(0, min(LastX, floor((MinX - X0) / Cell))),
+    CX1 is max(0, min(LastX, floor((MaxX - X0) / Cell))),
+    CY0 is max(0, min(LastY, floor((MinY - Y0) / Cell))),
+    CY1 is max(0, min(LastY, floor((MaxY - Y0) / Cell))).
 
 %! indexed_obstacles(+Index, +BBox, -Obstacles) is det.
 %  The obstacles of Index listed in the cells that BBox meets, each once, in Index's order: all
 %  that can overlap BBox, and a few that do not.
 indexed_obstacles(Index, BBox, Footprints) :-
-    Index = index(_, _, _, Cells),
+    numbered_obstacles(Index, BBox, Numbered),
+    pairs_values(Numbered, Footprints).
+
+%  numbered_obstacles(+Index, +BBox, -Numbered): indexed_obstacles/3 as I-Footprint pairs.
+numbered_obstacles(Index, BBox, Numbered) :-
+    Index = index(_, _, _, Columns, _, Grid),
     cell_range(Index, BBox, CX0, CY0, CX1, CY1),
-    findall(Entry, ( between(CX0, CX1, CX), between(CY0, CY1, CY),
-                     get_assoc(CX-CY, Cells, Entries), member(Entry, Entries) ),
+    findall(Entry, ( between(CY0, CY1, CY), between(CX0, CX1, CX),
+                     Key is CY * Columns + CX + 1,
+                     arg(Key, Grid, Entries), member(Entry, Entries) ),
             Found),
-    sort(1, @<, Found, Unique),
-    pairs_values(Unique, Footprints).
+    sort(1, @<, Found, Numbered).
 
 %! push_travel(+Footprint, +Direction, +Index, +Workspace, -Travel, -StoppedBy) is det.
 %
 %  Footprint `fp(Body, Pose, Corners, BBox)` pushed along Direction travels Travel metres before
 %  it meets an obstacle of Index (obstacle_index/3) or leaves Workspace; StoppedBy is
-%  `body(Obstacle)` or `workspace_edge`.
+%  `body(Obstacle)` or `workspace_edge`. Of obstacles met at the same distance the first of
+%  Index's order stops it; the workspace edge before them.
+%
+%  The sweep is searched in stretches, each twice as long as the one before, from one cell of
+%  the index: an obstacle met within a stretch is in the cells of that stretch, so a contact
+%  found up to a stretch's end is the first, and a push costs the cells up to its contact, not
+%  all the cells to the workspace edge.
 push_travel(fp(_, Pose, Corners, BBox), Direction, Index, Workspace, Travel, StoppedBy) :-
     pose_frame(Pose, Frame),
     frame_axis(Frame, Direction, Unit),
     contact_slop(Slop),
     exit_distance(Corners, Unit, Workspace, Edge),
-    swept_bbox(BBox, Unit, Edge, Sweep),
-    indexed_obstacles(Index, Sweep, Obstacles),
-    foldl(nearer_contact(Corners, BBox, Unit, Slop), Obstacles,
-          Edge-workspace_edge, Travel-StoppedBy).
+    Index = index(_, _, Cell, _, _, _),
+    Sweep = sweep(Corners, BBox, Unit, Slop, Index, Edge),
+    stretches(Sweep, 0.0, Cell, best(Edge, 0, workspace_edge), best(Travel, _, StoppedBy)).
 
-%  swept_bbox(+BBox, +Unit, +Distance, -Sweep): the bounding box of BBox moved along Unit from 0
-%  to Distance, the only place an obstacle can stop the push.
-swept_bbox(bbox(X0, Y0, X1, Y1), [UX, UY], D, bbox(SX0, SY0, SX1, SY1)) :-
-    DX is UX * D, DY is UY * D,
-    SX0 is X0 + min(0.0, DX), SX1 is X1 + max(0.0, DX),
-    SY0 is Y0 + min(0.0, DY), SY1 is Y1 + max(0.0, DY).
+stretches(Sweep, From, Stretch, Best0, Best) :-
+    Sweep = sweep(Corners, BBox, Unit, Slop, Index, Edge),
+    To is min(From + Stretch, Edge),
+    stretch_bbox(BBox, Unit, From, To, Part),
+    numbered_obstacles(Index, Part, Obstacles),
+    foldl(nearer_contact(Corners, BBox, Unit, Slop), Obstacles, Best0, Best1),
+    Best1 = best(Distance, _, _),
+    (   ( Distance =< To ; To >= Edge )
+    ->  Best = Best1
+    ;   Longer is 2 * Stretch,
+        stretches(Sweep, To, Longer, Best1, Best)
+    ).
 
-%  nearer_contact: the obstacle stops the push before Best0 (tested only where the sweep up to
-%  the nearest contact so far meets its bounding box).
-nearer_contact(Corners, BBox, Unit, Slop, fp(Obstacle, _, ObstacleCorners, ObstacleBBox),
-               Best0-By0, Best-By) :-
-    (   swept_bbox(BBox, Unit, Best0, Sweep),
+%  stretch_bbox(+BBox, +Unit, +From, +To, -Part): the bounding box of BBox moved along Unit from
+%  From to To.
+stretch_bbox(bbox(X0, Y0, X1, Y1), [UX, UY], From, To, bbox(SX0, SY0, SX1, SY1)) :-
+    AX is UX * From, AY is UY * From, BX is UX * To, BY is UY * To,
+    SX0 is X0 + min(AX, BX), SX1 is X1 + max(AX, BX),
+    SY0 is Y0 + min(AY, BY), SY1 is Y1 + max(AY, BY).
+
+%  nearer_contact: the obstacle stops the push before the best so far, or as soon and first in
+%  the index's order (tested only where the sweep up to the best so far meets its bounding box).
+nearer_contact(Corners, BBox, Unit, Slop, I-fp(Obstacle, _, ObstacleCorners, ObstacleBBox),
+               best(Best0, I0, By0), Best) :-
+    (   stretch_bbox(BBox, Unit, 0.0, Best0, Sweep),
         bboxes_overlap(Sweep, ObstacleBBox),
         first_contact(Corners, Unit, ObstacleCorners, Slop, Distance),
-        Distance < Best0
-    ->  Best = Distance, By = body(Obstacle)
-    ;   Best = Best0, By = By0
+        ( Distance < Best0 ; Distance =:= Best0, I < I0 )
+    ->  Best = best(Distance, I, body(Obstacle))
+    ;   Best = best(Best0, I0, By0)
     ).
 
 %! useful_push(+Active, +Travel, -Useful) is det.

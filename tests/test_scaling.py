@@ -123,6 +123,30 @@ def triples(graph: str) -> set:
     return set(get_engine().all("rdf_db", "rdf", Var(), Var(), Var(), graph))
 
 
+def test_pushes_searched_in_stretches_travel_as_far_as_the_whole_sweep():
+    """push_travel looks at the obstacle index stretch by stretch; with the obstacles in a single
+    cell its first stretch is the whole sweep to the workspace edge, the plain search."""
+    kb = LocalKnowledgeBase()
+    sid = kb.load(many_bodies_scene())
+    engine = get_engine()
+    workspace = Compound("bbox", 0, 0, 10, 10)
+    (index,) = engine.once("classification", "travel_obstacles", sid, Var())
+    (obstacles,) = engine.once("push_effects", "indexed_obstacles", index, workspace, Var())
+    (plain,) = engine.once("push_effects", "obstacle_index", obstacles, Compound("bbox", 0, 0, 1e7, 1e7), Var())
+    (footprints,) = engine.once("mregions", "footprints", sid, Compound("state", Compound("robot", 9.9, 9.9, 0.0), []), Var())
+    kinds = dict(engine.all("classification", "body_kind", sid, Var(), Var()))
+    stopped = set()
+    for fp in footprints:
+        if kinds[fp.args[0]] != "movable":
+            continue
+        for d in ("+x", "-x", "+y", "-y"):
+            fast = engine.once("push_effects", "push_travel", fp, d, index, workspace, Var(), Var())
+            slow = engine.once("push_effects", "push_travel", fp, d, plain, workspace, Var(), Var())
+            assert fast == slow, (fp.args[0], d)
+            stopped.add(str(fast[1]) == "workspace_edge")
+    assert stopped == {True, False}  # both ways a push ends are among them
+
+
 def test_the_n_triples_load_holds_the_triples_of_the_rdf_xml():
     scene = load_scene(SCENES / "scenario-a.yaml")
     engine = get_engine()
