@@ -14,7 +14,13 @@ translation that clears a tentative path):
   rectangle against each triangle, must be within the push's travel); where no push clears it (a
   box in a corridor), a push along the lead's direction *carries* the body toward where it can be;
 - only useful pushes are considered: the robot can stand in the mRegion and the push has travel
-  (prolog_rules/push_effects.pl, through κ).
+  (prolog_rules/push_effects.pl, through κ);
+- a blocking body the robot can go round near by is passed (`_around`) rather than pushed, and
+  where nothing blocks, a *move* follows the passage clear of every body (`_move`).
+
+Each kind of manoeuvre is tried a few times per body pose and passage (`tried`), so a push that
+cannot work is not drawn again and again. The planner (ltl_planner.py) follows a manoeuvre that
+did what it meant with the next one from where it ended, so a cleared door is gone through.
 
 A manoeuvre is then executed closed-loop, one control of one step at a time: follow a grid path
 (planner_backend/navigation.py) to the standing point in the mRegion, then push along the
@@ -33,7 +39,8 @@ import numpy as np
 
 from planner_backend.navigation import GridNavigator
 
-#: How often an expansion whose passage is blocked tries a manoeuvre instead of a plain control.
+#: How often an expansion tries a manoeuvre (a push, a way round or a move) instead of a plain
+#: control.
 PROBABILITY = 0.5
 #: A body farther than this from the robot (m, between the robot's centre and the body's
 #: footprint) is left to plain controls to approach.
@@ -218,7 +225,7 @@ class PushManoeuvres:
         kappa = self.system.kappa(key)["bodies"][body.name]
         triangles = self.triangles[passage]
         lead = self._lead_direction(pose, triangles)
-        candidates = []  # (carries?, cost, direction, standing point, distance)
+        candidates = []  # (carries?, cost, direction, standing point, offset, distance)
         for mregion in kappa["mregions"]:
             if not mregion["useful"]:
                 continue

@@ -1,4 +1,4 @@
-"""Campaign 6, generalization: the families of generated pushing problems, with and without knowledge.
+"""Campaign 8, generalization: the families of generated pushing problems, with and without knowledge.
 
     .venv/bin/python bench/campaigns/generalization.py [--variants 1-4] [--runs 5] [--time-limit 60]
 

@@ -1,4 +1,4 @@
-"""Campaign 6, robustness: plans under model error, executed open-loop and closed-loop.
+"""Campaign 7, robustness: plans under model error, executed open-loop and closed-loop.
 
     nice -n 10 .venv/bin/python bench/campaigns/robustness.py [--worlds 20] [--variants 4]
         [--errors 0.05,0.1,0.2] [--pose-error 0.02] [--time-limit 60]
