@@ -17,12 +17,12 @@ from http import HTTPStatus
 from flask import Flask, request
 from flask_smorest import Api
 
-from api import admission, bodies
+from api import admission, automaton, bodies, extensions, health, page, plans, query, reasoning, scenes
 from api.auth import check_token
 from api.problems import PROBLEM_MIME, Problem, register_error_handlers
 from api.schemas import ProblemSchema, SchemaRules, exclusive_bounds, object_sizes, variants_property
-from api.store import SceneStore, default_data_dir
-from ontoplan import __version__
+from api.store import default_data_dir
+from kb.version import __version__
 
 #: The largest request body accepted (a scene or an OWL file), in bytes.
 MAX_BODY = 4 * 1024 * 1024
@@ -73,23 +73,13 @@ def create_app(config: dict | None = None) -> Flask:
     )
     app.config.update(config or {})
 
-    from api.jobs import PlanJobs
-    from api.knowledge import Knowledge
-
-    store = SceneStore(app.config["DATA_DIR"])
-    app.extensions["ontoplan.knowledge"] = Knowledge(store, app.config["REASONING_TIME_LIMIT"])
-    app.extensions["ontoplan.jobs"] = PlanJobs(store, app.config["DATA_DIR"],
-                                               workers=app.config["PLAN_WORKERS"],
-                                               queue=app.config["PLAN_QUEUE"])
-
+    extensions.init_app(app)
     api = ProblemApi(app, spec_kwargs={"extra_plugins": [SchemaRules()]})
     bodies.register(app, api)
     admission.register(app, app.config["HEAVY_REQUESTS"])
     for attribute in (exclusive_bounds, object_sizes, variants_property):
         api.ma_plugin.converter.add_attribute_function(attribute)
     app.json.sort_keys = False
-    from api import automaton, health, page, plans, query, reasoning, scenes
-
     for module in (health, scenes, reasoning, automaton, query, plans):
         api.register_blueprint(module.blp)
     app.register_blueprint(page.blp)
@@ -110,16 +100,3 @@ def create_app(config: dict | None = None) -> Flask:
 
     return app
 
-
-def get_knowledge():
-    """The app's `api.knowledge.Knowledge`."""
-    from flask import current_app
-
-    return current_app.extensions["ontoplan.knowledge"]
-
-
-def get_jobs():
-    """The app's `api.jobs.PlanJobs`."""
-    from flask import current_app
-
-    return current_app.extensions["ontoplan.jobs"]

@@ -3,10 +3,10 @@
 from flask import current_app
 from api.bodies import Blueprint
 
-from api.app import get_knowledge
+from api.extensions import get_knowledge
 from api.schemas import HealthSchema
 from kb.engine import Var, get_engine
-from ontoplan import __version__
+from kb.version import __version__
 
 blp = Blueprint("health", __name__, description="liveness")
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 from flask import send_file
 from api.bodies import Blueprint
 
-from api.app import get_jobs, get_knowledge
+from api.extensions import get_jobs, get_knowledge
 from api.auth import requires_token
 from api.problems import Problem
 from api.schemas import FORMULA_RULES, PlanCreated, PlanJob, PlanRequest

@@ -9,7 +9,7 @@ import json
 import marshmallow as ma
 from api.bodies import Blueprint
 
-from api.app import get_knowledge
+from api.extensions import get_knowledge
 from api.problems import Problem
 from api.schemas import QueryAnswer, QueryRequest, scene_name
 from kb.engine import PrologError

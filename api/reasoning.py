@@ -6,7 +6,7 @@ from __future__ import annotations
 from flask import jsonify
 from api.bodies import Blueprint
 
-from api.app import get_knowledge
+from api.extensions import get_knowledge
 from api.schemas import (FORMULA_RULES, SCENE_RULES, STATE_RULES, EvaluateAnswer, EvaluateRequest,
                          InferenceAnswer, InferenceRequest, ValidityAnswer, ValidityBatchAnswer,
                          ValidityBatchRequest, ValidityRequest)

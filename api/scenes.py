@@ -13,7 +13,7 @@ import marshmallow as ma
 from flask import Response, jsonify, request, url_for
 from api.bodies import Blueprint
 
-from api.app import get_knowledge
+from api.extensions import get_knowledge
 from api.auth import requires_token
 from api.problems import Problem, flatten_messages
 from api.schemas import SCENE_RULES, SceneCreated, SceneList, SceneSchema
@@ -50,7 +50,7 @@ def scene_from_request(expected_id: str | None = None) -> tuple[Scene, str | Non
         owl = request.get_data(as_text=True)
         scene = scene_from_owl(owl, "body")
     elif request.mimetype == YAML_MIME:
-        from kb.scene import parse_scene_text
+        from kb.scene_files import parse_scene_text
 
         scene, owl = parse_scene_text(request.get_data(as_text=True), "body"), None
     else:

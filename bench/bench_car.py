@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from kb.ltl import normalize  # noqa: E402
-from kb.scene import load_scene  # noqa: E402
+from kb.scene_files import load_scene  # noqa: E402
 from planner_backend.automaton import build_automaton  # noqa: E402
 from planner_backend.car import CarSystem  # noqa: E402
 from planner_backend.decomposition import TriangularDecomposition  # noqa: E402

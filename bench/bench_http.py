@@ -37,7 +37,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from kb.remote import RemoteKnowledgeBase  # noqa: E402
-from kb.scene import load_scene  # noqa: E402
+from kb.scene_files import load_scene  # noqa: E402
 
 SCENE = ROOT / "scenes" / "scenario-a.yaml"
 EXPECTED = "F (p1 & F (p2 & F p4))"

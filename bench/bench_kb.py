@@ -22,7 +22,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from kb.local import LocalKnowledgeBase  # noqa: E402
-from kb.scene import load_scene  # noqa: E402
+from kb.scene_files import load_scene  # noqa: E402
 
 TARGETS_MS = {"evaluate": 5.0, "inference": 0.5}
 

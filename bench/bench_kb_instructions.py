@@ -32,7 +32,7 @@ def worker(name: str | None, calls: int, scene_path: str) -> None:
     """Set up as bench_kb.py does, make every call once, then `calls` calls of `name`."""
     from bench_kb import kb_calls
     from kb.local import LocalKnowledgeBase
-    from kb.scene import load_scene
+    from kb.scene_files import load_scene
 
     scene = load_scene(scene_path)
     kb = LocalKnowledgeBase()

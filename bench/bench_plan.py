@@ -21,7 +21,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from kb.scene import load_scene  # noqa: E402
+from kb.scene_files import load_scene  # noqa: E402
 from planner_backend.benchmark import RunSpec, machine_description, run_specs  # noqa: E402
 
 SCENES = ("scenes/scenario-a.yaml", "scenes/scenario-b.yaml")

@@ -68,7 +68,7 @@ RUN = """
 import json, sys, time
 from kb.engine import get_engine
 from kb.local import LocalKnowledgeBase
-from kb.scene import parse_scene_text
+from kb.scene_files import parse_scene_text
 get_engine()
 text = open(sys.argv[1]).read()
 c0, t0 = time.process_time(), time.perf_counter()

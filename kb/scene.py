@@ -1,7 +1,7 @@
 """The scene: initial state E_init plus propositional regions (contract section 1).
 
-`scene_from_dict` validates a YAML/JSON document and names the first field at fault;
-`load_scene` reads any of the three scene formats (YAML, JSON, OWL from `ontoplan formulate`).
+`scene_from_dict` validates a YAML/JSON document and names the first field at fault (reading a
+scene file of any of the three formats is kb.scene_files, above this module and kb.formulation).
 Scenes are immutable; a state of the world during planning is kept elsewhere (poses by body name).
 """
 
@@ -13,16 +13,13 @@ import math
 import re
 from dataclasses import dataclass, field
 from functools import cached_property
-from pathlib import Path
 
-import yaml
 from shapely import STRtree
 from shapely.geometry import Polygon, box as shapely_box
 
 from kb.errors import LimitExceeded, SceneError
 from kb.limits import (MAX_BODIES, MAX_FORMULA_LENGTH, MAX_MAGNITUDE, MAX_NAME_LENGTH,
-                       MAX_POLYGON_POINTS, MAX_REGIONS, MAX_SCENE_FILE_BYTES, check_length,
-                       read_json, read_yaml, shown)
+                       MAX_POLYGON_POINTS, MAX_REGIONS, check_length, shown)
 
 NAME_RE = re.compile(r"^[a-z0-9-]+$")
 #: Region names are LTL propositions: lower-case identifiers that are not operator words.
@@ -371,36 +368,3 @@ def _unique(names, where):
         if n in seen:
             raise SceneError(f"duplicate name {n!r}", f"{where}[{i}].name")
         seen.add(n)
-
-
-def load_scene(path: str | Path) -> Scene:
-    """Read a scene from YAML, JSON or OWL (RDF/XML written by `ontoplan formulate`)."""
-    path = Path(path)
-    try:
-        size = path.stat().st_size
-        if size > MAX_SCENE_FILE_BYTES:
-            raise LimitExceeded(f"a file of {size} bytes, more than the {MAX_SCENE_FILE_BYTES} a "
-                                "scene file may have", str(path), limit=MAX_SCENE_FILE_BYTES)
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SceneError("no such file", str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(f"cannot read: {exc}", str(path)) from None
-    return parse_scene_text(text, str(path))
-
-
-def parse_scene_text(text: str, source: str = "scene") -> Scene:
-    """Parse scene text of any of the three formats, told apart by their content."""
-    head = text.lstrip()[:512]
-    if head.startswith("<") and ("rdf:RDF" in head or "<?xml" in head or "Ontology" in head):
-        from kb.formulation import scene_from_owl  # imported lazily: rdflib is slow to import
-
-        return scene_from_owl(text, source)
-    try:
-        doc = read_json(text) if head.startswith("{") else read_yaml(text)
-    except (json.JSONDecodeError, yaml.YAMLError) as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else (
-            f"line {exc.lineno}" if isinstance(exc, json.JSONDecodeError) else None)
-        raise SceneError(f"not valid YAML/JSON: {getattr(exc, 'problem', None) or exc}", where) from None
-    return scene_from_dict(doc, source)

@@ -1,3 +1,3 @@
 """ontoplan: physics-based co-safe LTL motion planning with ontological knowledge."""
 
-__version__ = "0.1.0"
+from kb.version import __version__  # noqa: F401  (the package's version, defined below every layer)

@@ -8,7 +8,7 @@ import json
 import sys
 
 from kb.errors import OntoplanError
-from ontoplan import __version__
+from kb.version import __version__
 from ontoplan.commands import MODULES
 
 

@@ -333,7 +333,7 @@ def format_log(scene: dict, records: list[dict], *, configs: Iterable[str], time
                memory_limit_mb: float | None = None) -> str:
     """One scene's experiment in OMPL's benchmark log format (what Benchmark::saveResultsToStream
     writes and ompl_benchmark_statistics reads); configurations are its planners."""
-    from ontoplan import __version__
+    from kb.version import __version__
 
     bodies = scene.get("bodies", [])
     experiment_properties = [f"bodies INTEGER = {len(bodies)}",

@@ -145,7 +145,8 @@ def test_small_campaign_through_the_cli(tmp_path, capsys):
 
 
 def test_cli_benchmarks_a_generated_family_scene(tmp_path, capsys):
-    from kb.scene import load_scene, scene_from_dict
+    from kb.scene import scene_from_dict
+    from kb.scene_files import load_scene
     from planner_backend.scenegen import family_scene
 
     out = tmp_path / "out"

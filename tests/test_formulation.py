@@ -12,7 +12,8 @@ from kb.errors import BadInput, OntologyError, SceneError
 from kb.formulation import (ONTOLOGY_IRI, parse_polygon_wkt, polygon_wkt, scene_from_owl,
                             scene_iri, scene_to_graph, scene_to_owl, write_owl)
 from kb.paths import ROOT, SCENES
-from kb.scene import load_scene, scene_from_dict
+from kb.scene import scene_from_dict
+from kb.scene_files import load_scene
 from ontoplan.cli import main
 
 OP = Namespace("http://www.ontoplan.org/ontology/ontoplan.owl#")

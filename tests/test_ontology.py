@@ -12,7 +12,7 @@ from rdflib.compare import isomorphic
 
 from kb.formulation import ONTOLOGY_IRI, ontology_version, write_owl
 from kb.paths import ONTOLOGIES, SCENES
-from kb.scene import load_scene
+from kb.scene_files import load_scene
 
 OP = Namespace("http://www.ontoplan.org/ontology/ontoplan.owl#")
 # plain namespaces: pytest's collection trips over rdflib's closed ones

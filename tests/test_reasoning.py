@@ -8,11 +8,12 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from shapely.geometry import Polygon
 
-from kb.engine import get_engine
+from kb.engine import Var, get_engine
 from kb.errors import BadInput, FormulaError
 from kb.local import LocalKnowledgeBase, scene_id_of
 from kb.paths import SCENES
-from kb.scene import BoxShape, load_scene, scene_from_dict
+from kb.scene import BoxShape, scene_from_dict
+from kb.scene_files import load_scene
 
 
 @pytest.fixture(scope="module")
@@ -401,3 +402,32 @@ def test_validity_batch_answers_each_check_as_validity():
     with pytest.raises(BadInput) as err:
         kb.validity_batch(sid, [({"robot": [5.0, 5.0, 0.0]}, []), ({"robot": [5.0, 5.0, 0.0]}, "box-1")])
     assert err.value.where == "checks[1].contacts"
+
+
+def test_answer_rows_read_by_their_fields_are_the_kappa_terms(kb, scenario_a):
+    """answers:row_fields/3 is the one definition of the rows: read through it by kb.local, the
+    JSON answer says what the rule base's κ term says, field by field, for every body."""
+    engine = get_engine()
+    (state,) = engine.once("inference", "initial_state", scenario_a, Var())
+    (terms,) = engine.once("inference", "kappa", scenario_a, state, Var())
+    robot = list(state.args[0].args)
+    poses = {p.args[0]: list(p.args[1:]) for p in state.args[1]}
+    answer = kb.inference(scenario_a, {"robot": robot, "bodies": poses})["bodies"]
+    assert list(answer) == [t.args[0] for t in terms]
+    for name, cls, kind, directions, mregions in (t.args for t in terms):
+        entry = answer[name]
+        assert (entry["class"], entry["push_directions"]) == (cls, directions)
+        assert entry.get("immovable", False) == (kind == "immovable")
+        assert entry.get("jammed", False) == (kind == "jammed")
+        assert len(entry["mregions"]) == len(mregions)
+        for json_mregion, (direction, reason, by, corners, push) in zip(entry["mregions"],
+                                                                        (m.args for m in mregions)):
+            travel, stopped_by, useful = push.args
+            assert json_mregion["direction"] == direction
+            assert json_mregion.get("reason", "none") == reason
+            assert json_mregion.get("by", "none") == by
+            assert json_mregion["polygon"] == [list(c) for c in zip(corners[::2], corners[1::2])]
+            assert json_mregion["travel"] == travel
+            assert json_mregion["stopped_by"] == (None if stopped_by == "workspace_edge"
+                                                  else stopped_by.args[0])
+            assert json_mregion["useful"] == (useful == "true")

@@ -16,7 +16,7 @@ from kb.errors import BadInput, FormulaError, ServiceUnavailable
 from kb.local import LocalKnowledgeBase
 from kb.paths import SCENES
 from kb.remote import RemoteKnowledgeBase
-from kb.scene import load_scene
+from kb.scene_files import load_scene
 
 
 @pytest.fixture

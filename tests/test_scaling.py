@@ -17,7 +17,8 @@ from kb.formulation import scene_to_ntriples, scene_to_owl
 from kb.geometry import region_access
 from kb.local import LocalKnowledgeBase, scene_id_of
 from kb.paths import SCENES
-from kb.scene import load_scene, scene_from_dict
+from kb.scene import scene_from_dict
+from kb.scene_files import load_scene
 
 
 def reachable(space, start, region) -> bool:

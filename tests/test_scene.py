@@ -7,7 +7,8 @@ import pytest
 import yaml
 
 from kb.errors import SceneError
-from kb.scene import load_scene, parse_scene_text, scene_from_dict
+from kb.scene import scene_from_dict
+from kb.scene_files import load_scene, parse_scene_text
 
 
 def scene_doc(**changes):

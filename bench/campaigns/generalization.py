@@ -20,7 +20,7 @@ from pathlib import Path
 
 from common import campaign_parser, campaign_summary, markdown_table, publish, report_header
 from kb.paths import SCENES
-from kb.scene import load_scene
+from kb.scene_files import load_scene
 from planner_backend.scenegen import FAMILIES, family_scene
 
 CONFIGS = ["knowledge", "no-knowledge"]

@@ -27,7 +27,7 @@ from common import markdown_table, publish, report_header  # noqa: E402
 from kb.local import LocalKnowledgeBase  # noqa: E402
 from kb.paths import SCENES  # noqa: E402
 from kb.remote import RemoteKnowledgeBase  # noqa: E402
-from kb.scene import load_scene  # noqa: E402
+from kb.scene_files import load_scene  # noqa: E402
 
 
 def latency(call, calls: int) -> dict:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from common import campaign_parser, campaign_summary, markdown_table, publish, report_header
 from kb.paths import SCENES
-from kb.scene import load_scene
+from kb.scene_files import load_scene
 
 #: (scene, configuration) -> (success rate, mean planning time in s), from the paper's Sec. 5.
 PAPER = {("scenario-a", "knowledge"): (0.8, 46.4), ("scenario-a", "no-knowledge"): (0.3, 230.0),

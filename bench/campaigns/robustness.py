@@ -27,7 +27,8 @@ import numpy as np
 from common import markdown_table, publish, report_header
 from kb.local import LocalKnowledgeBase
 from kb.paths import SCENES
-from kb.scene import load_scene, scene_from_dict
+from kb.scene import scene_from_dict
+from kb.scene_files import load_scene
 from planner_backend.benchmark import code_version, machine_description
 from planner_backend.execution import Plan, execute_in_worlds
 from planner_backend.model_error import ErrorModel

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from kb.scene import load_scene
+from kb.scene_files import load_scene
 from planner_backend.benchmark import (CONFIGS, DEFAULT_CONFIGS, DEFAULT_GRACE, run_campaign,
                                        validate_campaign)
 from planner_backend.scenegen import generated_scene, parse_generate, write_scene

@@ -7,7 +7,7 @@ when the formula is infeasible for this scene.
 
 from __future__ import annotations
 
-from kb.scene import load_scene
+from kb.scene_files import load_scene
 
 
 def register(sub):

@@ -44,7 +44,7 @@ def register(subparsers):
 
 def run(args):
     from kb.local import LocalKnowledgeBase
-    from kb.scene import load_scene
+    from kb.scene_files import load_scene
     from planner_backend.execution import execute_in_worlds
     from planner_backend.model_error import check_scene
 

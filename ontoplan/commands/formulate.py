@@ -6,7 +6,7 @@ Writes the scene as OWL (RDF/XML) individuals of the project's ontology, and bes
 
 from __future__ import annotations
 
-from kb.scene import load_scene
+from kb.scene_files import load_scene
 
 
 def register(sub):

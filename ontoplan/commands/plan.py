@@ -109,7 +109,7 @@ def _knowledge_base(url: str | None):
 
 
 def run(args):
-    from kb.scene import load_scene
+    from kb.scene_files import load_scene
     from planner_backend.plan import run_plan
 
     if not args.time_limit > 0:

@@ -1,0 +1,47 @@
+"""Reading a scene from a file or a text of any of the three formats of contract section 1:
+YAML, JSON, or the OWL (RDF/XML) of `ontoplan formulate`, told apart by their content. It sits
+above kb.scene (the model, which validates a document) and kb.formulation (OWL), which both
+stay unaware of each other's format."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import yaml
+
+from kb.errors import LimitExceeded, SceneError
+from kb.formulation import scene_from_owl
+from kb.limits import MAX_SCENE_FILE_BYTES, read_json, read_yaml
+from kb.scene import Scene, scene_from_dict
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Read a scene from YAML, JSON or OWL (RDF/XML written by `ontoplan formulate`)."""
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        if size > MAX_SCENE_FILE_BYTES:
+            raise LimitExceeded(f"a file of {size} bytes, more than the {MAX_SCENE_FILE_BYTES} a "
+                                "scene file may have", str(path), limit=MAX_SCENE_FILE_BYTES)
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SceneError("no such file", str(path)) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError(f"cannot read: {exc}", str(path)) from None
+    return parse_scene_text(text, str(path))
+
+
+def parse_scene_text(text: str, source: str = "scene") -> Scene:
+    """Parse scene text of any of the three formats, told apart by their content."""
+    head = text.lstrip()[:512]
+    if head.startswith("<") and ("rdf:RDF" in head or "<?xml" in head or "Ontology" in head):
+        return scene_from_owl(text, source)
+    try:
+        doc = read_json(text) if head.startswith("{") else read_yaml(text)
+    except (json.JSONDecodeError, yaml.YAMLError) as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark is not None else (
+            f"line {exc.lineno}" if isinstance(exc, json.JSONDecodeError) else None)
+        raise SceneError(f"not valid YAML/JSON: {getattr(exc, 'problem', None) or exc}", where) from None
+    return scene_from_dict(doc, source)
