@@ -20,7 +20,7 @@ from marshmallow import fields, validate
 
 from kb.limits import (MAX_BODIES, MAX_FORMULA_LENGTH, MAX_MAGNITUDE, MAX_NAME_LENGTH,
                        MAX_POLYGON_POINTS, MAX_REGIONS, MAX_SEED)
-from kb.scene import LTL_KEYWORDS
+from kb.scene import GRAVITY, LTL_KEYWORDS
 
 #: The largest time limit a plan job may ask for, in seconds.
 MAX_PLAN_TIME = 600.0
@@ -289,6 +289,8 @@ class SceneSchema(ma.Schema):
     regions = fields.List(fields.Nested(RegionSchema), required=True, validate=validate.Length(max=MAX_REGIONS))
     formula = fields.String(validate=validate.Length(max=MAX_FORMULA_LENGTH),
                             metadata={"description": "the default task (LTL, contract section 2)"})
+    gravity = positive(metadata={"description": "m/s², for the floor friction μ·m·g of the movable "
+                                                f"bodies; absent: {GRAVITY:g}"})
 
 
 class SceneCreated(Answer):

@@ -52,7 +52,6 @@ RDF_TYPE = RDF + "type"
 
 ONTOLOGY_FILE = ONTOLOGIES / "ontoplan.owl"
 CATALOG_FILE = "catalog-v001.xml"
-DEFAULT_GRAVITY = 9.81
 
 #: rdf:type of a body individual -> movable. The two inferred classes (never written here) are
 #: subclasses of op:MovableBody in K; they are accepted so that a store dump reads back.
@@ -127,7 +126,7 @@ def _individuals(scene: Scene):
                   for r in scene.regions}
 
     out = []
-    scene_props = [(OP + "sceneName", _str(scene.name)), (OP + "gravity", _num(DEFAULT_GRAVITY)),
+    scene_props = [(OP + "sceneName", _str(scene.name)), (OP + "gravity", _num(scene.gravity)),
                    (OP + "hasWorkspace", ("iri", base + "workspace")),
                    (OP + "hasRobot", ("iri", base + "robot"))]
     scene_props += [(OP + "hasBody", ("iri", body_iri[b.name])) for b in scene.bodies]
@@ -554,9 +553,7 @@ def scene_from_owl(text: str, source: str = "scene.owl") -> Scene:
         rd.fail(f"more than one individual of class op:Scene: {', '.join(sorted(map(_short, scenes)))}")
     [scene] = scenes
     name = rd.string(scene, OP + "sceneName")
-    gravity = rd.number(scene, OP + "gravity", required=False)
-    if gravity is not None and gravity <= 0:
-        rd.fail(f"individual {_short(scene)}: op:gravity must be > 0, got {gravity}")
+    gravity = rd.number(scene, OP + "gravity", required=False)  # absent: kb.scene.GRAVITY
 
     ws = rd.link(scene, OP + "hasWorkspace", [OP + "Workspace"], "op:Workspace")
     workspace = [rd.number(ws, OP + p) for p in ("xMin", "yMin", "xMax", "yMax")]
@@ -614,6 +611,8 @@ def scene_from_owl(text: str, source: str = "scene.owl") -> Scene:
         regions.append({"name": _local_name(ind), "polygon": polygon})
 
     doc = {"name": name, "workspace": workspace, "robot": robot, "bodies": bodies, "regions": regions}
+    if gravity is not None:
+        doc["gravity"] = gravity
     task = rd.link(scene, OP + "hasTask", [OP + "Task"], "op:Task", required=False)
     if task is not None:
         doc["formula"] = rd.string(task, OP + "formula")
@@ -621,11 +620,11 @@ def scene_from_owl(text: str, source: str = "scene.owl") -> Scene:
     try:
         return scene_from_dict(doc, source)
     except SceneError as exc:
-        where = _individual_of(exc.where, body_inds, regions, ws, rob)
+        where = _individual_of(exc.where, scene, body_inds, regions, ws, rob)
         raise SceneError(exc.reason, f"{source}: {where}" if where else source) from None
 
 
-def _individual_of(where: str | None, body_inds, regions, ws, rob) -> str | None:
+def _individual_of(where: str | None, scene, body_inds, regions, ws, rob) -> str | None:
     """Name the individual behind a scene_from_dict field path, e.g. bodies[2].mass -> box-1."""
     if not where:
         return where
@@ -639,4 +638,6 @@ def _individual_of(where: str | None, body_inds, regions, ws, rob) -> str | None
         return f"individual {_short(ws)} ({where})"
     if where.startswith("robot"):
         return f"individual {_short(rob)} ({where})"
+    if where == "gravity":
+        return f"individual {_short(scene)} ({where})"
     return where

@@ -29,7 +29,9 @@ ROBOT_MODELS = ("sphere", "car")
 #: Distances (m) and areas (m²) below these count as zero where positions are checked.
 TOLERANCE = 1e-9
 AREA_TOLERANCE = 1e-12
-#: Standard gravity (m/s²): what the floor friction μ·m·g of a body is made of.
+#: Standard gravity (m/s²), a scene's gravity when it names none: the one default of the project
+#: (formulation writes a scene's gravity into its OWL, and the rule base and physics read it there
+#: and from the scene).
 GRAVITY = 9.81
 PUSH_AXES = ("x", "y")
 
@@ -108,6 +110,11 @@ class Scene:
     regions: tuple[Region, ...]
     formula: str | None = None
     source: str | None = field(default=None, compare=False)
+    gravity: float = GRAVITY
+
+    def friction_force(self, body: Body) -> float:
+        """The floor friction force μ·m·g (N) that a push of the movable `body` must overcome."""
+        return body.friction * body.mass * self.gravity
 
     def body(self, name: str) -> Body:
         for b in self.bodies:
@@ -164,6 +171,8 @@ class Scene:
             d["bodies"].append(bd)
         if self.formula is not None:
             d["formula"] = self.formula
+        if self.gravity != GRAVITY:  # absent means standard gravity: the scenes of before keep their ids
+            d["gravity"] = self.gravity
         return d
 
 
@@ -293,7 +302,7 @@ def scene_from_dict(doc, source: str | None = None) -> Scene:
     LimitExceeded, for a scene beyond the limits of kb.limits: counted before it is read)."""
     if not isinstance(doc, dict):
         raise SceneError("a scene must be a mapping", "scene")
-    _unknown_keys(doc, {"name", "workspace", "robot", "bodies", "regions", "formula"}, "")
+    _unknown_keys(doc, {"name", "workspace", "robot", "bodies", "regions", "formula", "gravity"}, "")
     name = _name(_require(doc, "name", ""), "name")
     ws = _vector(_require(doc, "workspace", ""), 4, "workspace")
     if ws[2] <= ws[0] or ws[3] <= ws[1]:
@@ -313,6 +322,7 @@ def scene_from_dict(doc, source: str | None = None) -> Scene:
     if formula is not None and len(formula) > MAX_FORMULA_LENGTH:
         raise LimitExceeded(f"a formula of {len(formula)} characters, more than the "
                             f"{MAX_FORMULA_LENGTH} allowed", "formula", limit=MAX_FORMULA_LENGTH)
+    gravity = _number(doc["gravity"], "gravity", positive=True) if "gravity" in doc else GRAVITY
     bodies = tuple(_body(b, f"bodies[{i}]") for i, b in enumerate(bodies_doc))
     regions = tuple(_region(r, f"regions[{i}]") for i, r in enumerate(regions_doc))
     _unique([b.name for b in bodies], "bodies")
@@ -323,7 +333,7 @@ def scene_from_dict(doc, source: str | None = None) -> Scene:
         for i, b in enumerate(bodies):
             if b.movable:
                 raise SceneError("a car scene has fixed bodies only", f"bodies[{i}].movable")
-    return Scene(name, ws, robot, bodies, regions, formula, source)
+    return Scene(name, ws, robot, bodies, regions, formula, source, gravity)
 
 
 def _disjoint(regions: tuple[Region, ...]) -> None:

@@ -52,7 +52,7 @@ import shapely
 
 from kb import ltl
 from kb.errors import BadInput
-from kb.scene import GRAVITY, Scene
+from kb.scene import Scene
 from planner_backend.automaton import build_automaton
 from planner_backend.physics import BODY_FIELDS, ROBOT_FIELDS, WALL_THICKNESS
 from planner_backend.push_system import PushSystem
@@ -302,7 +302,7 @@ class _Run:
         """Masses and floor friction forces μ·m·g of the movable bodies in the model, by id."""
         ids, bodies = self.true.world.movable_ids, self.model.movable_bodies
         self.body_mass = {uid: b.mass for uid, b in zip(ids, bodies)}
-        self.friction_force = {uid: b.friction * b.mass * GRAVITY for uid, b in zip(ids, bodies)}
+        self.friction_force = {uid: self.model.friction_force(b) for uid, b in zip(ids, bodies)}
 
     def close(self):
         for system in self.owned:
@@ -510,7 +510,7 @@ class _Run:
         """The model now holds body k too heavy to push: friction with μ·m·g = the force bound
         times IMMOVABLE_MARGIN."""
         body = self.model.movable_bodies[k]
-        friction = IMMOVABLE_MARGIN * self.model.robot.max_force / (body.mass * GRAVITY)
+        friction = IMMOVABLE_MARGIN * self.model.robot.max_force / (body.mass * self.model.gravity)
         learned = dataclasses.replace(body, friction=max(body.friction, friction))
         self.model = dataclasses.replace(self.model, bodies=tuple(learned if b.name == body.name else b
                                                                   for b in self.model.bodies))

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from kb.scene import GRAVITY, Scene
+from kb.scene import Scene
 from planner_backend.manoeuvres import PushManoeuvres
 
 #: How many times its own area a triangle covered by a box costs per unit of clearing effort.
@@ -79,7 +79,7 @@ def knowledge_guidance(scene: Scene, bodies: dict) -> KnowledgeGuidance:
         sx, sy = body.box.size
         extents = [sx if m["direction"][1] == "x" else sy for m in knowledge["mregions"] if m["useful"]]
         clearing = min(extents) if extents else 2 * max(sx, sy)
-        force = body.friction * body.mass * GRAVITY / scene.robot.max_force
+        force = scene.friction_force(body) / scene.robot.max_force
         pushable.append(body.name)
         outlines.append(footprint)
         efforts.append(force * (1.0 + clearing / diameter))

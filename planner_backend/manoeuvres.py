@@ -154,7 +154,7 @@ class PushManoeuvres:
         scene = system.scene
         self.radius = scene.robot.radius
         self.bodies = [Body(k, b.name, (b.box.size[0] / 2, b.box.size[1] / 2),
-                            b.friction * b.mass * system.gravity, b.mass)
+                            scene.friction_force(b), b.mass)
                        for k, b in enumerate(scene.movable_bodies)]
         self.pushable = [b for b in self.bodies if b.name in set(pushable)]
         self.navigator = GridNavigator(scene.workspace, fixed_rectangles, self.radius)

@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from kb.scene import GRAVITY, Scene
+from kb.scene import Scene
 
 ROBOT_FIELDS = 4
 BODY_FIELDS = 6
@@ -81,7 +81,7 @@ class PhysicsWorld:
     """A scene in its own pybullet client. `close()` frees it (also on garbage collection)."""
 
     def __init__(self, scene: Scene, *, time_step: float = 1.0 / 30.0, solver_iterations: int = 20,
-                 gravity: float = GRAVITY, force_scale: float = 1.0):
+                 force_scale: float = 1.0):
         """`force_scale` multiplies every control force after clamping: an actuator that is not
         what the scene says (a true world of planner_backend/model_error.py), 1 for the scene's."""
         if scene.robot.model != "sphere":
@@ -96,22 +96,20 @@ class PhysicsWorld:
         c = self.client
         pb.setPhysicsEngineParameter(fixedTimeStep=time_step, numSolverIterations=solver_iterations,
                                      numSubSteps=0, deterministicOverlappingPairs=1, physicsClientId=c)
-        pb.setGravity(0, 0, -gravity, physicsClientId=c)
+        pb.setGravity(0, 0, -scene.gravity, physicsClientId=c)
         self.fixed_ids = {self._static_box((*b.box.center, b.box.height / 2), b.box.yaw,
                                            (*b.box.size, b.box.height)): b.name
                           for b in scene.bodies if not b.movable}
         self.wall_ids = tuple(self._walls(scene.workspace))
         self.movable_ids = tuple(self._movable_box(b) for b in scene.movable_bodies)
         #: per movable body: sliding friction force μ·m·g and friction torque μ·m·g·c
-        self._friction = tuple((b.friction * b.mass * gravity,
-                                b.friction * b.mass * gravity * mean_radius(b.box.size))
+        self._friction = tuple((scene.friction_force(b), scene.friction_force(b) * mean_radius(b.box.size))
                                for b in scene.movable_bodies)
         self.robot = self._robot(scene.robot)
         #: how close (centre to centre) something must come to touch a box, beyond its own reach
         self._reach = tuple(math.hypot(*b.box.size) / 2 + WAKE_MARGIN / 2 for b in scene.movable_bodies)
         self._robot_reach = scene.robot.radius + WAKE_MARGIN / 2
         self.robot_mass = scene.robot.mass + 2 * CARRIER_MASS  # with its joints' carriers
-        self.gravity = gravity
         self._obstacles = frozenset(self.fixed_ids) | frozenset(self.wall_ids)
         self._movable_set = frozenset(self.movable_ids)
         self.initial = self._initial_snapshot(scene)

@@ -74,7 +74,6 @@ class PushSystem:
         self.max_force = scene.robot.max_force
         self.max_speed = scene.robot.max_speed
         self.robot_mass = self.world.robot_mass
-        self.gravity = self.world.gravity
         self.workspace = scene.workspace
         self.body_names = self.world.movable_names
         self._name_of = dict(zip(self.world.movable_ids, self.body_names))

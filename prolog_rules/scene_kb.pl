@@ -168,7 +168,7 @@ read_scene(G) :-
     ),
     read_workspace(G, S),
     read_robot(G, S),
-    optional_number(G, S, gravity, 9.81, Gravity),
+    number_value(G, S, gravity, Gravity),    % formulation writes it: its default is kb.scene.GRAVITY
     assertz(gravity(G, Gravity)),
     listed(G, S, op:hasBody, Bodies),
     maplist(read_body(G), Bodies),

@@ -8,11 +8,17 @@ test(workspace_and_robot, [setup(load_fixture(classes, kb_c)), cleanup(unload_sc
     robot_max_force(kb_c, 10.0),
     robot_start(kb_c, 0.5, 0.5, 0.0).
 
-test(gravity_defaults_to_earth, [setup(load_fixture(classes, kb_c)), cleanup(unload_scene(kb_c))]) :-
-    gravity(kb_c, 9.81).
-
 test(gravity_read, [setup(load_fixture(regions, kb_r)), cleanup(unload_scene(kb_r))]) :-
     gravity(kb_r, 10.0).
+
+%  The rule base has no default of its own: formulation writes every scene's gravity (its
+%  default is kb.scene.GRAVITY), so a scene without one is not a formulated scene.
+test(gravity_required_named, [cleanup(unload_scene(kb_g))]) :-
+    scene_text([ '<op:Scene rdf:about="#scene"><op:hasWorkspace rdf:resource="#workspace"/>',
+                 '<op:hasRobot rdf:resource="#robot"/></op:Scene>' ], [], Text),
+    catch(load_scene(kb_g, Text), ontoplan(bad_scene(Message)), true),
+    Message == "scene has no numeric op:gravity",
+    \+ scene_loaded(kb_g, _).
 
 test(bodies_without_list_index_by_name,
      [setup(load_fixture(classes, kb_c)), cleanup(unload_scene(kb_c)),
@@ -136,16 +142,21 @@ test(missing_number_named, [cleanup(unload_scene(kb_m))]) :-
     catch(load_scene(kb_m, Text), ontoplan(bad_scene(Message)), true),
     Message == "box has no numeric op:frictionCoefficient".
 
-%  scene_text(+Parts, -Text): a scene document with a workspace and a robot, plus Parts
-%  (atoms, or numbers(Properties): each property with the value 1.0).
+%  scene_text(+Parts, -Text): a scene document with a workspace, a robot and the scene's
+%  gravity, plus Parts (atoms, or numbers(Properties): each property with the value 1.0).
+%  scene_text(+Parts, +SceneNumbers, -Text): the scene's numbers are SceneNumbers instead.
 scene_text(Parts, Text) :-
+    scene_text(Parts, [gravity], Text).
+
+scene_text(Parts, SceneNumbers, Text) :-
     maplist(part_text, Parts, Texts),
+    numbers_text(SceneNumbers, "9.81", S),
     numbers_text([xMin, yMin], "0.0", W0), numbers_text([xMax, yMax], "5.0", W1),
     numbers_text([radius, maxForce, startX, startY], "1.0", R),
     atomic_list_concat(Texts, Body),
     format(string(Text),
-           '<rdf:RDF xml:base="http://www.ontoplan.org/scenes/t.owl" xmlns:op="http://www.ontoplan.org/ontology/ontoplan.owl#" xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax-ns#">~w<op:Workspace rdf:about="#workspace">~w~w</op:Workspace><op:SphereRobot rdf:about="#robot">~w</op:SphereRobot></rdf:RDF>',
-           [Body, W0, W1, R]).
+           '<rdf:RDF xml:base="http://www.ontoplan.org/scenes/t.owl" xmlns:op="http://www.ontoplan.org/ontology/ontoplan.owl#" xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax-ns#">~w<rdf:Description rdf:about="#scene">~w</rdf:Description><op:Workspace rdf:about="#workspace">~w~w</op:Workspace><op:SphereRobot rdf:about="#robot">~w</op:SphereRobot></rdf:RDF>',
+           [Body, S, W0, W1, R]).
 
 part_text(numbers(Properties), Text) :- !, numbers_text(Properties, "1.0", Text).
 part_text(Atom, Atom).

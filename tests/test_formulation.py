@@ -154,6 +154,58 @@ def test_protege_edit_of_mass_is_read_back(tmp_path):
         dataclasses.replace(b, mass=2.5) if b.name == "box-1" else b for b in scene.bodies))
 
 
+def test_protege_edit_of_gravity_reaches_the_rules_and_physics(tmp_path):
+    """An edit of op:gravity is the scene's gravity: the rule base's friction force μ·m·g and
+    the physics' both follow it. At 9.81 m/s² box-1 (μ 0.5, 1 kg) needs 4.9 N, more than the
+    robot's 4 N (immovable, and the robot cannot slide it); at 3 m/s² it needs 1.5 N."""
+    from kb.engine import Var, get_engine
+    from kb.local import LocalKnowledgeBase
+    from planner_backend.physics import ROBOT_FIELDS, PhysicsWorld
+
+    scene = tiny(robot={"model": "sphere", "radius": 0.2, "mass": 1.0, "start": [2.6, 3.0, 0.0],
+                        "max_force": 4.0, "max_speed": 1.0})
+    path = tmp_path / "tiny.owl"
+    write_owl(scene, path)
+    g = Graph().parse(path, format="xml")
+    g.set((ind(scene, "scene"), OP.gravity, Literal("3.0", datatype=XSD.double)))
+    path.write_text(g.serialize(format="xml"), encoding="utf-8")
+    back = load_scene(path)
+    assert back.gravity == 3.0
+    assert back == dataclasses.replace(scene, gravity=3.0) and back != scene
+    assert back.to_dict()["gravity"] == 3.0 and "gravity" not in scene.to_dict()
+    assert scene_from_owl(scene_to_owl(back)) == back
+
+    kb = LocalKnowledgeBase()
+    for s, newtons, immovable in ((scene, 0.5 * 1.0 * 9.81, True), (back, 0.5 * 1.0 * 3.0, False)):
+        sid = kb.load(s)
+        (force,) = get_engine().once("classification", "friction_force", sid, "box-1", Var())
+        assert force == pytest.approx(newtons)
+        assert kb.evaluate(sid)["bodies"]["box-1"].get("immovable", False) is immovable
+        world = PhysicsWorld(s)
+        try:
+            last = world.propagate(world.initial, (4.0, 0.0), 90)[-1]
+        finally:
+            world.close()
+        moved = last[ROBOT_FIELDS] - 3.0  # box-1's x
+        if immovable:
+            assert moved == pytest.approx(0.0, abs=1e-6)
+        else:
+            assert moved > 0.05
+
+
+def test_gravity_is_checked_like_every_number():
+    """A gravity that is not a positive number is refused, naming the scene's individual."""
+    bad = edited(S, put(S, "scene", OP.gravity, Literal("-9.81", datatype=XSD.double)))
+    with pytest.raises(SceneError) as err:
+        scene_from_owl(bad, "bad.owl")
+    assert str(err.value).startswith("bad.owl: individual scene (gravity)") and "> 0" in str(err.value)
+    with pytest.raises(SceneError, match="gravity"):
+        tiny(gravity=0)
+    with pytest.raises(SceneError, match="gravity"):
+        tiny(gravity="strong")
+    assert tiny(gravity=9.81) == tiny() and tiny(gravity=9.81).digest == tiny().digest
+
+
 def test_individuals_added_in_protege_without_links_or_index():
     scene = tiny()
 
