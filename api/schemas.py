@@ -12,8 +12,6 @@ schema and every nested one anew for each request, a third of the service's time
 
 from __future__ import annotations
 
-import math
-
 import marshmallow as ma
 from apispec import BasePlugin
 from marshmallow import fields, validate
@@ -21,6 +19,7 @@ from marshmallow import fields, validate
 from kb.limits import (MAX_BODIES, MAX_FORMULA_LENGTH, MAX_MAGNITUDE, MAX_NAME_LENGTH,
                        MAX_POLYGON_POINTS, MAX_REGIONS, MAX_SEED)
 from kb.scene import GRAVITY, LTL_KEYWORDS
+from kb.state import StateError, finite_number, read_state
 
 #: The largest time limit a plan job may ask for, in seconds.
 MAX_PLAN_TIME = 600.0
@@ -92,11 +91,8 @@ def finite_numbers(items: list, bound: float | None = None) -> tuple[list[float]
     the other positions."""
     numbers, errors = [], {}
     for i, item in enumerate(items):
-        try:
-            number_ = float(item)
-        except (TypeError, ValueError, OverflowError):
-            number_ = math.nan
-        if isinstance(item, (bool, str)) or not math.isfinite(number_):
+        number_ = finite_number(item)
+        if number_ is None:
             errors[i] = ["Not a valid finite number."]
         elif bound is not None and abs(number_) > bound:
             errors[i] = [f"Must be greater than or equal to {-bound} and less than or equal to {bound}."]
@@ -337,42 +333,40 @@ class Quick(fields.Nested):
         return super()._deserialize(value, attr, data, partial=partial, **kwargs)
 
 
-def quick_vector(value, n: int) -> list[float] | None:
-    """What Vector(n) loads from `value`, if it is plainly a list of n finite numbers."""
-    if type(value) is not list or len(value) != n:
-        return None
-    numbers, errors = finite_numbers(value)
-    return None if errors else numbers
+def loaded_state(value) -> dict:
+    """The state `value` as kb.state.read_state reads it (the one checker of a state, which the
+    knowledge base calls too), its refusal as the messages of the field it names."""
+    try:
+        robot, bodies = read_state(value, "")
+    except StateError as exc:
+        messages = [exc.reason]
+        for part in reversed(exc.path):
+            messages = {part: messages}
+        raise ma.ValidationError(messages) from None
+    return {"robot": list(robot), "bodies": {name: list(pose) for name, pose in bodies.items()}}
 
 
-def quick_state(value) -> dict | None:
-    """What StateSchema loads from a plainly valid state."""
-    if type(value) is not dict or "robot" not in value or not value.keys() <= {"robot", "bodies"}:
-        return None
-    robot = quick_vector(value["robot"], 3)
-    if robot is None:
-        return None
-    if "bodies" not in value:
-        return {"robot": robot}
-    bodies = value["bodies"]
-    if type(bodies) is not dict or len(bodies) > MAX_BODIES:
-        return None
-    poses = {}
-    for name, pose in bodies.items():
-        pose = quick_vector(pose, 3)
-        if type(name) is not str or pose is None:
-            return None
-        poses[name] = pose
-    return {"robot": robot, "bodies": poses}
+class StateField(fields.Nested):
+    """A state: documented as StateSchema, read by `loaded_state`."""
+
+    def __init__(self, **kw):
+        super().__init__(StateSchema, **kw)
+
+    def _deserialize(self, value, attr, data, partial=None, **kwargs):
+        return loaded_state(value)
 
 
 def quick_check(value) -> dict | None:
     """What ValidityCheck loads from a plainly valid contact check."""
     if type(value) is not dict or value.keys() != {"state", "contacts"}:
         return None
-    state, contacts = quick_state(value["state"]), value["contacts"]
-    if (state is None or type(contacts) is not list or len(contacts) > MAX_BODIES
+    contacts = value["contacts"]
+    if (type(contacts) is not list or len(contacts) > MAX_BODIES
             or not all(type(c) is str and len(c) <= MAX_NAME_LENGTH for c in contacts)):
+        return None
+    try:
+        state = loaded_state(value["state"])
+    except ma.ValidationError:
         return None
     return {"state": state, "contacts": list(contacts)}
 
@@ -400,17 +394,17 @@ def contact_names(**kw):
 
 
 class InferenceRequest(SceneRequest):
-    state = Quick(StateSchema, quick_state, required=True)
-    previous = Quick(StateSchema, quick_state, metadata={"description": "the state before; the answer then lists `changes`"})
+    state = StateField(required=True)
+    previous = StateField(metadata={"description": "the state before; the answer then lists `changes`"})
 
 
 class ValidityRequest(SceneRequest):
-    state = Quick(StateSchema, quick_state, required=True)
+    state = StateField(required=True)
     contacts = contact_names(required=True, metadata={"description": "names of the bodies the robot touches"})
 
 
 class ValidityCheck(ma.Schema):
-    state = fields.Nested(StateSchema, required=True)
+    state = StateField(required=True)
     contacts = contact_names(required=True, metadata={"description": "names of the bodies the robot touches"})
 
 

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import functools
 import json
-import math
 import threading
 from collections import Counter, OrderedDict
 from concurrent.futures import ThreadPoolExecutor
@@ -32,6 +31,7 @@ from kb.formulation import scene_to_ntriples
 from kb.geometry import Reachability
 from kb.limits import shown
 from kb.scene import Scene
+from kb.state import read_state
 
 
 @dataclass(frozen=True)
@@ -288,44 +288,18 @@ def _translated(exc: PrologError) -> Exception:
 # --- JSON <-> terms ---------------------------------------------------------------------------
 
 
-def _pose(value, where: str, length=(3,)) -> tuple[float, ...]:
-    if (isinstance(value, (str, bytes, dict)) or not hasattr(value, "__len__")
-            or len(value) not in length):
-        raise BadInput(f"expected [x, y, yaw], got {value!r}", where)
-    out = []
-    for i, v in enumerate(value):
-        try:
-            f = float(v)
-        except (TypeError, ValueError):
-            raise BadInput(f"expected a number, got {v!r}", f"{where}[{i}]") from None
-        if isinstance(v, bool) or not math.isfinite(f):
-            raise BadInput(f"expected a finite number, got {v!r}", f"{where}[{i}]")
-        out.append(f)
-    return (*out, 0.0) if len(out) == 2 else tuple(out)
-
-
 def _state_term(loaded: _Loaded, state, where: str = "state") -> Compound:
-    """`state(robot(X, Y, Yaw), [pose(Body, X, Y, Yaw), ...])` of a JSON state. Poses of fixed
-    bodies are dropped: fixed bodies stand where the scene put them."""
-    if not isinstance(state, dict):
-        raise BadInput("expected {\"robot\": [x, y, yaw], \"bodies\": {...}}", where)
-    if "robot" not in state:
-        raise BadInput("missing field", f"{where}.robot")
-    extra = sorted(set(state) - {"robot", "bodies"})
-    if extra:
-        raise BadInput("unknown field (allowed: bodies, robot)", f"{where}.{extra[0]}")
-    robot = _pose(state["robot"], f"{where}.robot", (2, 3))
-    bodies = state.get("bodies") or {}
-    if not isinstance(bodies, dict):
-        raise BadInput("expected a mapping from body names to [x, y, yaw]", f"{where}.bodies")
+    """`state(robot(X, Y, Yaw), [pose(Body, X, Y, Yaw), ...])` of a JSON state (kb.state reads
+    it), its bodies the scene's. Poses of fixed bodies are dropped: fixed bodies stand where the
+    scene put them."""
+    robot, bodies = read_state(state, where)
     movable = loaded.movable
     poses = []
     for name, pose in bodies.items():
         if name not in movable:
-            raise BadInput(f"the scene has no body named {name!r}", f"{where}.bodies")
-        values = _pose(pose, f"{where}.bodies.{name}")
+            raise BadInput(f"the scene has no body named {shown(name)}", f"{where}.bodies")
         if movable[name]:
-            poses.append(Compound("pose", name, *values))
+            poses.append(Compound("pose", name, *pose))
     return Compound("state", Compound("robot", *robot), poses)
 
 

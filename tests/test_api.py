@@ -180,7 +180,9 @@ from hypothesis import given, settings, strategies as st  # noqa: E402
 
 import marshmallow as ma  # noqa: E402
 
-from api.schemas import StateSchema, ValidityCheck, quick_check, quick_state  # noqa: E402
+from api.schemas import StateSchema, ValidityCheck, loaded_state, quick_check  # noqa: E402
+from kb.errors import BadInput  # noqa: E402
+from kb.state import read_state  # noqa: E402
 
 _numbers = st.one_of(st.floats(), st.integers(min_value=-10**400, max_value=10**400), st.booleans(),
                      st.text(max_size=2), st.none())
@@ -210,10 +212,22 @@ def _agree(quick, schema, value):
         assert found == loaded and all(type(v) is float for v in found.get("robot", [])), value
 
 
+def _loaded_or_none(load, value):
+    try:
+        return load(value)
+    except ma.ValidationError:
+        return None
+
+
 @settings(max_examples=400, deadline=None)
 @given(_states)
-def test_quick_state_reads_what_the_schema_loads(value):
-    _agree(quick_state, StateSchema(), value)
+def test_the_state_checker_takes_exactly_what_the_published_schema_says(value):
+    """kb.state.read_state, the one checker of a state, and StateSchema, what /openapi.json
+    publishes of a state: the same states accepted, read as the same numbers."""
+    documented = _loaded_or_none(StateSchema().load, value)
+    if documented is not None:
+        documented.setdefault("bodies", {})
+    assert _loaded_or_none(loaded_state, value) == documented, value
 
 
 @settings(max_examples=400, deadline=None)
@@ -224,9 +238,25 @@ def test_quick_check_reads_what_the_schema_loads(value):
 
 def test_quick_readers_take_the_plain_cases():
     state = {"robot": [1, 2.5, 0], "bodies": {"box-1": [1.0, 2.0, -0.5]}}
-    assert quick_state(state) == {"robot": [1.0, 2.5, 0.0], "bodies": {"box-1": [1.0, 2.0, -0.5]}}
-    assert quick_check({"state": state, "contacts": ["box-1"]})["contacts"] == ["box-1"]
-    assert quick_state({"robot": [1, True, 0]}) is None      # left to the schema, which names the field
+    assert loaded_state(state) == {"robot": [1.0, 2.5, 0.0], "bodies": {"box-1": [1.0, 2.0, -0.5]}}
+    assert quick_check({"state": state, "contacts": ["box-1"]}) == {
+        "state": {"robot": [1.0, 2.5, 0.0], "bodies": {"box-1": [1.0, 2.0, -0.5]}}, "contacts": ["box-1"]}
+    assert quick_check({"state": {"robot": [1, True, 0]}, "contacts": []}) is None  # left to the schema
+
+
+@pytest.mark.parametrize("state, path", [
+    ({"robot": [1, True, 0]}, ("robot", 1)), ({"robot": [1, 2]}, ("robot",)), ([], ()),
+    ({"robot": [1, 2, 0], "bodies": {"box-1": [0, "1", 0]}}, ("bodies", "box-1", 1)),
+    ({"robot": [1, 2, 0], "yaw": 0}, ("yaw",)), ({"bodies": {}}, ("robot",))])
+def test_one_state_checker_names_the_same_field_in_process_and_over_http(client, state, path):
+    """The knowledge base (BadInput's `where`) and the service (the problem's `field`) refuse a
+    state with the one checker's words, at the same field."""
+    with pytest.raises(BadInput) as err:
+        read_state(state)
+    where = err.value.where
+    assert where == "state" + "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in path)
+    answer = problem(client.post("/v1/inference", json={"scene_id": "a", "state": state}), 422)
+    assert answer["field"] == where and err.value.reason in answer["detail"]
 
 
 # --- the OpenAPI document says what the service accepts (issue 12) ---------------------------
