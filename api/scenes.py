@@ -45,7 +45,7 @@ def accepts(*mimetypes):
 def scene_from_request(expected_id: str | None = None) -> tuple[Scene, str | None]:
     """The scene in the request body and the OWL text it came as (None for JSON)."""
     if request.mimetype == OWL_MIME:
-        from kb.formulation import scene_from_owl
+        from kb.owl_reader import scene_from_owl
 
         owl = request.get_data(as_text=True)
         scene = scene_from_owl(owl, "body")
@@ -147,7 +147,7 @@ def ontology_get(scene_id):
     if record.owl is not None:
         text = record.owl
     else:
-        from kb.formulation import scene_to_owl
+        from kb.rdfxml_writer import scene_to_owl
 
         text = scene_to_owl(record.scene)
     return Response(text, mimetype=OWL_MIME)

@@ -1,6 +1,6 @@
 """Planning benchmark of the paper's two scenarios, with and without instantiated knowledge.
 
-Every run is one planning process (planner_backend.benchmark.execute_run: `run_plan` in a fresh
+Every run is one planning process (planner_backend.bench_run.execute_run: `run_plan` in a fresh
 Python process, one seed per run), so runs do not share caches or a warm rule base. Prints, per
 scene and configuration, the success rate within the time limit, the median and mean planning
 time of all runs (an unsolved run counts with the time limit), the median tree size, knowledge
@@ -22,7 +22,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from kb.scene_files import load_scene  # noqa: E402
-from planner_backend.benchmark import RunSpec, machine_description, run_specs  # noqa: E402
+from planner_backend.bench_machine import machine_description  # noqa: E402
+from planner_backend.bench_pool import run_specs  # noqa: E402
+from planner_backend.bench_run import RunSpec  # noqa: E402
 
 SCENES = ("scenes/scenario-a.yaml", "scenes/scenario-b.yaml")
 CONFIGS = ("knowledge", "no-knowledge")

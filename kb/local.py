@@ -27,9 +27,9 @@ from typing import Sequence
 from kb import ltl
 from kb.engine import Compound, PrologError, PString, Var, deadline_suspended, get_engine
 from kb.errors import BadInput, OntologyError
-from kb.formulation import scene_to_ntriples
 from kb.geometry import Reachability
 from kb.limits import shown
+from kb.ntriples_writer import scene_to_ntriples
 from kb.scene import Scene
 from kb.state import read_state
 

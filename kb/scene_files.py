@@ -11,8 +11,8 @@ from pathlib import Path
 import yaml
 
 from kb.errors import LimitExceeded, SceneError
-from kb.formulation import scene_from_owl
 from kb.limits import MAX_SCENE_FILE_BYTES, read_json, read_yaml
+from kb.owl_reader import scene_from_owl
 from kb.scene import Scene, scene_from_dict
 
 

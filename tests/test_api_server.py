@@ -85,7 +85,7 @@ def test_owl_round_trip_and_refused_uploads_keep_the_old_knowledge(server, store
     assert requests.get(f"{server.url}/v1/scenes/{stored}", timeout=10).json() == before
     assert requests.get(url, timeout=10).text == owl.text
     # an accepted edit: box-1 twice as heavy
-    from kb.formulation import scene_to_owl
+    from kb.rdfxml_writer import scene_to_owl
 
     edited = dict(before, bodies=[dict(b, mass=2.0) if b["name"] == "box-1" else b for b in before["bodies"]])
     ok = requests.put(url, data=scene_to_owl(scene_from_dict(edited)), headers=rdf, timeout=30)

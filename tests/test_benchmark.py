@@ -8,8 +8,11 @@ import pytest
 
 from kb.errors import BadInput
 from ontoplan.cli import main as cli_main
-from planner_backend.benchmark import (PLANNER_STATUS, RunSpec, build_database, execute_run,
-                                       format_log, run_campaign, run_specs, summarize)
+from planner_backend.bench_pool import run_specs
+from planner_backend.bench_run import RunSpec, execute_run
+from planner_backend.benchmark import run_campaign, summarize
+from planner_backend.ompl_benchmark_log import PLANNER_STATUS, format_log
+from planner_backend.planner_arena import build_database
 
 #: A robot next to its one region in an open room: every configuration solves it in a moment.
 TINY = {

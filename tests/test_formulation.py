@@ -9,11 +9,14 @@ from rdflib import Graph, Literal, Namespace, URIRef
 from rdflib.compare import isomorphic
 
 from kb.errors import BadInput, OntologyError, SceneError
-from kb.formulation import (ONTOLOGY_IRI, parse_polygon_wkt, polygon_wkt, scene_from_owl,
-                            scene_iri, scene_to_graph, scene_to_owl, write_owl)
+from kb.formulation import ONTOLOGY_IRI, OWL, scene_iri, triples
+from kb.owl_reader import scene_from_owl
 from kb.paths import ROOT, SCENES
+from kb.protege_files import write_owl
+from kb.rdfxml_writer import scene_to_owl
 from kb.scene import scene_from_dict
 from kb.scene_files import load_scene
+from kb.wkt import parse_polygon_wkt, polygon_wkt
 from ontoplan.cli import main
 
 OP = Namespace("http://www.ontoplan.org/ontology/ontoplan.owl#")
@@ -25,6 +28,19 @@ SCENE_FILES = sorted(SCENES.glob("*.yaml"))
 @pytest.fixture(params=[p.name for p in SCENE_FILES])
 def scene(request):
     return load_scene(SCENES / request.param)
+
+
+def scene_to_graph(scene) -> Graph:
+    """The scene's triples (kb.formulation.triples) as an rdflib Graph: what the writers' texts
+    are compared with."""
+    g = Graph()
+    for prefix, namespace in (("op", OP), ("owl", Namespace(OWL)), ("xsd", XSD)):
+        g.bind(prefix, namespace)
+    for s, p, o in triples(scene):
+        obj = URIRef(o[1]) if o[0] == "iri" else (Literal(o[1], datatype=URIRef(o[2])) if o[2]
+                                                  else Literal(o[1]))
+        g.add((URIRef(s), URIRef(p), obj))
+    return g
 
 
 def a_scene():

@@ -10,7 +10,8 @@ import pytest
 from rdflib import Graph, Namespace, URIRef
 from rdflib.compare import isomorphic
 
-from kb.formulation import ONTOLOGY_IRI, ontology_version, write_owl
+from kb.formulation import ONTOLOGY_IRI, ontology_version
+from kb.protege_files import write_owl
 from kb.paths import ONTOLOGIES, SCENES
 from kb.scene_files import load_scene
 

@@ -13,7 +13,8 @@ from shapely.ops import unary_union
 from kb import local
 from kb.engine import Compound, PString, Var, get_engine
 from kb.errors import BadInput
-from kb.formulation import scene_to_ntriples, scene_to_owl
+from kb.ntriples_writer import scene_to_ntriples
+from kb.rdfxml_writer import scene_to_owl
 from kb.geometry import region_access
 from kb.local import LocalKnowledgeBase, scene_id_of
 from kb.paths import SCENES

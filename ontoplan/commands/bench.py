@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from kb.scene_files import load_scene
-from planner_backend.benchmark import (CONFIGS, DEFAULT_CONFIGS, DEFAULT_GRACE, run_campaign,
-                                       validate_campaign)
+from planner_backend.bench_run import CONFIGS, DEFAULT_GRACE
+from planner_backend.benchmark import DEFAULT_CONFIGS, run_campaign, validate_campaign
 from planner_backend.scenegen import generated_scene, parse_generate, write_scene
 
 

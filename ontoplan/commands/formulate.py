@@ -20,7 +20,7 @@ def register(sub):
 
 
 def run(args):
-    from kb.formulation import write_owl
+    from kb.protege_files import write_owl
 
     scene = load_scene(args.scene)
     return write_owl(scene, args.output), 0
