@@ -7,7 +7,7 @@ schemas allow them (the knowledge base may add fields; clients must ignore what 
 Scene documents are checked twice: here for their shape, then by `kb.scene.scene_from_dict` for
 what a schema cannot say (overlapping regions, LTL keywords as names, …). Views take request
 schemas as instances made once (`@blp.arguments(Schema())`): given the class, webargs builds the
-schema and every nested one anew for each request, a third of the service's time per question.
+schema and every nested one anew for each request, a large share of a question's time.
 """
 
 from __future__ import annotations
@@ -318,7 +318,7 @@ class StateSchema(ma.Schema):
 class Quick(fields.Nested):
     """`Nested(schema)`, documented as that schema, whose well-formed values are read by `quick`
     in one pass: a planner sends thousands of states, and marshmallow's load of the nested
-    schemas was a third of the service's time per question. `quick(value)` returns what the
+    schemas was a large share of the service's time per question. `quick(value)` returns what the
     schema's load would, or None for anything it does not recognise as plainly valid; that goes
     to the schema, which gives the messages. So `quick` may only accept less than the schema."""
 

@@ -28,6 +28,7 @@ from planner_backend.automaton import build_automaton  # noqa: E402
 from planner_backend.car import CarSystem  # noqa: E402
 from planner_backend.decomposition import TriangularDecomposition  # noqa: E402
 from planner_backend.ltl_planner import LTLPlanner  # noqa: E402
+from planner_backend.plan import DIRECTED_PROBABILITY  # noqa: E402
 
 DEFAULT_SCENE = ROOT / "scenes" / "car-ltl-demo.yaml"
 
@@ -76,7 +77,7 @@ def main(argv=None):
     parser.add_argument("--planners", default="ltl", help="comma-separated: ltl, rrt, kpiece1, est")
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--time-limit", type=float, default=30.0)
-    parser.add_argument("--directed-probability", type=float, default=CarSystem.directed_probability,
+    parser.add_argument("--directed-probability", type=float, default=DIRECTED_PROBABILITY["car"],
                         help="of the LTL planner's directed control sampling")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)

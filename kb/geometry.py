@@ -82,9 +82,10 @@ class _Space:
     """The part of `base` minus `obstacles` connected to the start, asked which regions it
     reaches.
 
-    Why not shapely on the whole: subtracting the union of 10^4 bodies took seconds (GEOS
-    overlays the parts pairwise even where they are far apart), and intersecting that space of
-    10^4 holes with each of a thousand regions took time in the holes, per region. Here bodies
+    Why not shapely on the whole: subtracting the union of all the bodies costs time in every
+    pair of them (GEOS overlays the parts pairwise even where they are far apart), and
+    intersecting that space of as many holes with each region costs time in the holes, per
+    region (bench/README.md, large scenes). Here bodies
     are united only with the bodies they touch (groups found with an STRtree), and only the
     groups that can cut the space apart are subtracted: a group without holes that does not
     touch the border of `base` (a box, a wall standing free) leaves the space around it

@@ -6,9 +6,8 @@ read timeout on every request: a service that is down, refuses connections or st
 raises `kb.errors.ServiceUnavailable` (CLI exit 4) with a message saying which, never a hang.
 The standard library's http.client rather than requests or urllib3: a planner's question is a
 small JSON body on one connection, which needs none of their pooling, retries or sessions, and
-they cost the client 2.0 and 0.65 ms of CPU a round trip on loopback here, http.client 0.33 ms
-(with a service answering in about 3 ms, that is the difference between 1.5 and 2 times the
-in-process planning time). The service's problems come back as the errors they were raised as
+each cost the client several times the CPU of http.client per question (bench/README.md,
+"Planning through the knowledge service"). The service's problems come back as the errors they were raised as
 (`FormulaError` with its position, `SceneError`/`BadInput` with the field), so the CLI reports
 them the same way.
 
@@ -165,8 +164,8 @@ class RemoteKnowledgeBase:
         connection.sock.settimeout(self.timeout)
         # http.client writes a request's head and body with two sends: with Nagle's algorithm the
         # body then waits for the ACK of the head, which the service delays (it has nothing to
-        # answer before the body comes), 40 ms a question here once the planner pauses between
-        # questions. urllib3 sets the same option.
+        # answer before the body comes) whenever the planner pauses between questions
+        # (bench/README.md). urllib3 sets the same option.
         connection.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self._connection = connection
         return connection

@@ -21,8 +21,8 @@ planner can therefore step the automaton on every move, whether or not the regio
 
 Why progression and not Spot or ltl2dfa: OMPL's Python wheel ships neither its LTL planner nor
 an automaton construction, Spot has no PyPI wheel, and ltlf2dfa needs the external MONA tool and
-was reported at about 3 s for a 10-proposition sequence, where progression takes a few
-milliseconds (bench/bench_automaton.py).
+is far slower on the planner's tasks than progression (bench/README.md, "Automaton
+construction").
 """
 
 from __future__ import annotations

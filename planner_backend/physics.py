@@ -21,7 +21,7 @@ Design (why it looks like this):
   at the height that puts them on the floor. They cannot fly, tip or sink, and gravity is
   carried by the joints. (Free bodies standing on a pybullet floor were tried first: sliding
   boxes sank centimetres into the floor and, with roll and pitch locked by inertia, spun.)
-  Fixed bodies are static rigid bodies in maximal coordinates: a third cheaper to step.
+  Fixed bodies are static rigid bodies in maximal coordinates: cheaper to step.
 - Floor friction: there is no floor body (nothing would rest on it), so the floor's Coulomb
   friction is applied on the joints, as velocity motors with target 0 whose
   force bound is the friction: μ·m·g opposite to the sliding direction (split over x and y by

@@ -14,8 +14,8 @@ INFERENCE around it. Per step of `dt` (several physics sub-steps):
   (the rule base's `inference` answer) is asked once per rounded configuration, when it is
   first read: by `sample_control`, which aims directed pushes along active mRegions. So a step
   in which nothing moved never queries, a revisited configuration costs nothing, and the many
-  intermediate configurations of a push that nothing reads cost nothing either (on scenario A
-  that saved two thirds of the inference queries). κ is a function of the state alone, which
+  intermediate configurations of a push that nothing reads cost nothing either (bench/README.md,
+  planning, has what that saves). κ is a function of the state alone, which
   keeps propagation pure and replayable.
 
 With `knowledge=False` this is the paper's simple physics-based planner: the knowledge base is

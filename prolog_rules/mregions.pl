@@ -131,8 +131,8 @@ neighbours([Footprint|Footprints], Body, Around, Near) :-
 %  Footprints (of footprints/3) with an index, for body_mregions/4 to be asked about many bodies
 %  of one state: each body's footprint by name, and a grid of square cells listing the
 %  footprints whose bounding boxes meet each cell. Looking a body up in the list and scanning it
-%  for neighbours took time in the number of bodies, for each body: the knowledge of a state of
-%  10^4 bodies took seconds. Lists of at most 64 footprints are left as they are (the scan is
+%  for neighbours took time in the number of bodies, for each body, so the knowledge of a state
+%  took time in the square of it. Lists of at most 64 footprints are left as they are (the scan is
 %  faster there). The cell is as wide as the median bounding box; a footprint that would span
 %  more than 16 cells either way is kept in a list of large ones that every lookup scans.
 indexed_footprints(Footprints, Footprints) :-
