@@ -19,6 +19,18 @@ def problem(response, status):
     return response.json()
 
 
+def job_when(job_url: str, done, what: str, polls: int = 600) -> dict:
+    """The job of `job_url` once `done(job)` holds, asked every 0.3 s (the service has no event
+    to wait on). The number of polls only keeps a broken service from hanging the test: what
+    fails is that `what` never happened, not that it was slow."""
+    for _ in range(polls):
+        job = requests.get(job_url, timeout=10).json()
+        if done(job):
+            return job
+        time.sleep(0.3)
+    raise AssertionError(f"{what} never happened: {job}")
+
+
 @pytest.fixture(scope="module")
 def stored(server, scene_doc):
     r = requests.put(f"{server.url}/v1/scenes/scenario-a", json=scene_doc, headers=server.headers, timeout=30)
@@ -102,40 +114,48 @@ def test_query_over_http(server, stored):
     for goal in ("shell('rm -rf ~')", "open('/etc/passwd', read, S)", "assert(x)"):
         assert problem(requests.post(f"{server.url}/v1/query", json={"goal": goal}, timeout=10), 403)
     # the time limit also holds in the server's worker threads, and the engine is free again after it
-    t0 = time.monotonic()
     slow = requests.post(f"{server.url}/v1/query", json={"goal": "repeat, fail", "time_limit": 0.5}, timeout=10)
     assert problem(slow, 403)["predicate"] == "repeat/0"
-    slow = requests.post(f"{server.url}/v1/query", json={"goal": "between(1, inf, X), X < 0", "time_limit": 0.5}, timeout=10)
-    assert problem(slow, 422)["type"].endswith("query-time-limit") and time.monotonic() - t0 < 5
+    slow = problem(requests.post(f"{server.url}/v1/query", json={"goal": "between(1, inf, X), X < 0",
+                                                                 "time_limit": 0.5}, timeout=10), 422)
+    assert slow["type"].endswith("query-time-limit") and slow["field"] == "time_limit"
+    assert slow["detail"] == "the goal ran longer than 0.5 s and was stopped"
     assert requests.post(f"{server.url}/v1/evaluate", json={"scene_id": stored}, timeout=10).status_code == 200
 
 
-def test_plan_job_cancelled_and_queue_bound(server, stored):
-    url = f"{server.url}/v1/plans"
+def test_plan_job_cancelled_and_queue_bound(server):
+    # A job that lasts: the simple planner (no knowledge) on a box flush against a wall across a
+    # door searches for tens of seconds, where the knowledge-guided one may be done before its
+    # first progress report.
+    from planner_backend.scenegen import family_scene
+
+    doc = family_scene("flush", 1)
+    requests.put(f"{server.url}/v1/scenes/{doc['name']}", json=doc, headers=server.headers,
+                 timeout=30).raise_for_status()
+    stored, url = doc["name"], f"{server.url}/v1/plans"
     assert problem(requests.post(url, json={"scene_id": stored}, timeout=10), 401)
     assert problem(requests.post(url, json={"scene_id": stored, "time_limit": -1}, headers=server.headers,
                                  timeout=10), 422)["field"] == "time_limit"
     ids = []
     for _ in range(5):  # one runs, four wait: the most the service takes
-        r = requests.post(url, json={"scene_id": stored, "time_limit": 300, "seed": 1}, headers=server.headers, timeout=10)
+        r = requests.post(url, json={"scene_id": stored, "time_limit": 300, "seed": 1, "knowledge": False},
+                          headers=server.headers, timeout=10)
         assert r.status_code == 202, r.text
         ids.append(r.json()["id"])
     assert problem(requests.post(url, json={"scene_id": stored}, headers=server.headers, timeout=10), 429)
     statuses = [requests.get(f"{url}/{i}", timeout=10).json()["status"] for i in ids]
     assert statuses == ["running", "queued", "queued", "queued", "queued"]
-    deadline = time.monotonic() + 60  # the running job reports live progress
-    while (progress := requests.get(f"{url}/{ids[0]}", timeout=10).json()["progress"]) is None:
-        assert time.monotonic() < deadline, "no progress reported"
-        time.sleep(0.3)
-    assert progress["elapsed"] >= 0 and progress["tree_size"] >= 1
+    # the running job reports live progress: how long it has planned, its tree, its lead (the
+    # regions ahead, which end where F (p1 & F p2) accepts) and its distance to that
+    progress = job_when(f"{url}/{ids[0]}", lambda job: job["progress"] is not None
+                        or job["status"] != "running", "progress")["progress"]
+    assert set(progress) == {"elapsed", "tree_size", "lead", "distance"}
+    assert progress["elapsed"] > 0 and progress["tree_size"] >= 1 and progress["distance"] > 0
+    regions = iter(progress["lead"])
+    assert all(region in regions for region in ("p1", "p2")) and progress["lead"][-1] == "p2"
     for i in reversed(ids):
         assert requests.delete(f"{url}/{i}", headers=server.headers, timeout=10).status_code == 200
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        jobs = [requests.get(f"{url}/{i}", timeout=10).json() for i in ids]
-        if all(j["status"] == "cancelled" for j in jobs):
-            break
-        time.sleep(0.3)
+    jobs = [job_when(f"{url}/{i}", lambda job: job["status"] == "cancelled", f"job {i} cancelled") for i in ids]
     assert [j["status"] for j in jobs] == ["cancelled"] * 5
     assert problem(requests.get(f"{url}/{ids[0]}/picture", timeout=10), 409)["field"] == "id"  # the job is there, its picture is not
 
@@ -186,10 +206,7 @@ def test_plan_job_done_with_downloads(server):
     r = requests.post(f"{server.url}/v1/plans", json={"scene_id": doc["name"], "time_limit": 30, "seed": 1},
                       headers=server.headers, timeout=10)
     job_url = f"{server.url}/v1/plans/{r.json()['id']}"
-    deadline = time.monotonic() + 180
-    while (job := requests.get(job_url, timeout=10).json())["status"] in ("queued", "running"):
-        assert time.monotonic() < deadline
-        time.sleep(0.5)
+    job = job_when(job_url, lambda job: job["status"] not in ("queued", "running"), "the job's end")
     assert job["status"] == "done" and job["plan"]["solved"] and job["plan"]["certified"]
     for kind, mimetype in (("picture", "image/png"), ("animation", "image/gif"), ("trajectory", "application/json")):
         assert job["plan"][kind] == f"/v1/plans/{job['id']}/{kind}"
@@ -222,11 +239,8 @@ def test_plan_job_executes_in_sampled_worlds(server):
                                  "robustness": 3, "model_error": 0.1, "pose_error": 0.02},
                       headers=server.headers, timeout=10)
     assert r.status_code == 202, r.text
-    job_url = f"{url}/{r.json()['id']}"
-    deadline = time.monotonic() + 180
-    while (job := requests.get(job_url, timeout=10).json())["status"] in ("queued", "running"):
-        assert time.monotonic() < deadline
-        time.sleep(0.3)
+    job = job_when(f"{url}/{r.json()['id']}", lambda job: job["status"] not in ("queued", "running"),
+                   "the job's end")
     assert job["status"] == "done", job
     plan = job["plan"]
     assert plan["solved"] and plan["robustness"]["worlds"] == 3

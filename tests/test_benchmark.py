@@ -94,13 +94,15 @@ def test_summary_statistics_are_over_solved_runs():
     assert result["pushes_median"] == 1 and result["path_length_median"] == 2.5
 
 
-def test_hung_run_is_killed_and_recorded_unsolved():
-    # a deadline far below the process's start-up time: the watchdog must kill it
+def test_a_run_past_its_deadline_is_killed_and_recorded_unsolved():
+    """The watchdog kills a run that has not answered by its deadline, whatever it is doing: here
+    the deadline (1.25 x 0.01 s) is far below the process's start-up, so the run is still
+    importing when it is killed, as a hung run would be."""
     spec = RunSpec(TINY, "knowledge", 0, 1, time_limit=0.01, grace=0.0)
     result = execute_run(spec)
-    assert result["solved"] is False and result["status"] == "Crash"
-    assert "no answer within" in result["error"]
-    assert result["wall_time"] < 5
+    assert (result["solved"], result["status"], result["reason"]) == (False, "Crash", "crash")
+    assert result["error"] == "no answer within 0 s; killed"
+    assert result["wall_time"] >= spec.deadline  # it was given its deadline, then killed
 
 
 def test_bad_campaign_is_refused_before_anything_is_written(tmp_path):

@@ -41,18 +41,37 @@ def test_text_that_looks_like_code_stays_data(engine):
     assert same == Compound("prop", evil)
 
 
-def test_calls_from_other_threads(engine):
-    results = []
+def test_calls_from_threads_inside_prolog_at_once(engine):
+    """Four threads inside one goal each at the same time, each on its own Prolog engine: every
+    goal says it arrived and then waits for its go, which is sent only once all four have
+    arrived (a barrier in Prolog's message queues), and each answer is its own thread's."""
+    for queue in ("engine_test_arrivals", "engine_test_go"):
+        engine.once("system", "message_queue_create", Var(), [Compound("alias", queue)])
+    results = {}
 
     def work(i):
-        results.append(engine.once("lists", "append", [i], [i], Var())[0])
+        goal = Compound(",", Compound("thread_send_message", "engine_test_arrivals", Compound("arrived", i)),
+                        Compound(",", Compound("thread_get_message", "engine_test_go", Compound("go", i),
+                                               [Compound("timeout", 60)]),
+                                 Compound("append", [i], [i], Var())))
+        results[i] = engine.once("system", "call", goal)
 
-    threads = [threading.Thread(target=work, args=(i,)) for i in range(4)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    assert sorted(results) == [[i, i] for i in range(4)]
+    threads = [threading.Thread(target=work, args=(i,), daemon=True) for i in range(4)]
+    try:
+        for t in threads:
+            t.start()
+        arrived = [engine.once("system", "thread_get_message", "engine_test_arrivals",
+                               Compound("arrived", Var()), [Compound("timeout", 60)]) for _ in threads]
+        assert None not in arrived  # all four are inside Prolog, waiting for their go
+        assert sorted(a[0] for a in arrived) == [0, 1, 2, 3] and not results
+        for i in range(4):
+            engine.once("system", "thread_send_message", "engine_test_go", Compound("go", i))
+        for t in threads:
+            t.join(60)
+        assert results == {i: ([i, i],) for i in range(4)}
+    finally:
+        for queue in ("engine_test_arrivals", "engine_test_go"):
+            engine.once("system", "message_queue_destroy", queue)
 
 
 def test_unicode_text_crosses_intact(engine):

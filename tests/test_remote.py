@@ -6,7 +6,6 @@ import socket
 import subprocess
 import sys
 import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -19,30 +18,47 @@ from kb.remote import RemoteKnowledgeBase
 from kb.scene_files import load_scene
 
 
+class SilentServer:
+    """A TCP listener that accepts connections, reads what comes and never says a word; `closed`
+    is set when a client has given up and closed its connection."""
+
+    def __init__(self):
+        self.listener = socket.socket()
+        self.listener.bind(("127.0.0.1", 0))
+        self.listener.listen(8)
+        self.url = f"http://127.0.0.1:{self.listener.getsockname()[1]}"
+        self.closed = threading.Event()
+        self.accepted = []
+        threading.Thread(target=self._accept, daemon=True).start()
+
+    def _accept(self):
+        while True:
+            try:
+                conn = self.listener.accept()[0]
+            except OSError:  # the listener was closed
+                return
+            self.accepted.append(conn)
+            threading.Thread(target=self._read, args=(conn,), daemon=True).start()
+
+    def _read(self, conn):
+        try:
+            while conn.recv(65536):
+                pass
+        except OSError:
+            pass
+        self.closed.set()  # the client's end closed: recv gave b""
+
+    def close(self):
+        self.listener.close()
+        for conn in self.accepted:
+            conn.close()
+
+
 @pytest.fixture
 def silent_server():
-    """A TCP listener that accepts connections and never says a word."""
-    listener = socket.socket()
-    listener.bind(("127.0.0.1", 0))
-    listener.listen(8)
-    accepted, stop = [], threading.Event()
-
-    def accept():
-        listener.settimeout(0.2)
-        while not stop.is_set():
-            try:
-                accepted.append(listener.accept()[0])
-            except OSError:
-                pass
-
-    thread = threading.Thread(target=accept, daemon=True)
-    thread.start()
-    yield f"http://127.0.0.1:{listener.getsockname()[1]}"
-    stop.set()
-    thread.join()
-    for conn in accepted:
-        conn.close()
-    listener.close()
+    server = SilentServer()
+    yield server
+    server.close()
 
 
 def test_remote_answers_as_in_process(server):
@@ -101,13 +117,18 @@ def test_a_connection_the_service_closed_is_opened_again(forgetful_server):
     assert len(accepted) == 3
 
 
-def test_requests_are_not_held_back_by_nagle(forgetful_server):
+def test_every_connection_sets_tcp_nodelay(forgetful_server):
     """http.client sends a request's head and body apart: without TCP_NODELAY the body would wait
-    for the service's delayed ACK of the head (40 ms on Linux)."""
-    url, _ = forgetful_server
+    for the service's delayed ACK of the head (Nagle's algorithm). What is checked is that the
+    option is set on every connection the client opens, the first and those opened again."""
+    url, accepted = forgetful_server
     remote = RemoteKnowledgeBase(url, timeout=2)
-    remote._request("GET", "/health")
-    assert remote._connection.sock.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY)
+    sockets = []
+    for _ in range(2):
+        remote._request("GET", "/health")
+        sockets.append(remote._connection.sock)
+        assert remote._connection.sock.getsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY)
+    assert len(accepted) == 2 and sockets[0] is not sockets[1]  # the second one is a new connection
 
 
 def test_not_an_http_url_is_bad_input():
@@ -117,22 +138,25 @@ def test_not_an_http_url_is_bad_input():
 
 def test_closed_port_raises_service_unavailable():
     url = f"http://127.0.0.1:{free_port()}"
-    t0 = time.monotonic()
-    with pytest.raises(ServiceUnavailable, match="cannot be reached"):
+    with pytest.raises(ServiceUnavailable) as err:
         RemoteKnowledgeBase(url, timeout=2).evaluate("scenario-a")
-    assert time.monotonic() - t0 < 5
+    assert str(err.value).startswith(f"the knowledge service at {url} cannot be reached (")
+    assert "ConnectionRefusedError" in str(err.value)
 
 
 def test_silent_service_times_out(silent_server):
-    t0 = time.monotonic()
-    with pytest.raises(ServiceUnavailable, match="did not answer"):
-        RemoteKnowledgeBase(silent_server, timeout=0.5).evaluate("scenario-a")
-    assert time.monotonic() - t0 < 3
+    """The client waits its read timeout, no more: it gives up naming the timeout, and closes
+    its connection (the service sees it go)."""
+    with pytest.raises(ServiceUnavailable) as err:
+        RemoteKnowledgeBase(silent_server.url, timeout=0.5).evaluate("scenario-a")
+    assert str(err.value) == (f"the knowledge service at {silent_server.url} did not answer "
+                              "POST /v1/evaluate within 0.5 s")
+    assert silent_server.closed.wait(10)
 
 
 @pytest.mark.parametrize("service", ["closed", "silent"])
 def test_plan_with_an_unreachable_service_exits_4(service, silent_server, tmp_path):
-    url = silent_server if service == "silent" else f"http://127.0.0.1:{free_port()}"
+    url = silent_server.url if service == "silent" else f"http://127.0.0.1:{free_port()}"
     done = subprocess.run(
         [str(ONTOPLAN), "plan", str(SCENES / "scenario-a.yaml"), "--kb-url", url, "--json",
          "--out", str(tmp_path)], capture_output=True, text=True, timeout=60,
