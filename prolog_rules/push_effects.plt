@@ -61,6 +61,11 @@ test(jammed_is_fixed_for_this_robot) :-
              validity(false, [violation(pocketed, 'fixed-body', Detail)])),
     once(sub_string(Detail, _, _, _, "jammed")).
 
+test(the_least_useful_travel_is_one_centimetre) :-
+    % the contract: a push is useful when its mRegion is active and it travels at least 1 cm
+    useful_push(true, 0.01, true),
+    useful_push(true, 0.0099, false).
+
 test(useful_from_the_least_travel) :-
     min_travel(Min),
     Below is Min - 1.0e-9,

@@ -5,6 +5,15 @@ about(Expected, Actual) :- abs(Expected - Actual) < 1.0e-9.
 test(touching_is_not_overlapping) :-
     \+ rectangles_overlap([[0, 0], [1, 0], [1, 1], [0, 1]], [[1, 0], [2, 0], [2, 1], [1, 1]]).
 
+test(tolerance_is_touching) :-
+    % half the tolerance (eps/1, 10^-6 m) deep is touching, twice it is overlapping, also for
+    % a turned rectangle (the separating axes)
+    \+ rectangles_overlap([[0, 0], [1, 0], [1, 1], [0, 1]], [[0.9999995, 0], [2, 0], [2, 1], [0.9999995, 1]]),
+    rectangles_overlap([[0, 0], [1, 0], [1, 1], [0, 1]], [[0.999998, 0], [2, 0], [2, 1], [0.999998, 1]]),
+    Diamond = [[1, 0], [2, -1], [3, 0], [2, 1]],
+    \+ rectangles_overlap([[-1, -1], [1.0000005, -1], [1.0000005, 1], [-1, 1]], Diamond),
+    rectangles_overlap([[-1, -1], [1.000002, -1], [1.000002, 1], [-1, 1]], Diamond).
+
 test(overlap) :-
     rectangles_overlap([[0, 0], [1, 0], [1, 1], [0, 1]], [[0.9, 0.9], [2, 0.9], [2, 2], [0.9, 2]]).
 

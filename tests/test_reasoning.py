@@ -431,3 +431,53 @@ def test_answer_rows_read_by_their_fields_are_the_kappa_terms(kb, scenario_a):
             assert json_mregion["stopped_by"] == (None if stopped_by == "workspace_edge"
                                                   else stopped_by.args[0])
             assert json_mregion["useful"] == (useful == "true")
+
+
+# --- the rules' boundaries: a test on each side of each ------------------------------------------
+
+
+def test_a_body_needing_exactly_the_robots_force_is_movable(kb):
+    """classification: a body is immovable when its friction force μ·m·g is *more* than the
+    robot's force; at 0.5 · 2 kg · 10 m/s² = 10 N against a 10 N robot it is still movable."""
+    def kind(mass):
+        scene = scene_from_dict({**room_scene("force", [box("crate", (1, 3), (0.4, 0.4), mass=mass)]).to_dict(),
+                                 "gravity": 10.0})
+        (newtons,) = get_engine().once("classification", "friction_force", kb.load(scene), "crate", Var())
+        return newtons, kb.evaluate(kb.load(scene), "F p1")["bodies"]["crate"].get("immovable", False)
+
+    assert kind(2.0) == (10.0, False)
+    assert kind(2.000001) == (pytest.approx(10.00001), True)
+    assert kind(1.999999) == (pytest.approx(9.99999), False)
+
+
+def gap_scene(name, gap):
+    """A wall (x 1.9 to 2.1) and a 0.4 m box `gap` metres to its right: the box's +x mRegion,
+    beside its -x face and as deep as the robot is wide (0.4 m), reaches 0.4 - gap into the wall."""
+    return room_scene(name, [box("wall", (2.0, 2.0), (0.2, 2.0), movable=False),
+                             box("crate", (2.1 + gap + 0.2, 2.0), (0.4, 0.4))])
+
+
+@pytest.mark.parametrize("gap, reason", [(0.396, None), (0.394, "occupied")])
+def test_an_mregion_is_occupied_when_the_robot_does_not_fit_by_more_than_the_slop(kb, gap, reason):
+    """mregions: the robot (0.4 m across) fits between a box and a wall 0.396 m apart (the 4 mm
+    it lacks are within the contact slop of 5 mm), not between ones 0.394 m apart."""
+    entry = mregion_of(kb.evaluate(kb.load(gap_scene(f"gap-{int(gap * 1000)}", gap)), "F p1"), "crate", "+x")
+    assert entry.get("reason") == reason and entry["active"] is (reason is None)
+    assert entry.get("by") == (None if reason is None else "wall")
+
+
+@pytest.mark.parametrize("protrusion, reason", [(0.004, None), (0.006, "outside-workspace")])
+def test_an_mregion_past_the_workspace_edge_by_more_than_the_slop_is_outside(kb, protrusion, reason):
+    """mregions: a box whose -x mRegion (beside its +x face, 0.4 m deep) reaches 4 mm past the
+    workspace's edge at x = 6 keeps it; 6 mm past, the mRegion is outside the workspace."""
+    scene = room_scene(f"edge-{int(protrusion * 1000)}",
+                       [box("crate", (6.0 + protrusion - 0.4 - 0.2, 1.0), (0.4, 0.4))])
+    entry = mregion_of(kb.evaluate(kb.load(scene), "F p1"), "crate", "-x")
+    assert entry.get("reason") == reason and entry["active"] is (reason is None)
+
+
+@pytest.mark.parametrize("width, reasons", [(0.41, {}), (0.39, {"p1": "too-narrow"})])
+def test_a_door_just_wider_than_the_robot_lets_it_through(kb, width, reasons):
+    """accessibility (kb.geometry): the robot is 0.4 m across; a door 1 cm wider lets it reach
+    p1, one 1 cm narrower does not."""
+    assert nonvalid(kb, room_scene(f"door-{int(width * 100)}", door(width)))[0] == reasons
