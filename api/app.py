@@ -6,6 +6,8 @@ Why flask-smorest: it is maintained, and one set of marshmallow schemas (api/sch
 validates every request and generates the OpenAPI 3 document at `/openapi.json`, so the two cannot
 drift apart. One blueprint per resource: health, scenes, reasoning, automaton, query, plans;
 and the web page at `/` (api/page.py, a plain Flask blueprint: it is not part of the JSON API).
+What the blueprints share with the app (its knowledge base and plan jobs) is api/extensions.py,
+which both import, so that no blueprint imports the factory.
 
     app = create_app({"DATA_DIR": "/var/lib/ontoplan", "API_TOKEN": "s3cret"})
 """

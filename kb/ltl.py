@@ -1,4 +1,4 @@
-"""LTL formulas (contract section 2): the parser, the canonical printer, AST <-> Prolog terms.
+"""LTL formulas (docs/CONTRACT.md, section 2): the parser, the canonical printer, AST <-> Prolog terms.
 
 The AST is nested tuples (ARCHITECTURE.md "LTL formulas"): `("prop", "p1")`, `("true",)`,
 `("false",)`, `("not", f)`, `("and", a, b)`, `("or", a, b)`, `("implies", a, b)`, `("iff", a, b)`,

@@ -1,4 +1,4 @@
-"""The scene: initial state E_init plus propositional regions (contract section 1).
+"""The scene: initial state E_init plus propositional regions (docs/CONTRACT.md, section 1).
 
 `scene_from_dict` validates a YAML/JSON document and names the first field at fault (reading a
 scene file of any of the three formats is kb.scene_files, above this module and kb.formulation).

@@ -1,7 +1,7 @@
-"""Reading a scene from a file or a text of any of the three formats of contract section 1:
+"""Reading a scene from a file or a text of any of the three formats of docs/CONTRACT.md, section 1:
 YAML, JSON, or the OWL (RDF/XML) of `ontoplan formulate`, told apart by their content. It sits
-above kb.scene (the model, which validates a document) and kb.formulation (OWL), which both
-stay unaware of each other's format."""
+above kb.scene (the model, which validates a document) and kb.owl_reader (which reads OWL into
+such a document), so that the model knows nothing of files or of OWL."""
 
 from __future__ import annotations
 

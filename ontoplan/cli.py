@@ -1,4 +1,4 @@
-"""The `ontoplan` command line (contract section 3): exit codes, --json, errors on stderr."""
+"""The `ontoplan` command line (docs/CONTRACT.md, section 3): exit codes, --json, errors on stderr."""
 
 from __future__ import annotations
 

@@ -3,7 +3,7 @@
 Each run is a process of its own (planner_backend.bench_run), spread over the machine's cores or
 a Dask cluster (bench_pool), its progress on the terminal (bench_progress). The results are
 written as OMPL's benchmark log format (ompl_benchmark_log, one log per scene) and turned into
-Planner Arena's SQLite database (planner_arena), next to a JSON summary (contract section 3,
+Planner Arena's SQLite database (planner_arena), next to a JSON summary (docs/CONTRACT.md, section 3,
 `bench`), the records of every run and a plot (bench_plot)."""
 
 from __future__ import annotations

@@ -1,10 +1,10 @@
-"""The kinematic car of contract section 5, a `System` without physics.
+"""The kinematic car of docs/CONTRACT.md, section 5, a `System` without physics.
 
 The dynamics are those of OMPL's `LTLWithTriangulation` demo: state (x, y, yaw), control (v, ω),
 both in [-max_speed, max_speed]; per step of dt = 0.025 s, x += v·dt·cos(yaw),
 y += v·dt·sin(yaw), yaw += ω (ω is a turn per step, as in the demo, not a rate), yaw kept in
 [-π, π). A state is valid when the reference point is inside the workspace and outside every
-fixed body; the car's radius does not enter (contract section 5).
+fixed body; the car's radius does not enter (docs/CONTRACT.md, section 5).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""`ontoplan bench`: the benchmark suite (contract section 3), see planner_backend.benchmark."""
+"""`ontoplan bench`: the benchmark suite (docs/CONTRACT.md, section 3), see planner_backend.benchmark."""
 
 from __future__ import annotations
 
