@@ -13,7 +13,7 @@ import marshmallow as ma
 from flask import Response, jsonify, request, url_for
 from api.bodies import Blueprint
 
-from api.app import get_knowledge
+from api.extensions import get_knowledge
 from api.auth import requires_token
 from api.problems import Problem, flatten_messages
 from api.schemas import SCENE_RULES, SceneCreated, SceneList, SceneSchema
@@ -45,12 +45,12 @@ def accepts(*mimetypes):
 def scene_from_request(expected_id: str | None = None) -> tuple[Scene, str | None]:
     """The scene in the request body and the OWL text it came as (None for JSON)."""
     if request.mimetype == OWL_MIME:
-        from kb.formulation import scene_from_owl
+        from kb.owl_reader import scene_from_owl
 
         owl = request.get_data(as_text=True)
         scene = scene_from_owl(owl, "body")
     elif request.mimetype == YAML_MIME:
-        from kb.scene import parse_scene_text
+        from kb.scene_files import parse_scene_text
 
         scene, owl = parse_scene_text(request.get_data(as_text=True), "body"), None
     else:
@@ -147,7 +147,7 @@ def ontology_get(scene_id):
     if record.owl is not None:
         text = record.owl
     else:
-        from kb.formulation import scene_to_owl
+        from kb.rdfxml_writer import scene_to_owl
 
         text = scene_to_owl(record.scene)
     return Response(text, mimetype=OWL_MIME)

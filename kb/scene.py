@@ -1,7 +1,7 @@
-"""The scene: initial state E_init plus propositional regions (contract section 1).
+"""The scene: initial state E_init plus propositional regions (docs/CONTRACT.md, section 1).
 
-`scene_from_dict` validates a YAML/JSON document and names the first field at fault;
-`load_scene` reads any of the three scene formats (YAML, JSON, OWL from `ontoplan formulate`).
+`scene_from_dict` validates a YAML/JSON document and names the first field at fault (reading a
+scene file of any of the three formats is kb.scene_files, above this module and kb.formulation).
 Scenes are immutable; a state of the world during planning is kept elsewhere (poses by body name).
 """
 
@@ -13,16 +13,13 @@ import math
 import re
 from dataclasses import dataclass, field
 from functools import cached_property
-from pathlib import Path
 
-import yaml
 from shapely import STRtree
 from shapely.geometry import Polygon, box as shapely_box
 
 from kb.errors import LimitExceeded, SceneError
 from kb.limits import (MAX_BODIES, MAX_FORMULA_LENGTH, MAX_MAGNITUDE, MAX_NAME_LENGTH,
-                       MAX_POLYGON_POINTS, MAX_REGIONS, MAX_SCENE_FILE_BYTES, check_length,
-                       read_json, read_yaml, shown)
+                       MAX_POLYGON_POINTS, MAX_REGIONS, check_length, shown)
 
 NAME_RE = re.compile(r"^[a-z0-9-]+$")
 #: Region names are LTL propositions: lower-case identifiers that are not operator words.
@@ -32,7 +29,9 @@ ROBOT_MODELS = ("sphere", "car")
 #: Distances (m) and areas (m²) below these count as zero where positions are checked.
 TOLERANCE = 1e-9
 AREA_TOLERANCE = 1e-12
-#: Standard gravity (m/s²): what the floor friction μ·m·g of a body is made of.
+#: Standard gravity (m/s²), a scene's gravity when it names none: the one default of the project
+#: (formulation writes a scene's gravity into its OWL, and the rule base and physics read it there
+#: and from the scene).
 GRAVITY = 9.81
 PUSH_AXES = ("x", "y")
 
@@ -111,6 +110,11 @@ class Scene:
     regions: tuple[Region, ...]
     formula: str | None = None
     source: str | None = field(default=None, compare=False)
+    gravity: float = GRAVITY
+
+    def friction_force(self, body: Body) -> float:
+        """The floor friction force μ·m·g (N) that a push of the movable `body` must overcome."""
+        return body.friction * body.mass * self.gravity
 
     def body(self, name: str) -> Body:
         for b in self.bodies:
@@ -167,6 +171,8 @@ class Scene:
             d["bodies"].append(bd)
         if self.formula is not None:
             d["formula"] = self.formula
+        if self.gravity != GRAVITY:  # absent means standard gravity: the scenes of before keep their ids
+            d["gravity"] = self.gravity
         return d
 
 
@@ -296,7 +302,7 @@ def scene_from_dict(doc, source: str | None = None) -> Scene:
     LimitExceeded, for a scene beyond the limits of kb.limits: counted before it is read)."""
     if not isinstance(doc, dict):
         raise SceneError("a scene must be a mapping", "scene")
-    _unknown_keys(doc, {"name", "workspace", "robot", "bodies", "regions", "formula"}, "")
+    _unknown_keys(doc, {"name", "workspace", "robot", "bodies", "regions", "formula", "gravity"}, "")
     name = _name(_require(doc, "name", ""), "name")
     ws = _vector(_require(doc, "workspace", ""), 4, "workspace")
     if ws[2] <= ws[0] or ws[3] <= ws[1]:
@@ -316,6 +322,7 @@ def scene_from_dict(doc, source: str | None = None) -> Scene:
     if formula is not None and len(formula) > MAX_FORMULA_LENGTH:
         raise LimitExceeded(f"a formula of {len(formula)} characters, more than the "
                             f"{MAX_FORMULA_LENGTH} allowed", "formula", limit=MAX_FORMULA_LENGTH)
+    gravity = _number(doc["gravity"], "gravity", positive=True) if "gravity" in doc else GRAVITY
     bodies = tuple(_body(b, f"bodies[{i}]") for i, b in enumerate(bodies_doc))
     regions = tuple(_region(r, f"regions[{i}]") for i, r in enumerate(regions_doc))
     _unique([b.name for b in bodies], "bodies")
@@ -326,7 +333,7 @@ def scene_from_dict(doc, source: str | None = None) -> Scene:
         for i, b in enumerate(bodies):
             if b.movable:
                 raise SceneError("a car scene has fixed bodies only", f"bodies[{i}].movable")
-    return Scene(name, ws, robot, bodies, regions, formula, source)
+    return Scene(name, ws, robot, bodies, regions, formula, source, gravity)
 
 
 def _disjoint(regions: tuple[Region, ...]) -> None:
@@ -371,36 +378,3 @@ def _unique(names, where):
         if n in seen:
             raise SceneError(f"duplicate name {n!r}", f"{where}[{i}].name")
         seen.add(n)
-
-
-def load_scene(path: str | Path) -> Scene:
-    """Read a scene from YAML, JSON or OWL (RDF/XML written by `ontoplan formulate`)."""
-    path = Path(path)
-    try:
-        size = path.stat().st_size
-        if size > MAX_SCENE_FILE_BYTES:
-            raise LimitExceeded(f"a file of {size} bytes, more than the {MAX_SCENE_FILE_BYTES} a "
-                                "scene file may have", str(path), limit=MAX_SCENE_FILE_BYTES)
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SceneError("no such file", str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(f"cannot read: {exc}", str(path)) from None
-    return parse_scene_text(text, str(path))
-
-
-def parse_scene_text(text: str, source: str = "scene") -> Scene:
-    """Parse scene text of any of the three formats, told apart by their content."""
-    head = text.lstrip()[:512]
-    if head.startswith("<") and ("rdf:RDF" in head or "<?xml" in head or "Ontology" in head):
-        from kb.formulation import scene_from_owl  # imported lazily: rdflib is slow to import
-
-        return scene_from_owl(text, source)
-    try:
-        doc = read_json(text) if head.startswith("{") else read_yaml(text)
-    except (json.JSONDecodeError, yaml.YAMLError) as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else (
-            f"line {exc.lineno}" if isinstance(exc, json.JSONDecodeError) else None)
-        raise SceneError(f"not valid YAML/JSON: {getattr(exc, 'problem', None) or exc}", where) from None
-    return scene_from_dict(doc, source)

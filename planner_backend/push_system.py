@@ -14,8 +14,8 @@ INFERENCE around it. Per step of `dt` (several physics sub-steps):
   (the rule base's `inference` answer) is asked once per rounded configuration, when it is
   first read: by `sample_control`, which aims directed pushes along active mRegions. So a step
   in which nothing moved never queries, a revisited configuration costs nothing, and the many
-  intermediate configurations of a push that nothing reads cost nothing either (on scenario A
-  that saved two thirds of the inference queries). κ is a function of the state alone, which
+  intermediate configurations of a push that nothing reads cost nothing either (bench/README.md,
+  planning, has what that saves). κ is a function of the state alone, which
   keeps propagation pure and replayable.
 
 With `knowledge=False` this is the paper's simple physics-based planner: the knowledge base is
@@ -74,7 +74,6 @@ class PushSystem:
         self.max_force = scene.robot.max_force
         self.max_speed = scene.robot.max_speed
         self.robot_mass = self.world.robot_mass
-        self.gravity = self.world.gravity
         self.workspace = scene.workspace
         self.body_names = self.world.movable_names
         self._name_of = dict(zip(self.world.movable_ids, self.body_names))

@@ -6,7 +6,7 @@ Writes the scene as OWL (RDF/XML) individuals of the project's ontology, and bes
 
 from __future__ import annotations
 
-from kb.scene import load_scene
+from kb.scene_files import load_scene
 
 
 def register(sub):
@@ -20,7 +20,7 @@ def register(sub):
 
 
 def run(args):
-    from kb.formulation import write_owl
+    from kb.protege_files import write_owl
 
     scene = load_scene(args.scene)
     return write_owl(scene, args.output), 0
