@@ -86,9 +86,10 @@ def _str(v: str) -> tuple:
     return ("lit", v, XSD + "string")
 
 
-def individuals(scene: Scene):
-    """[(IRI, [class IRIs], [(property IRI, object)])] of the scene, in document order."""
-    base = scene_iri(scene.name) + "#"
+def individuals(scene: Scene, iri: str | None = None):
+    """[(IRI, [class IRIs], [(property IRI, object)])] of the scene, in document order; the
+    individuals' IRIs are those of the ontology `iri` (default: scene_iri of the scene's name)."""
+    base = (iri or scene_iri(scene.name)) + "#"
     reserved = {"scene", "workspace", "robot", "task"}
     body_iri = {}
     for b in scene.bodies:
@@ -138,22 +139,22 @@ def individuals(scene: Scene):
     return out
 
 
-def ontology_header(scene: Scene):
-    iri = scene_iri(scene.name)
+def ontology_header(scene: Scene, iri: str | None = None):
+    iri = iri or scene_iri(scene.name)
     return iri, [(OWL + "imports", ("iri", ONTOLOGY_IRI)),
                  (RDFS + "label", _str(f"scene {scene.name}")),
                  (RDFS + "comment", _str(f"The scene {scene.name} formulated as individuals of the "
                                             "ontoplan ontology (ontoplan formulate)."))]
 
 
-def triples(scene: Scene):
+def triples(scene: Scene, iri: str | None = None):
     """Every triple of the formulated scene (the ontology header, its individuals), in the
-    order scene_to_owl writes them."""
-    iri, header = ontology_header(scene)
+    order scene_to_owl writes them; `iri` as for `individuals`."""
+    iri, header = ontology_header(scene, iri)
     yield iri, RDF_TYPE, ("iri", OWL + "Ontology")
     for p, o in header:
         yield iri, p, o
-    for s, classes, props in individuals(scene):
+    for s, classes, props in individuals(scene, iri):
         yield s, RDF_TYPE, ("iri", OWL + "NamedIndividual")
         for c in classes:
             yield s, RDF_TYPE, ("iri", c)

@@ -7,6 +7,12 @@ its triples as N-Triples), loads it into its own graph of the semweb store, and 
 geometric facts of its regions (kb.geometry). Scene ids are the scene's name plus a short hash
 of its content, so loading the same scene again is free and an edited scene gets a new id.
 
+In the rule base a scene's individuals are named in an ontology of a *slot*
+(`http://www.ontoplan.org/scenes/loaded/<slot>.owl#<name>`), numbered from 0 and taken again by a
+later scene once its scene is unloaded: SWI-Prolog's triple store keeps an entry for every IRI it
+ever held, so IRIs made of ever new scene names would grow a long-running service without bound.
+The names the rules read are the IRIs' fragments, the same either way.
+
     kb = LocalKnowledgeBase()
     sid = kb.load(load_scene("scenes/scenario-a.yaml"))
     kb.evaluate(sid)["simplified"]            # 'F (p1 & F (p2 & F p4))'
@@ -27,6 +33,7 @@ from typing import Sequence
 from kb import ltl
 from kb.engine import Compound, PrologError, PString, Var, deadline_suspended, get_engine
 from kb.errors import BadInput, OntologyError
+from kb.formulation import SCENES_BASE
 from kb.geometry import Reachability
 from kb.limits import shown
 from kb.ntriples_writer import scene_to_ntriples
@@ -63,6 +70,7 @@ _IN_USE: Counter[str] = Counter()  # scene id -> how many `using` blocks hold it
 _UNLOADED: OrderedDict[str, Scene] = OrderedDict()
 _TABLE_LOCK = threading.Lock()  # guards _SCENES, _IN_USE and _UNLOADED
 _LOAD_LOCK = threading.Lock()  # one load or unload at a time: a scene's facts are not interleaved
+_SLOTS: dict[str, int] = {}  # scene id -> its slot (see the module docstring); _LOAD_LOCK held
 
 
 def scene_id_of(scene: Scene) -> str:
@@ -108,6 +116,7 @@ class LocalKnowledgeBase:
     def _unload(self, scene_id: str) -> None:
         self._engine.once("scene_kb", "unload_scene", scene_id)
         self._engine.once("accessibility", "set_region_access", scene_id, [])
+        _SLOTS.pop(scene_id, None)
 
     def holds(self, scene: Scene) -> bool:
         """Whether `scene` is loaded (asking about it now costs no load)."""
@@ -137,7 +146,10 @@ class LocalKnowledgeBase:
             # the scene: both release the GIL, and for 10^4 bodies each takes a second or more
             with ThreadPoolExecutor(1, thread_name_prefix="reachability") as pool:
                 reachability = pool.submit(Reachability, scene)
-                self._ask("scene_kb", "load_scene", scene_id, PString(scene_to_ntriples(scene)), "ntriples")
+                slot = min(set(range(len(_SLOTS) + 1)) - set(_SLOTS.values()))
+                _SLOTS[scene_id] = slot
+                text = scene_to_ntriples(scene, f"{SCENES_BASE}loaded/{slot}.owl")
+                self._ask("scene_kb", "load_scene", scene_id, PString(text), "ntriples")
                 kinds = dict(self._ask_all("classification", "body_kind", scene_id, Var(), Var()))
                 unmovable = [name for name, kind in kinds.items() if kind in UNMOVABLE_KINDS]
                 facts = [fact.to_term() for fact in reachability.result().facts(unmovable)]

@@ -10,9 +10,10 @@ from kb.scene import Scene
 _NT_ESCAPES = str.maketrans({"\\": "\\\\", '"': '\\"', "\n": "\\n", "\r": "\\r"})
 
 
-def scene_to_ntriples(scene: Scene) -> str:
-    """The scene's triples as N-Triples."""
+def scene_to_ntriples(scene: Scene, iri: str | None = None) -> str:
+    """The scene's triples as N-Triples, its individuals those of the ontology `iri` (default:
+    the scene's own, formulation.scene_iri)."""
     lines = [f"<{s}> <{p}> <{o[1]}> ." if o[0] == "iri" else
              f'<{s}> <{p}> "{o[1].translate(_NT_ESCAPES)}"^^<{o[2]}> .'
-             for s, p, o in triples(scene)]
+             for s, p, o in triples(scene, iri)]
     return "\n".join(lines) + "\n"

@@ -165,11 +165,15 @@ def loaded_in_the_rule_base() -> set:
     return {sid for (sid, _) in get_engine().all("scene_kb", "scene_loaded", Var(), Var())}
 
 
-def test_least_recently_used_scenes_are_unloaded_and_loaded_again_when_asked(monkeypatch):
-    # a table of loaded scenes of its own, three at most: the session's scenes stay as they are
+def own_tables(monkeypatch, kept: int) -> None:
+    """A table of loaded scenes of the test's own, `kept` at most: the session's scenes stay."""
     for name, table in (("_SCENES", local.OrderedDict()), ("_UNLOADED", local.OrderedDict()),
-                        ("_IN_USE", local.Counter()), ("SCENES_KEPT", 3)):
+                        ("_IN_USE", local.Counter()), ("_SLOTS", {}), ("SCENES_KEPT", kept)):
         monkeypatch.setattr(local, name, table)
+
+
+def test_least_recently_used_scenes_are_unloaded_and_loaded_again_when_asked(monkeypatch):
+    own_tables(monkeypatch, 3)
     kb = LocalKnowledgeBase()
     base = load_scene(SCENES / "scenario-a.yaml").to_dict()
     scenes = [scene_from_dict(dict(base, name=f"lru-{i}")) for i in range(6)]
@@ -186,6 +190,32 @@ def test_least_recently_used_scenes_are_unloaded_and_loaded_again_when_asked(mon
     finally:
         for scene in scenes:
             get_engine().once("scene_kb", "unload_scene", scene_id_of(scene))
+
+
+def test_scenes_of_new_names_leave_no_new_iris_in_the_triple_store(monkeypatch):
+    """The triple store keeps an entry for every IRI it held; the rule base's copies of scenes
+    name their individuals by slot, so a service loading ever new scenes does not grow."""
+    own_tables(monkeypatch, 2)
+    kb = LocalKnowledgeBase()
+    base = load_scene(SCENES / "scenario-a.yaml").to_dict()
+    engine = get_engine()
+
+    def resources() -> int:
+        (count,) = engine.once("rdf_db", "rdf_statistics", Compound("resources", Var()))
+        return count
+
+    scenes = [scene_from_dict(dict(base, name=f"slot-{i}")) for i in range(12)]
+    try:
+        for scene in scenes[:3]:
+            kb.evaluate(kb.load(scene))
+        before = resources()
+        for scene in scenes[3:]:
+            assert kb.evaluate(kb.load(scene))["simplified"] == "F (p1 & F (p2 & F p4))"
+        # two kept, and the one being loaded before the least recently used goes
+        assert resources() == before and len(local._SLOTS) == 2 and set(local._SLOTS.values()) <= {0, 1, 2}
+    finally:
+        for scene in scenes:
+            engine.once("scene_kb", "unload_scene", scene_id_of(scene))
 
 
 def test_a_free_standing_wall_closed_by_an_immovable_box_encloses_its_pocket():
