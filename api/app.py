@@ -69,7 +69,7 @@ def create_app(config: dict | None = None) -> Flask:
         OPENAPI_URL_PREFIX="/",
         OPENAPI_JSON_PATH="openapi.json",
         API_SPEC_OPTIONS={
-            "info": {"description": "Reasoning of the ontoplan rule base (contract section 4)."},
+            "info": {"description": "Reasoning of the ontoplan rule base (docs/CONTRACT.md, section 4)."},
             "components": {"securitySchemes": {"bearerAuth": {"type": "http", "scheme": "bearer"}}},
         },
     )

@@ -74,7 +74,7 @@ def _run(automaton, trace: list[str]) -> list[int | None]:
 @blp.doc(description=AUTOMATON_RULES)
 def automaton(body):
     """The deterministic automaton of a co-safe formula over its propositions, `props` and ""
-    (contract section 3, `ontoplan automaton`); with `trace`, its run."""
+    (docs/CONTRACT.md, section 3, `ontoplan automaton`); with `trace`, its run."""
     from kb import ltl
     from planner_backend.automaton import build_automaton
 

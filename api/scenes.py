@@ -25,7 +25,8 @@ OWL_MIME = "application/rdf+xml"
 YAML_MIME = "application/yaml"
 SCENE_BODY = {"required": True, "content": {
     "application/json": {"schema": SceneSchema},
-    YAML_MIME: {"schema": {"type": "string", "description": "the scene document as YAML (contract section 1)"}},
+    YAML_MIME: {"schema": {"type": "string",
+                           "description": "the scene document as YAML (docs/CONTRACT.md, section 1)"}},
     OWL_MIME: {"schema": {"type": "string", "description": "RDF/XML written by `ontoplan formulate`"}}}}
 OWL_BODY = {"required": True, "content": {OWL_MIME: {"schema": {"type": "string"}}}}
 OWL_ANSWER = {"200": {"description": "the scene's OWL (RDF/XML)",

@@ -201,7 +201,7 @@ class HealthSchema(Answer):
         "description": "whether an API token is configured (requests that change knowledge need it)"})
 
 
-# --- scenes (contract section 1) -------------------------------------------------------------
+# --- scenes (docs/CONTRACT.md, section 1) ---------------------------------------------------------
 
 
 class BoxSchema(ma.Schema):
@@ -236,7 +236,7 @@ class MovableBodySchema(FixedBodySchema):
 
 
 class CarRobotSchema(ma.Schema):
-    """A kinematic car (contract section 5): a point robot when its radius is 0; its mass and
+    """A kinematic car (docs/CONTRACT.md, section 5): a point robot when its radius is 0; its mass and
     force are ignored."""
 
     model = fields.String(required=True, validate=validate.OneOf(["car"]))
@@ -270,12 +270,12 @@ SCENE_RULES = ("Beyond its schema, a scene is refused (422, naming the field) wh
                "a car scene has movable bodies.")
 #: ... of a state, and of a formula.
 STATE_RULES = "The names in a state's `bodies` must be bodies of the scene (else 422 naming the field)."
-FORMULA_RULES = ("A formula must be co-safe (contract section 2), name only the scene's regions and "
+FORMULA_RULES = ("A formula must be co-safe (docs/CONTRACT.md, section 2), name only the scene's regions and "
                  "keep to the limits of the contract, its automaton too (else 422 with the position).")
 
 
 class SceneSchema(ma.Schema):
-    """A scene document (contract section 1); see SCENE_RULES."""
+    """A scene document (docs/CONTRACT.md, section 1); see SCENE_RULES."""
 
     name = scene_name(required=True)
     workspace = Vector(4, MAX_MAGNITUDE, required=True, metadata={"description": "xmin, ymin, xmax, ymax"})
@@ -284,7 +284,7 @@ class SceneSchema(ma.Schema):
                          validate=validate.Length(max=MAX_BODIES))
     regions = fields.List(fields.Nested(RegionSchema), required=True, validate=validate.Length(max=MAX_REGIONS))
     formula = fields.String(validate=validate.Length(max=MAX_FORMULA_LENGTH),
-                            metadata={"description": "the default task (LTL, contract section 2)"})
+                            metadata={"description": "the default task (LTL, docs/CONTRACT.md section 2)"})
     gravity = positive(metadata={"description": "m/s², for the floor friction μ·m·g of the movable "
                                                 f"bodies; absent: {GRAVITY:g}"})
 

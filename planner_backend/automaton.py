@@ -229,7 +229,7 @@ class Automaton:
         return self.run(trace) in self.accepting
 
     def to_json(self) -> dict:
-        """Contract section 3: states, initial, accepting, transitions; plus letters, distance."""
+        """docs/CONTRACT.md section 3: states, initial, accepting, transitions; plus letters, distance."""
         return {"states": self.num_states, "initial": self.initial,
                 "accepting": sorted(self.accepting),
                 "transitions": [list(t) for t in self.transitions],

@@ -1,4 +1,4 @@
-"""The kinematic car: contract section 5's dynamics, validity and control sampling."""
+"""The kinematic car: docs/CONTRACT.md section 5's dynamics, validity and control sampling."""
 
 import math
 

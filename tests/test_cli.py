@@ -1,4 +1,4 @@
-"""The command line's shared behaviour: exit codes and the JSON error object (contract section 3)."""
+"""The command line's shared behaviour: exit codes and the JSON error object (docs/CONTRACT.md, section 3)."""
 
 import json
 

@@ -36,7 +36,7 @@ DATA_PROPERTIES = {
     "maxSpeed": "double", "polygonWKT": "string", "formula": "string", "sceneName": "string",
     "gravity": "double",
 }
-#: The operators of contract section 2: Prolog functor (ARCHITECTURE.md), arity, spellings.
+#: The operators of docs/CONTRACT.md section 2: Prolog functor (ARCHITECTURE.md), arity, spellings.
 OPERATORS = {
     "Not": ("not", 1, {"!"}, {"¬"}), "And": ("and", 2, {"&", "&&"}, {"∧"}),
     "Or": ("or", 2, {"|", "||"}, {"∨"}), "Implies": ("implies", 2, {"->", "=>"}, {"⇒"}),

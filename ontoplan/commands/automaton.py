@@ -1,6 +1,6 @@
 """`ontoplan automaton --formula F [--props p1,p2,...] [--dot]`: the automaton the planner uses.
 
-JSON (contract section 3): `{"states": n, "initial": i, "accepting": [...], "transitions":
+JSON (docs/CONTRACT.md, section 3): `{"states": n, "initial": i, "accepting": [...], "transitions":
 [[from, letter, to], ...]}`, a letter being a region name or "" (in no region), a missing
 transition meaning rejection; plus `formula` (its negation normal form), `letters`, `distance`
 (least letters to acceptance per state) and, with --dot, `dot` (Graphviz text, printed alone

@@ -2,7 +2,7 @@
 
 The trace is comma-separated region names, an empty item meaning "in no region"; consecutive
 repeats collapse. Evaluated by the Prolog rule base (`ltl:satisfies/2`) under the finite-trace
-semantics of contract section 2. JSON: `{"satisfied": bool, "formula": φ in NNF, "trace":
+semantics of docs/CONTRACT.md section 2. JSON: `{"satisfied": bool, "formula": φ in NNF, "trace":
 [the letters as given]}`.
 """
 

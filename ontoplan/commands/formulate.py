@@ -1,4 +1,4 @@
-"""`ontoplan formulate SCENE -o scene.owl`: OntologyFormulation (contract section 3).
+"""`ontoplan formulate SCENE -o scene.owl`: OntologyFormulation (docs/CONTRACT.md, section 3).
 
 Writes the scene as OWL (RDF/XML) individuals of the project's ontology, and beside it a copy of
 `ontoplan.owl` and a `catalog-v001.xml` resolving the import, so Protégé opens it from that folder.

@@ -1,4 +1,4 @@
-"""`ontoplan plan SCENE`: Algorithm 3, certified by replay (contract section 3).
+"""`ontoplan plan SCENE`: Algorithm 3, certified by replay (docs/CONTRACT.md, section 3).
 
 Exit codes: 0 solved, 1 no solution within the time limit, 2 the formula is infeasible for the
 scene, 3 bad input, 4 the knowledge service (`--kb-url`) could not be reached. Progress (elapsed

@@ -1,4 +1,4 @@
-"""`ontoplan serve`: the knowledge service over HTTP/JSON (contract section 4), served by waitress.
+"""`ontoplan serve`: the knowledge service over HTTP/JSON (docs/CONTRACT.md, section 4), served by waitress.
 
 Binds 127.0.0.1 unless told otherwise. Requests that change stored knowledge need the bearer
 token from `$ONTOPLAN_API_TOKEN` or `--token-file`; without one they are refused.
