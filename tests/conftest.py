@@ -30,7 +30,7 @@ def free_port() -> int:
 
 class ServerProcess:
     """`ontoplan serve` in a subprocess (with `options` of its command line); `url`, `token`,
-    `headers` (the bearer token)."""
+    `headers` (the bearer token). As a context manager: started on entry, stopped on exit."""
 
     def __init__(self, data_dir: Path, token: str | None = TOKEN, options: tuple[str, ...] = ()):
         self.data_dir = data_dir
@@ -63,6 +63,12 @@ class ServerProcess:
         self.stop()
         raise RuntimeError("ontoplan serve did not answer /health within 60 s")
 
+    def __enter__(self) -> "ServerProcess":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
     def stop(self) -> None:
         if self.process is not None and self.process.poll() is None:
             self.process.terminate()
@@ -77,9 +83,8 @@ class ServerProcess:
 @pytest.fixture(scope="session")
 def server(tmp_path_factory):
     """One live service for the session, with a token."""
-    proc = ServerProcess(tmp_path_factory.mktemp("serve")).start()
-    yield proc
-    proc.stop()
+    with ServerProcess(tmp_path_factory.mktemp("serve")) as proc:
+        yield proc
 
 
 @pytest.fixture(scope="session")

@@ -25,11 +25,10 @@ def fuzzed(tmp_path_factory):
     """A service of its own (the fuzzer deletes and replaces scenes), holding scenario A."""
     import yaml
 
-    proc = ServerProcess(tmp_path_factory.mktemp("fuzzed"), options=("--plan-queue", "0")).start()
-    doc = yaml.safe_load((SCENES / "scenario-a.yaml").read_text())
-    requests.post(f"{proc.url}/v1/scenes", json=doc, headers=proc.headers, timeout=30).raise_for_status()
-    yield proc
-    proc.stop()
+    with ServerProcess(tmp_path_factory.mktemp("fuzzed"), options=("--plan-queue", "0")) as proc:
+        doc = yaml.safe_load((SCENES / "scenario-a.yaml").read_text())
+        requests.post(f"{proc.url}/v1/scenes", json=doc, headers=proc.headers, timeout=30).raise_for_status()
+        yield proc
 
 
 def run_schemathesis(proc, examples: int, cwd: Path):

@@ -178,21 +178,15 @@ def test_delete_a_scene(server, scene_doc):
 
 
 def test_scenes_survive_a_restart(tmp_path, scene_doc):
-    first = ServerProcess(tmp_path).start()
-    try:
+    with ServerProcess(tmp_path) as first:
         r = requests.post(f"{first.url}/v1/scenes", json=scene_doc, headers=first.headers, timeout=30)
         assert r.status_code == 201
-    finally:
-        first.stop()
-    second = ServerProcess(tmp_path, token=None).start()
-    try:
+    with ServerProcess(tmp_path, token=None) as second:
         assert requests.get(f"{second.url}/v1/scenes", timeout=10).json()["scenes"][0]["id"] == "scenario-a"
         answer = requests.post(f"{second.url}/v1/evaluate", json={"scene_id": "scenario-a"}, timeout=30).json()
         assert answer["simplified"] == "F (p1 & F (p2 & F p4))"
         refused = problem(requests.delete(f"{second.url}/v1/scenes/scenario-a", timeout=10), 403)
         assert "ONTOPLAN_API_TOKEN" in refused["detail"]
-    finally:
-        second.stop()
 
 
 @pytest.mark.slow

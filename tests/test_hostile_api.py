@@ -165,10 +165,9 @@ def test_a_plan_whose_automaton_is_too_large_fails_as_bad_input(server, scene_do
 
 @pytest.fixture(scope="module")
 def strict(tmp_path_factory):
-    proc = ServerProcess(tmp_path_factory.mktemp("strict"),
-                         options=("--heavy-requests", "1", "--time-limit", "0.001")).start()
-    yield proc
-    proc.stop()
+    with ServerProcess(tmp_path_factory.mktemp("strict"),
+                       options=("--heavy-requests", "1", "--time-limit", "0.001")) as proc:
+        yield proc
 
 
 def test_reasoning_past_its_time_limit_is_503_and_leaves_the_service_answering(strict, scene_doc):

@@ -48,9 +48,8 @@ PHONE = {"width": 390, "height": 844, "deviceScaleFactor": 1, "mobile": True}
 @pytest.fixture(scope="module")
 def service(tmp_path_factory):
     """A service of its own, with no scenes at first."""
-    proc = ServerProcess(tmp_path_factory.mktemp("page-serve")).start()
-    yield proc
-    proc.stop()
+    with ServerProcess(tmp_path_factory.mktemp("page-serve")) as proc:
+        yield proc
 
 
 @pytest.fixture(scope="module")
