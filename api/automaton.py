@@ -13,13 +13,12 @@ from marshmallow import fields, validate
 
 from api.problems import Problem
 from api.schemas import FORMULA_RULES, REGION_NAME, Answer, formula_text, scene_name
-from kb.limits import MAX_NAME_LENGTH
+from kb.limits import MAX_NAME_LENGTH, MAX_REGIONS
 
 blp = Blueprint("automaton", __name__, url_prefix="/v1", description="the task automaton")
 
-#: The most letters and the longest trace of a request (the formula keeps to the contract's
-#: limits, its automaton too: planner_backend/automaton.py).
-MAX_LETTERS = 200
+#: The longest trace of a request (its letters are at most a scene's regions, as for `ontoplan
+#: automaton --props`; the formula keeps to the contract's limits, its automaton too).
 MAX_TRACE = 10000
 #: A letter of a trace: a region name, or "" for in no region.
 TRACE_LETTER = r"^$|%s" % REGION_NAME[1:]
@@ -27,7 +26,7 @@ TRACE_LETTER = r"^$|%s" % REGION_NAME[1:]
 
 class AutomatonRequest(ma.Schema):
     formula = formula_text(required=True, metadata={"example": "F (p1 & F p2)"})
-    props = fields.List(scene_name(REGION_NAME), load_default=list, validate=validate.Length(max=MAX_LETTERS),
+    props = fields.List(scene_name(REGION_NAME), load_default=list, validate=validate.Length(max=MAX_REGIONS),
                         metadata={"description": "letters for regions the formula does not mention "
                                                  "(a scene's region names)"})
     trace = fields.List(fields.String(validate=[validate.Regexp(TRACE_LETTER),
