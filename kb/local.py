@@ -150,11 +150,10 @@ class LocalKnowledgeBase:
                 _SLOTS[scene_id] = slot
                 text = scene_to_ntriples(scene, f"{SCENES_BASE}loaded/{slot}.owl")
                 self._ask("scene_kb", "load_scene", scene_id, PString(text), "ntriples")
-                kinds = dict(self._ask_all("classification", "body_kind", scene_id, Var(), Var()))
-                unmovable = [name for name, kind in kinds.items() if kind in UNMOVABLE_KINDS]
+                (static,) = self._ask("inference", "static_kappa", scene_id, Var())
+                unmovable = [b.args[0] for b in static if b.args[2] in UNMOVABLE_KINDS]
                 facts = [fact.to_term() for fact in reachability.result().facts(unmovable)]
             self._ask("accessibility", "set_region_access", scene_id, facts)
-            (static,) = self._ask("inference", "static_kappa", scene_id, Var())
         except BaseException:  # a load stopped half-way (its time limit) leaves nothing behind
             with deadline_suspended():
                 self._unload(scene_id)
