@@ -17,9 +17,11 @@ The class of a movable body depends on the state: an op:FreelyMovableBody while 
 directions are available, an op:ConstraintOrientedMovableBody otherwise. Fixed, immovable and
 jammed bodies are of class op:FixedBody.
 
-A push's travel depends on the pushed body's pose alone (what stops it never moves), so each
-thread keeps the travels of the poses it has seen (travel_memo_/5, bounded): in a planner's
-states most bodies stand where they stood in the state before.
+A push's travel depends on the pushed body's pose alone (what stops it never moves), so the
+travels of the poses seen are kept (travel_memo_/5): in a planner's states most bodies stand where
+they stood in the state before. The memo is the process's, shared by its threads, and bounded
+(travel_memo_limit/1): kept per thread, a service's eight threads each filled a memo of its own
+with the poses its clients sent, megabytes that only grew.
 */
 
 :- set_prolog_flag(optimise, true).
@@ -31,10 +33,18 @@ states most bodies stand where they stood in the state before.
 :- use_module(mregions).
 :- use_module(push_effects).
 
-:- thread_local travel_memo_/5.
+:- dynamic travel_memo_/5.
 
-%  The most poses a thread remembers the travels of, before it forgets them all.
-travel_memo_limit(20000).
+%! travel_memo_limit(-Limit) is det.
+%  The most poses the process remembers the travels of before it forgets them all: room for
+%  every movable body of the loaded scenes twice over (the knowledge of one state asks for all
+%  of them) and for 4096 poses more.
+travel_memo_limit(Limit) :-
+    (   predicate_property(scene_kb:body_mass(_, _, _), number_of_clauses(Movable))
+    ->  true
+    ;   Movable = 0
+    ),
+    Limit is 4096 + 2 * Movable.
 
 %! body_kind(?Scene, ?Body, ?Kind) is nondet.
 %  Kind is `fixed`, `immovable`, `jammed` or `movable` (see the module header), in the scene's
@@ -175,15 +185,16 @@ pose_travels(Scene, fp(Body, Pose, Corners, BBox), Travels) :-
         remember_travels(Hash, Scene, Generation, Body-Pose, Travels)
     ).
 
+%  remember_travels(+Hash, +Scene, +Generation, +Key, +Travels): add to the memo, emptied first
+%  when it holds its limit (the count is a flag, which threads update atomically).
 remember_travels(Hash, Scene, Generation, Key, Travels) :-
-    (   nb_current(ontoplan_travel_memo_size, Size) -> true ; Size = 0 ),
+    flag(ontoplan_travel_memo_size, Size, Size + 1),
     travel_memo_limit(Limit),
     (   Size >= Limit
     ->  retractall(travel_memo_(_, _, _, _, _)),
-        Size1 = 1
-    ;   Size1 is Size + 1
+        flag(ontoplan_travel_memo_size, _, 1)
+    ;   true
     ),
-    nb_setval(ontoplan_travel_memo_size, Size1),
     assertz(travel_memo_(Hash, Scene, Generation, Key, Travels)).
 
 %  active_directions(+MRegions, -Directions): the directions of the active mRegions, in order.

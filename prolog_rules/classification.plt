@@ -46,6 +46,28 @@ test(rotated_quarter_turn_against_the_wall) :-
     class_of('wall-box', [pose('wall-box', 2.3, 2.0, Yaw)], 'ConstraintOrientedMovableBody',
              knowledge(movable, ['+x', '-x', '+y'], _, _)).
 
+%  The memo of push travels stays within its limit however many poses are asked about, and
+%  answers after it was emptied as before.
+test(travel_memo_bounded) :-
+    class_of('free-box', [], _, First),
+    classification:travel_memo_limit(Limit),
+    Poses is Limit + 10,
+    forall(between(1, Poses, I),
+           ( X is 2.0 + I / (10 * Poses),
+             class_of('free-box', [pose('free-box', X, 2.0, 0.0)], _, _) )),
+    predicate_property(classification:travel_memo_(_, _, _, _, _), number_of_clauses(Kept)),
+    assertion(Kept =< Limit),
+    class_of('free-box', [], _, Again),
+    assertion(Again == First).
+
+%  One memo for the process: the travels found in one thread are there for the others (a
+%  memo per thread grew with the number of a service's threads).
+test(travel_memo_shared_by_threads) :-
+    Pose = pose('free-box', 2.25, 2.0, 0.0),
+    thread_create(class_of('free-box', [Pose], _, _), Id),
+    thread_join(Id, true),
+    once(classification:travel_memo_(_, cl, _, 'free-box'-pose(2.25, 2.0, 0.0), _)).
+
 :- end_tests(classification).
 
 %  Its own unit: a scene loaded and unloaded beside cl leaves erased clauses in scene_kb's facts,
