@@ -150,16 +150,16 @@ class LocalKnowledgeBase:
                 _SLOTS[scene_id] = slot
                 text = scene_to_ntriples(scene, f"{SCENES_BASE}loaded/{slot}.owl")
                 self._ask("scene_kb", "load_scene", scene_id, PString(text), "ntriples")
-                (static,) = self._ask("inference", "static_kappa", scene_id, Var())
-                unmovable = [b.args[0] for b in static if b.args[2] in UNMOVABLE_KINDS]
+                (text,) = self._ask("answers", "static_answer", scene_id, Var())
+                static = {row[0]: (row[1], row[2]) for row in _json(text, "static_answer")}
+                unmovable = [name for name, (_, kind) in static.items() if kind in UNMOVABLE_KINDS]
                 facts = [fact.to_term() for fact in reachability.result().facts(unmovable)]
             self._ask("accessibility", "set_region_access", scene_id, facts)
         except BaseException:  # a load stopped half-way (its time limit) leaves nothing behind
             with deadline_suspended():
                 self._unload(scene_id)
             raise
-        return _Loaded(scene, {b.args[0]: (b.args[1], b.args[2]) for b in static},
-                       {b.name: b.movable for b in scene.bodies})
+        return _Loaded(scene, static, {b.name: b.movable for b in scene.bodies})
 
     def evaluate(self, scene_id: str, formula: str | None = None) -> dict:
         """Algorithm 2 on `formula` (default: the scene's own), as `ontoplan evaluate --json`

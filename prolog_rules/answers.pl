@@ -1,6 +1,7 @@
 :- module(answers,
     [ inference_answer/4,      % +Scene, +State, +Previous, -Text
       evaluate_answer/4,       % +Scene, +Formula, -Psi, -Text
+      static_answer/2,         % +Scene, -Text
       row_fields/3,            % ?Row, -Fields, -Rest
       json_text/2              % +Json, -Text
     ]).
@@ -48,6 +49,14 @@ evaluate_answer(Scene, Formula, Psi, Text) :-
     maplist(nonvalid_json, Nonvalid, NonvalidJson),
     maplist(body_json, Bodies, BodiesJson),
     json_text([NonvalidJson, BodiesJson], Text).
+
+%! static_answer(+Scene, -Text:string) is det.
+%  inference:static_kappa/2 as the JSON text of its body rows (what a scene's load keeps: read
+%  term by term, the rows of a scene of 10^4 bodies took longer to cross than to find).
+static_answer(Scene, Text) :-
+    static_kappa(Scene, Bodies),
+    maplist(body_json, Bodies, BodiesJson),
+    json_text(BodiesJson, Text).
 
 %! row_fields(?Row, -Fields:list, -Rest) is nondet.
 %

@@ -63,6 +63,13 @@ test(evaluate_answer_gives_psi_and_json) :-
     kappa(an, State, Bodies),
     maplist(body_row, Bodies, Rows).
 
+test(static_answer_is_the_static_kappa_row_by_row) :-
+    static_kappa(an, Bodies),
+    Bodies = [_|_],
+    static_answer(an, Text),
+    read_json(Text, Rows),
+    maplist(body_row, Bodies, Rows).
+
 test(json_text_of_a_json_shaped_term, [true(Text == "[\"a\",1,-2.5,true,null,[]]")]) :-
     json_text(["a", 1, -2.5, true, null, []], Text).
 
