@@ -14,9 +14,9 @@ malformed body, a body nested too deep, an unknown scene, a formula that does no
 requests; the growth is the last reading minus the first one after the warm-up.
 
 The new scenes are named afresh each time by default (`--names 0`), or take their names from a
-pool of `--names N` (their robots start elsewhere each time, so each is still a new scene). The
-difference is what SWI-Prolog's triple store keeps for good: an entry for every IRI it has held,
-about 26 per scene name (`<scene-iri>#<body>`), which no unloading gives back.
+pool of `--names N` (their robots start elsewhere each time, so each is still a new scene): a
+service must not keep anything for good per scene name (kb/local.py names a loaded scene's
+individuals by a reusable slot for this reason).
 """
 
 from __future__ import annotations
