@@ -98,6 +98,7 @@ def _write_trajectory(path: Path, scene: Scene, result, robot, bodies, dt: float
         "durations": [float(d) for d in result.durations],
         "robot": robot.round(6).tolist(),
         "bodies": {b.name: bodies[:, k].round(6).tolist() for k, b in enumerate(scene.movable_bodies)},
+        "pushing": _pushing_steps(bodies).tolist(),
     }
     path.write_text(json.dumps(doc), encoding="utf-8")
     return path

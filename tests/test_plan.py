@@ -40,7 +40,13 @@ def test_push_task_is_solved_and_certified(solved):
         assert (out / name).stat().st_size > 0
     doc = json.loads((out / "trajectory.json").read_text())
     assert len(doc["controls"]) == len(doc["steps"]) == len(doc["durations"])
-    assert len(doc["robot"]) == sum(doc["steps"]) + 1 == len(doc["bodies"]["box-1"])
+    assert len(doc["robot"]) == sum(doc["steps"]) + 1 == len(doc["bodies"]["box-1"]) == len(doc["pushing"])
+    # a state is reached by pushing exactly when box-1 moved on the step into it (the plan's
+    # count); the poses are rounded to 1e-6, the tolerance of a move
+    box = doc["bodies"]["box-1"]
+    moved = [0.0] + [max(abs(a - b) for a, b in zip(box[i], box[i - 1])) for i in range(1, len(box))]
+    assert not doc["pushing"][0] and sum(doc["pushing"]) == result["pushes"]
+    assert all(m > 0 if pushing else m <= 2e-6 for m, pushing in zip(moved, doc["pushing"]))
     with Image.open(out / "plan.gif") as gif:
         assert 1 < gif.n_frames <= MAX_FRAMES
 

@@ -12,13 +12,6 @@ const POLL_MS = 400;
 const FINAL = ["done", "failed", "cancelled"];
 const DOWNLOADS = [["picture", "plan.png"], ["animation", "plan.gif"], ["trajectory", "trajectory.json"]];
 
-/** Whether a body moved on the step into each state of the trajectory (false for the first). */
-function pushingSteps(trajectory) {
-  const tracks = Object.values(trajectory.bodies);
-  return trajectory.robot.map((_, i) => i > 0 && tracks.some((track) =>
-    track[i].some((value, k) => value !== track[i - 1][k])));
-}
-
 export class Planner {
   /** `view`: the WorkspaceView; `task`: the Task; `onState(state)`: a played-back state is shown. */
   constructor({ view, task, onState }) {
@@ -194,7 +187,7 @@ export class Planner {
 
   load(trajectory) {
     this.trajectory = trajectory;
-    this.view.showPath(trajectory.robot, pushingSteps(trajectory));
+    this.view.showPath(trajectory.robot, trajectory.pushing);
     $("frame").max = trajectory.robot.length - 1;
     $("playback").hidden = false;
     this.showFrame(0);
