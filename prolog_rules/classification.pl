@@ -38,13 +38,24 @@ with the poses its clients sent, megabytes that only grew.
 %! travel_memo_limit(-Limit) is det.
 %  The most poses the process remembers the travels of before it forgets them all: room for
 %  every movable body of the loaded scenes twice over (the knowledge of one state asks for all
-%  of them) and for 4096 poses more.
+%  of them) and for travel_memo_spare/1 poses more.
 travel_memo_limit(Limit) :-
     (   predicate_property(scene_kb:body_mass(_, _, _), number_of_clauses(Movable))
     ->  true
     ;   Movable = 0
     ),
-    Limit is 4096 + 2 * Movable.
+    travel_memo_spare(Spare),
+    Limit is Spare + 2 * Movable.
+
+travel_memo_spare(4096).
+
+%  travel_memo_full(+Size): a memo of Size poses is at its limit (the limit, which asks for a
+%  predicate's properties, is only worked out once Size is past the spare poses).
+travel_memo_full(Size) :-
+    travel_memo_spare(Spare),
+    Size >= Spare,
+    travel_memo_limit(Limit),
+    Size >= Limit.
 
 %! body_kind(?Scene, ?Body, ?Kind) is nondet.
 %  Kind is `fixed`, `immovable`, `jammed` or `movable` (see the module header), in the scene's
@@ -189,8 +200,7 @@ pose_travels(Scene, fp(Body, Pose, Corners, BBox), Travels) :-
 %  when it holds its limit (the count is a flag, which threads update atomically).
 remember_travels(Hash, Scene, Generation, Key, Travels) :-
     flag(ontoplan_travel_memo_size, Size, Size + 1),
-    travel_memo_limit(Limit),
-    (   Size >= Limit
+    (   travel_memo_full(Size)
     ->  retractall(travel_memo_(_, _, _, _, _)),
         flag(ontoplan_travel_memo_size, _, 1)
     ;   true
