@@ -44,6 +44,9 @@ MAX_NAME_LENGTH = 64
 #: level: `p1 | p2 | p3` is two deep, `F (p1 & F p2)` four).
 MAX_FORMULA_LENGTH = 4_000
 MAX_FORMULA_DEPTH = 200
+#: The most operators and propositions of a formula's negation normal form: `a <-> b` is
+#: `(a & b) | (!a & !b)`, so each `<->` doubles its operands and a chain of 25 stands for 10⁷.
+MAX_NORMAL_FORM_SIZE = 20_000
 #: The most states (formulas) of an automaton, clauses of one state's formula, and transitions
 #: (states times letters, before minimisation) explored while progressing a formula:
 #: `F q0 & ... & F qn` has 2^(n+1) states, `(q0 | q1) & ... & (q2n | q2n+1)` 2^(n+1) clauses.

@@ -22,7 +22,8 @@ from functools import lru_cache
 
 from kb.engine import Compound, Var, get_engine
 from kb.errors import BadInput, FormulaError, LimitExceeded
-from kb.limits import MAX_FORMULA_DEPTH, MAX_FORMULA_LENGTH, MAX_REGIONS, check_length, shown
+from kb.limits import (MAX_FORMULA_DEPTH, MAX_FORMULA_LENGTH, MAX_NORMAL_FORM_SIZE, MAX_REGIONS,
+                       check_length, shown)
 from kb.scene import LTL_KEYWORDS, PROPOSITION_RE
 
 UNARY = ("not", "next", "eventually", "always")
@@ -217,7 +218,31 @@ class _Parser:
         ast = self.formula()
         if self.peek() is not None:
             self.fail("an operator or the end of the formula")
-        return ast, {path: self.offsets[id(node)] for path, node in _nodes(ast)}
+        positions = {path: self.offsets[id(node)] for path, node in _nodes(ast)}
+        _normal_form_size(ast, (), positions)
+        return ast, positions
+
+
+def _normal_form_size(ast, path, positions) -> int:
+    """A bound on the operators and propositions of the negation normal form of `ast` (a
+    proposition counted with the negation it may take), each sub-formula visited once; past
+    MAX_NORMAL_FORM_SIZE, LimitExceeded at the innermost operator that goes beyond it. The
+    recursion is as deep as the tree, which the parser held to MAX_FORMULA_DEPTH."""
+    op = ast[0]
+    if op == "prop":
+        return 2
+    if op in CONSTANTS:
+        return 1
+    sizes = [_normal_form_size(child, path + (i,), positions) for i, child in enumerate(ast[1:], start=1)]
+    size = (sum(sizes) if op == "not" else
+            3 + 2 * sum(sizes) if op == "iff" else  # (a & b) | (!a & !b)
+            1 + sum(sizes))
+    if size > MAX_NORMAL_FORM_SIZE:
+        offset = positions[path]
+        raise LimitExceeded(f"the formula's negation normal form has more than {MAX_NORMAL_FORM_SIZE} "
+                            f"operators and propositions at position {offset} (each `<->` "
+                            "doubles its operands)", position=offset, limit=MAX_NORMAL_FORM_SIZE)
+    return size
 
 
 def parse_with_positions(text: str) -> tuple[tuple, dict[tuple, int]]:

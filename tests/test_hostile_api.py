@@ -10,7 +10,8 @@ import pytest
 import requests
 
 from conftest import ServerProcess
-from kb.limits import MAX_DOCUMENT_DEPTH, MAX_DOCUMENT_VALUES, MAX_FORMULA_DEPTH, MAX_INTEGER_DIGITS, MAX_MAGNITUDE
+from kb.limits import (MAX_DOCUMENT_DEPTH, MAX_DOCUMENT_VALUES, MAX_FORMULA_DEPTH, MAX_INTEGER_DIGITS, MAX_MAGNITUDE,
+                       MAX_NORMAL_FORM_SIZE)
 from kb.local import SCENES_KEPT
 
 PROBLEM = "application/problem+json"
@@ -60,6 +61,13 @@ def test_formulas_beyond_the_depth_limit_are_422(server, stored, formula):
     for path in ("/v1/evaluate", "/v1/plans"):  # a plan job is refused, not started to fail
         body = problem(post(server, path, {"scene_id": stored, "formula": formula}), 422, "limit-exceeded")
         assert body["limit"] == MAX_FORMULA_DEPTH and 0 < body["position"] < len(formula)
+
+
+def test_chains_of_iff_are_422_not_a_500_or_a_time_out(server, stored):
+    formula = " <-> ".join(["p1", "p2"] * 12)  # 2^23 copies of p1 in its negation normal form
+    for path, body in (("/v1/automaton", {"formula": formula}), ("/v1/evaluate", {"scene_id": stored, "formula": formula})):
+        body = problem(post(server, path, body), 422, "limit-exceeded")
+        assert body["limit"] == MAX_NORMAL_FORM_SIZE and formula[body["position"]:].startswith("<->")
 
 
 def test_yaml_uploads_nested_or_alias_bombs_are_422(server, scene_doc):

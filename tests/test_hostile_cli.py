@@ -11,7 +11,7 @@ from conftest import ONTOPLAN
 from kb.errors import LimitExceeded
 from kb.limits import (MAX_AUTOMATON_STATES, MAX_BODIES, MAX_DOCUMENT_DEPTH, MAX_DOCUMENT_VALUES,
                        MAX_FORMULA_DEPTH, MAX_FORMULA_LENGTH, MAX_INTEGER_DIGITS, MAX_MAGNITUDE,
-                       MAX_NAME_LENGTH, MAX_SCENE_FILE_BYTES)
+                       MAX_NAME_LENGTH, MAX_NORMAL_FORM_SIZE, MAX_SCENE_FILE_BYTES)
 from kb.paths import SCENES
 from kb.scene import scene_from_dict
 from ontoplan.cli import main
@@ -71,6 +71,17 @@ def test_formulas_longer_than_the_limit_are_refused(capsys):
     formula = "F p1 | " * (MAX_FORMULA_LENGTH // 7) + "F p2"
     error = refused([*FORMULA_COMMANDS["evaluate"], formula], capsys)
     assert error["limit"] == MAX_FORMULA_LENGTH and error["position"] == MAX_FORMULA_LENGTH
+
+
+IFF_CHAIN = " <-> ".join(["p1", "p2"] * 12)  # 23 operators deep, 2^23 copies of p1 in its normal form
+
+
+@pytest.mark.parametrize("command", FORMULA_COMMANDS)
+def test_chains_of_iff_are_refused_before_their_normal_form_is_built(command, capsys):
+    error = refused([*FORMULA_COMMANDS[command], IFF_CHAIN], capsys)
+    assert error["limit"] == MAX_NORMAL_FORM_SIZE and 0 < error["position"] < len(IFF_CHAIN)
+    assert IFF_CHAIN[error["position"]:].startswith("<->")
+    assert main([*FORMULA_COMMANDS[command], " <-> ".join(["p1", "p2"] * 5), "--json"]) == 0
 
 
 def test_automata_beyond_the_limits_are_refused(capsys):
