@@ -43,11 +43,15 @@ class RemoteKnowledgeBase:
     def __init__(self, url: str, timeout: float | None = None, *, connect_timeout: float = 3.0,
                  token: str | None = None):
         self.url = url.rstrip("/")
-        parts = urlsplit(self.url)
+        try:  # urlsplit and its port refuse a bad IPv6 literal, a port not a number or past 65535
+            parts = urlsplit(self.url)
+            address = (parts.hostname, parts.port)
+        except ValueError as exc:
+            raise BadInput(f"expected an http:// or https:// URL, got {url!r} ({exc})", "url") from None
         if parts.scheme not in ("http", "https") or not parts.hostname:
             raise BadInput(f"expected an http:// or https:// URL, got {url!r}", "url")
         self._connection_type = http.client.HTTPSConnection if parts.scheme == "https" else http.client.HTTPConnection
-        self._address = (parts.hostname, parts.port)
+        self._address = address
         self._prefix = parts.path
         if timeout is None:
             timeout = float(os.environ.get(TIMEOUT_ENV) or 30.0)
