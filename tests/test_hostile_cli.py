@@ -200,3 +200,30 @@ def test_an_owl_file_with_a_word_for_a_number_gives_no_traceback(tmp_path):
     done = run("evaluate", str(owl))
     assert done.returncode == 3 and "Traceback" not in done.stderr
     assert "op:maxForce is not a number: 'heavy'" in done.stderr
+
+
+@pytest.mark.parametrize("url", ["http://127.0.0.1:99999", "http://localhost:abc", "http://[::1"])
+def test_a_knowledge_service_url_that_urllib_cannot_split_is_bad_input(url, capsys):
+    error = refused(["plan", SCENARIO_A, "--kb-url", url, "--quiet"], capsys, "bad-input")
+    assert error["where"] == "--kb-url" and url in error["message"]
+
+
+@pytest.mark.parametrize("command", ["plan", "bench"])
+def test_an_output_directory_where_a_file_is_is_refused_before_any_work(tmp_path, capsys, command):
+    a_file = tmp_path / "a-file"
+    a_file.write_text("kept")
+    for out in (a_file, a_file / "below"):
+        argv = [command, SCENARIO_A, "--out", str(out), "--time-limit", "1"]
+        error = refused([*argv, "--quiet"] if command == "plan" else [*argv, "--runs", "1"], capsys, "bad-input")
+        assert error["where"] == "--out" and "is not a directory" in error["message"]
+    assert a_file.read_text() == "kept" and sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]
+
+
+def test_serve_refuses_a_data_directory_it_cannot_make_without_a_traceback(tmp_path):
+    a_file = tmp_path / "a-file"
+    a_file.write_text("kept")
+    for data_dir in (a_file, a_file / "below"):
+        done = run("serve", "--port", "0", "--data-dir", str(data_dir), "--json")
+        assert done.returncode == 3 and "Traceback" not in done.stderr
+        assert json.loads(done.stdout)["error"]["where"] == "--data-dir"
+    assert a_file.read_text() == "kept"

@@ -16,3 +16,24 @@ MODULES = (
     "serve",
     "bench",
 )
+
+
+def check_out_dir(path, option: str) -> None:
+    """Refuse (BadInput naming `option`) an output directory that cannot be made: a file is in
+    its place, or the nearest folder that exists above it is not a writable directory. Checked
+    before the work whose results go there, and without creating anything."""
+    import os
+    from pathlib import Path
+
+    from kb.errors import BadInput
+
+    path = Path(path)
+    for place in (path, *path.absolute().parents):
+        if place.exists():
+            if not place.is_dir():
+                raise BadInput(f"cannot make the output directory {str(path)!r}: {str(place)!r} "
+                               "is not a directory", option)
+            if place != path and not os.access(place, os.W_OK | os.X_OK):
+                raise BadInput(f"cannot make the output directory {str(path)!r}: {str(place)!r} "
+                               "is not writable", option)
+            return

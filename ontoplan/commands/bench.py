@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from kb.scene_files import load_scene
+from ontoplan.commands import check_out_dir
 from planner_backend.bench_run import CONFIGS, DEFAULT_GRACE
 from planner_backend.benchmark import DEFAULT_CONFIGS, run_campaign, validate_campaign
 from planner_backend.scenegen import generated_scene, parse_generate, write_scene
@@ -47,6 +48,7 @@ def run(args):
     generated = [generated_scene(*pair) for spec in args.generate for pair in parse_generate(spec)]
     configs = [c.strip() for c in args.configs.split(",") if c.strip()]
     validate_campaign(scenes + generated, configs, args.runs, args.time_limit, args.workers, args.seed)
+    check_out_dir(args.out, "--out")
     for doc in generated:  # kept beside the results, so that a run can be repeated with `plan`
         write_scene(doc, Path(args.out) / "scenes" / f"{doc['name']}.yaml")
     summary = run_campaign(

@@ -13,6 +13,7 @@ from typing import TextIO
 
 from kb.errors import BadInput
 from kb.limits import check_seed
+from ontoplan.commands import check_out_dir
 from planner_backend.plan import PLANNERS
 
 
@@ -124,6 +125,7 @@ def run(args):
 
         check_scene(scene, "--robustness")
     out_dir = args.out if args.out is not None else f"out/{scene.name}"
+    check_out_dir(out_dir, "--out")
     progress = None if args.quiet else ProgressLine()
     try:
         result = run_plan(scene, formula=args.formula, seed=args.seed, time_limit=args.time_limit,

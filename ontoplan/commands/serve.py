@@ -11,6 +11,7 @@ import signal
 import sys
 
 from kb.errors import BadInput
+from ontoplan.commands import check_out_dir
 
 #: Errors of binding that are the port's fault (taken, or privileged), not the host's.
 _PORT_ERRORS = (errno.EADDRINUSE, errno.EACCES)
@@ -63,9 +64,13 @@ def run(args):
     # behind threads busy in Python (validating a large scene) before it gets its turn
     sys.setswitchinterval(0.001)
     data_dir = args.data_dir or str(default_data_dir())
-    app = create_app({"DATA_DIR": data_dir, "API_TOKEN": token,
-                      "PLAN_WORKERS": args.plan_workers, "PLAN_QUEUE": args.plan_queue,
-                      "REASONING_TIME_LIMIT": args.time_limit, "HEAVY_REQUESTS": heavy})
+    check_out_dir(data_dir, "--data-dir")
+    try:
+        app = create_app({"DATA_DIR": data_dir, "API_TOKEN": token,
+                          "PLAN_WORKERS": args.plan_workers, "PLAN_QUEUE": args.plan_queue,
+                          "REASONING_TIME_LIMIT": args.time_limit, "HEAVY_REQUESTS": heavy})
+    except OSError as exc:  # the data directory's folders cannot be made
+        raise BadInput(f"cannot use {data_dir!r} for the data: {exc.strerror or exc}", "--data-dir") from None
     # waitress buffers bodies up to this size; the app refuses those over MAX_BODY itself, as a
     # problem+json 413 (waitress's own 413, beyond this, is plain text)
     try:
