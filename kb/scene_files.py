@@ -24,7 +24,12 @@ def load_scene(path: str | Path) -> Scene:
         if size > MAX_SCENE_FILE_BYTES:
             raise LimitExceeded(f"a file of {size} bytes, more than the {MAX_SCENE_FILE_BYTES} a "
                                 "scene file may have", str(path), limit=MAX_SCENE_FILE_BYTES)
-        text = path.read_text(encoding="utf-8")
+        with path.open("rb") as f:  # a device or a pipe says 0 bytes and never ends: read at most the limit
+            data = f.read(MAX_SCENE_FILE_BYTES + 1)
+        if len(data) > MAX_SCENE_FILE_BYTES:
+            raise LimitExceeded(f"a file of more than the {MAX_SCENE_FILE_BYTES} bytes a scene file "
+                                "may have", str(path), limit=MAX_SCENE_FILE_BYTES)
+        text = data.decode("utf-8")
     except FileNotFoundError:
         raise SceneError("no such file", str(path)) from None
     except (OSError, UnicodeDecodeError) as exc:

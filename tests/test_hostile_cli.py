@@ -143,6 +143,20 @@ def test_scenes_beyond_the_size_limits_are_refused(tmp_path, capsys, scene_a):
     assert refused(["evaluate", str(big)], capsys)["limit"] == MAX_SCENE_FILE_BYTES
 
 
+def test_a_file_that_never_ends_is_read_only_to_the_limit(capsys):
+    error = refused(["evaluate", "/dev/zero"], capsys)  # its size says 0 bytes
+    assert error["where"] == "/dev/zero" and error["limit"] == MAX_SCENE_FILE_BYTES
+
+
+@pytest.mark.parametrize("text", ["[" * 100_000 + "]" * 100_000, '{"controls": ' + "9" * 5000 + "}", None],
+                         ids=["nested", "digits", "endless"])
+def test_plan_files_that_json_cannot_read_are_refused(tmp_path, capsys, text):
+    plan = write(tmp_path, "trajectory.json", text) if text is not None else "/dev/zero"
+    error = refused(["execute", SCENARIO_A, "--plan", plan, "--quiet"], capsys,
+                    "bad-input" if text is not None else "limit-exceeded")
+    assert error["where"] == "--plan"
+
+
 def test_names_longer_than_the_limit_are_refused(tmp_path, capsys, scene_a):
     scene_a["name"] = "a" * 300
     error = refused(["evaluate", write(tmp_path, "long.json", json.dumps(scene_a))], capsys)

@@ -15,8 +15,8 @@ import json
 import sys
 from pathlib import Path
 
-from kb.errors import BadInput
-from kb.limits import check_seed
+from kb.errors import BadInput, LimitExceeded
+from kb.limits import MAX_SCENE_FILE_BYTES, check_seed
 from ontoplan.commands.plan import ProgressLine, add_error_options, describe_error, error_model
 
 #: The most worlds one command executes.
@@ -84,11 +84,18 @@ def _given_plan(scene, args):
 
     path = Path(args.plan)
     try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
+        with path.open("rb") as f:  # at most the limit: a device or a pipe never ends
+            data = f.read(MAX_SCENE_FILE_BYTES + 1)
+        if len(data) > MAX_SCENE_FILE_BYTES:
+            raise LimitExceeded(f"a file of more than the {MAX_SCENE_FILE_BYTES} bytes a plan file may "
+                                "have", "--plan", limit=MAX_SCENE_FILE_BYTES)
+        doc = json.loads(data.decode("utf-8"))
     except FileNotFoundError:
         raise BadInput("no such file", "--plan") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise BadInput(f"cannot read a trajectory.json: {exc}", "--plan") from None
+    except RecursionError:  # json recurses once per level of nesting
+        raise BadInput("cannot read a trajectory.json: nested too deep", "--plan") from None
+    except (OSError, ValueError) as exc:  # undecodable, not JSON, an integer of over 4300 digits
+        raise BadInput(f"cannot read a trajectory.json: {str(exc)[:200]}", "--plan") from None
     plan = plan_from_trajectory(scene, doc, "--plan")
     if args.formula is not None:
         from dataclasses import replace
