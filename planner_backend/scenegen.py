@@ -38,7 +38,8 @@ from pathlib import Path
 
 import yaml
 
-from kb.errors import BadInput
+from kb.errors import BadInput, LimitExceeded
+from kb.limits import MAX_REGIONS
 
 ROOM = 3.2  # room width and depth, metres
 HALL = 3.6  # width of the hall between the two rows of rooms
@@ -351,6 +352,9 @@ def parse_generate(spec: str) -> list[tuple[str, int]]:
     kind, numbers = match.group(1), [int(n) for n in match.group(2).split(",")]
     if kind == "rooms" and any(n < 1 for n in numbers):
         raise BadInput("a scene needs at least one room", "--generate")
+    if kind == "rooms" and max(numbers) > MAX_REGIONS:  # a region for each room; refused before it is built
+        raise LimitExceeded(f"{max(numbers)} rooms, each a region: more than the {MAX_REGIONS} regions "
+                            "a scene may have", "--generate", limit=MAX_REGIONS)
     return [(kind, n) for n in numbers]
 
 

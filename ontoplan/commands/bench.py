@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from kb.errors import BadInput
+from kb.scene import scene_from_dict
 from kb.scene_files import load_scene
 from ontoplan.commands import check_out_dir
 from planner_backend.bench_run import CONFIGS, DEFAULT_GRACE
@@ -44,8 +46,18 @@ def register(subparsers):
 
 
 def run(args):
-    scenes = [load_scene(path).to_dict() for path in args.scenes]
+    loaded = [load_scene(path) for path in args.scenes]
+    scenes = [scene.to_dict() for scene in loaded]
     generated = [generated_scene(*pair) for spec in args.generate for pair in parse_generate(spec)]
+    # every run of a scene beyond a limit would fail alike: refused once, before the campaign
+    for i, scene in enumerate(loaded):
+        _check_task(scene, f"SCENE[{i}]")
+    for doc in generated:
+        try:
+            scene = scene_from_dict(doc)
+        except BadInput as exc:
+            raise BadInput(f"the generated scene {doc['name'][:80]!r} is bad input: {exc}", "--generate") from None
+        _check_task(scene, "--generate")
     configs = [c.strip() for c in args.configs.split(",") if c.strip()]
     validate_campaign(scenes + generated, configs, args.runs, args.time_limit, args.workers, args.seed)
     check_out_dir(args.out, "--out")
@@ -56,6 +68,17 @@ def run(args):
         out_dir=args.out, workers=args.workers, scheduler=args.scheduler, seed=args.seed,
         memory_limit_mb=args.memory_limit, grace=args.grace)
     return summary, 0
+
+
+def _check_task(scene, where: str) -> None:
+    """Refuse (BadInput naming `where`) a scene whose task every run would refuse."""
+    from kb import ltl
+
+    if scene.formula:
+        try:
+            ltl.normalize(scene.formula, scene.proposition_names)
+        except BadInput as exc:
+            raise BadInput(f"the task of scene {scene.name!r} is bad input: {exc}", where) from None
 
 
 def _cell(value, fmt="{:.3g}"):
