@@ -17,15 +17,14 @@ from apispec import BasePlugin
 from marshmallow import fields, validate
 
 from kb.limits import (MAX_BODIES, MAX_FORMULA_LENGTH, MAX_MAGNITUDE, MAX_NAME_LENGTH,
-                       MAX_POLYGON_POINTS, MAX_REGIONS, MAX_SEED)
+                       MAX_POLYGON_POINTS, MAX_REGIONS, MAX_ROBUSTNESS_WORLDS, MAX_SEED)
 from kb.scene import GRAVITY, LTL_KEYWORDS
 from kb.state import StateError, finite_number, read_state
 
 #: The largest time limit a plan job may ask for, in seconds.
 MAX_PLAN_TIME = 600.0
-#: The most true worlds a plan job may execute in, and replay its plan in.
+#: The most true worlds a plan job may execute in (it replays its plan in MAX_ROBUSTNESS_WORLDS).
 MAX_EXECUTION_WORLDS = 100
-MAX_ROBUSTNESS_WORLDS = 1000
 #: Answer and time limits of `/v1/query`.
 MAX_QUERY_ANSWERS = 1000
 MAX_QUERY_SECONDS = 10.0

@@ -17,8 +17,8 @@ from datetime import datetime
 from pathlib import Path
 from typing import Iterable, TextIO
 
-from kb.errors import BadInput
-from kb.limits import check_seed
+from kb.errors import BadInput, LimitExceeded
+from kb.limits import MAX_RUNS, check_seed
 from planner_backend.bench_machine import code_version, machine_description
 from planner_backend.bench_plot import plot
 from planner_backend.bench_pool import run_specs
@@ -78,6 +78,8 @@ def validate_campaign(scenes: list[dict], configs: list[str], runs: int, time_li
         raise BadInput("a configuration is named twice", "--configs")
     if runs < 1:
         raise BadInput(f"expected at least one run, got {runs}", "--runs")
+    if runs > MAX_RUNS:
+        raise LimitExceeded(f"{runs} runs, more than the {MAX_RUNS} allowed", "--runs", limit=MAX_RUNS)
     check_seed(seed, "--seed", runs)
     if not time_limit > 0:
         raise BadInput(f"expected a positive time limit, got {time_limit}", "--time-limit")

@@ -11,7 +11,8 @@ from conftest import ONTOPLAN
 from kb.errors import LimitExceeded
 from kb.limits import (MAX_AUTOMATON_STATES, MAX_BODIES, MAX_DOCUMENT_DEPTH, MAX_DOCUMENT_VALUES,
                        MAX_FORMULA_DEPTH, MAX_FORMULA_LENGTH, MAX_INTEGER_DIGITS, MAX_MAGNITUDE,
-                       MAX_NAME_LENGTH, MAX_NORMAL_FORM_SIZE, MAX_SCENE_FILE_BYTES)
+                       MAX_NAME_LENGTH, MAX_NORMAL_FORM_SIZE, MAX_REGIONS, MAX_ROBUSTNESS_WORLDS,
+                       MAX_RUNS, MAX_SCENE_FILE_BYTES)
 from kb.paths import SCENES
 from kb.scene import scene_from_dict
 from ontoplan.cli import main
@@ -194,6 +195,23 @@ def test_a_seed_out_of_range_is_refused(argv, capsys):
     assert refused(argv, capsys, "bad-input")["where"] == "--seed"
 
 
+@pytest.mark.parametrize("argv, where, limit", [
+    (["plan", SCENARIO_A, "--robustness", str(10**10)], "--robustness", MAX_ROBUSTNESS_WORLDS),
+    (["bench", SCENARIO_A, "--runs", str(10**11)], "--runs", MAX_RUNS),  # it named --seed
+    (["bench", "--generate", "rooms=100000000"], "--generate", MAX_REGIONS),  # built 10^8 rooms first
+], ids=["robustness", "runs", "rooms"])
+def test_counts_of_worlds_runs_and_rooms_beyond_the_limits_are_refused_at_once(argv, where, limit, capsys):
+    error = refused(argv, capsys)
+    assert error["where"] == where and error["limit"] == limit
+
+
+@pytest.mark.parametrize("spec, fault", [("rooms=300", "nests deeper than 200"), ("flush=" + "9" * 70, "name")])
+def test_generated_scenes_beyond_a_limit_are_refused_before_the_campaign(tmp_path, capsys, spec, fault):
+    error = refused(["bench", "--generate", spec, "--runs", "1", "--out", str(tmp_path / "out")], capsys, "bad-input")
+    assert error["where"] == "--generate" and fault in error["message"]
+    assert not (tmp_path / "out").exists()  # no run was started to crash on it
+
+
 def run(*argv, timeout=120):
     return subprocess.run([str(ONTOPLAN), *argv], capture_output=True, text=True, timeout=timeout)
 
@@ -204,6 +222,9 @@ def test_serve_refuses_a_host_it_cannot_bind_without_a_traceback():
     assert json.loads(done.stdout)["error"]["where"] == "--host"
     done = run("serve", "--threads", "0", "--json")
     assert done.returncode == 3 and json.loads(done.stdout)["error"]["where"] == "--threads"
+    for option in ("--threads", "--plan-workers", "--plan-queue"):  # 10^8 threads were started
+        done = run("serve", "--port", "0", option, str(10**8), "--json", timeout=20)
+        assert done.returncode == 3 and json.loads(done.stdout)["error"]["where"] == option
 
 
 def test_an_owl_file_with_a_word_for_a_number_gives_no_traceback(tmp_path):

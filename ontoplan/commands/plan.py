@@ -11,8 +11,8 @@ from __future__ import annotations
 import sys
 from typing import TextIO
 
-from kb.errors import BadInput
-from kb.limits import check_seed
+from kb.errors import BadInput, LimitExceeded
+from kb.limits import MAX_ROBUSTNESS_WORLDS, check_seed
 from ontoplan.commands import check_out_dir
 from planner_backend.plan import PLANNERS
 
@@ -118,6 +118,9 @@ def run(args):
     check_seed(args.seed, "--seed")
     if args.robustness is not None and args.robustness < 1:
         raise BadInput(f"must be a positive number of worlds, got {args.robustness}", "--robustness")
+    if args.robustness is not None and args.robustness > MAX_ROBUSTNESS_WORLDS:
+        raise LimitExceeded(f"{args.robustness} worlds, more than the {MAX_ROBUSTNESS_WORLDS} allowed",
+                            "--robustness", limit=MAX_ROBUSTNESS_WORLDS)
     model = error_model(args) if args.robustness is not None else None
     scene = load_scene(args.scene)
     if model is not None:

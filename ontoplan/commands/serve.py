@@ -10,11 +10,15 @@ import errno
 import signal
 import sys
 
-from kb.errors import BadInput
+from kb.errors import BadInput, LimitExceeded
 from ontoplan.commands import check_out_dir
 
 #: Errors of binding that are the port's fault (taken, or privileged), not the host's.
 _PORT_ERRORS = (errno.EADDRINUSE, errno.EACCES)
+#: The most worker threads, plan processes and waiting plan jobs a service may be started with.
+MAX_THREADS = 1024
+MAX_PLAN_WORKERS = 256
+MAX_PLAN_QUEUE = 10_000
 
 
 def register(subparsers):
@@ -47,10 +51,14 @@ def run(args):
     if not 0 <= args.port <= 65535:
         raise BadInput(f"expected a port in 0..65535, got {args.port}", "--port")
     heavy = args.heavy_requests if args.heavy_requests is not None else max(1, args.threads // 4)
-    for option, value, least in (("--threads", args.threads, 1), ("--plan-workers", args.plan_workers, 1),
-                                 ("--plan-queue", args.plan_queue, 0), ("--heavy-requests", heavy, 1)):
+    for option, value, least, most in (("--threads", args.threads, 1, MAX_THREADS),
+                                       ("--plan-workers", args.plan_workers, 1, MAX_PLAN_WORKERS),
+                                       ("--plan-queue", args.plan_queue, 0, MAX_PLAN_QUEUE),
+                                       ("--heavy-requests", heavy, 1, MAX_THREADS)):
         if value < least:
             raise BadInput(f"must be >= {least}, got {value}", option)
+        if value > most:  # each a thread or a process started (or a job kept) before it is needed
+            raise LimitExceeded(f"{value}, more than the {most} allowed", option, limit=most)
     if heavy >= args.threads:
         raise BadInput(f"must be fewer than --threads ({args.threads}), so that small requests "
                        f"always find a worker; got {heavy}", "--heavy-requests")
