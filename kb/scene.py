@@ -29,6 +29,9 @@ ROBOT_MODELS = ("sphere", "car")
 #: Distances (m) and areas (m²) below these count as zero where positions are checked.
 TOLERANCE = 1e-9
 AREA_TOLERANCE = 1e-12
+#: How far (m) a body may reach past the workspace edge, or the robot's disc into a body or past
+#: the edge, where the scene is checked (rounding of corners computed from a yaw).
+PLACE_TOLERANCE = 1e-6
 #: Standard gravity (m/s²), a scene's gravity when it names none: the one default of the project
 #: (formulation writes a scene's gravity into its OWL, and the rule base and physics read it there
 #: and from the scene).
@@ -58,6 +61,14 @@ class BoxShape:
         hx, hy = self.size[0] / 2, self.size[1] / 2
         return [(c * px - s * py + 0.0 + x, s * px + c * py + 0.0 + y)
                 for px, py in ((hx, -hy), (hx, hy), (-hx, hy), (-hx, -hy))]
+
+    def distance_to(self, px: float, py: float) -> float:
+        """The distance from (px, py) to the rectangle at its scene pose (0 inside it)."""
+        dx, dy = px - self.center[0], py - self.center[1]
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        qx = max(abs(c * dx + s * dy) - self.size[0] / 2, 0.0)
+        qy = max(abs(-s * dx + c * dy) - self.size[1] / 2, 0.0)
+        return math.hypot(qx, qy)
 
     def contains_point(self, px: float, py: float) -> bool:
         """Whether (px, py) lies strictly inside the rectangle at its scene pose."""
@@ -352,24 +363,39 @@ def _disjoint(regions: tuple[Region, ...]) -> None:
 
 
 def _placed(workspace, robot: Robot, bodies: tuple[Body, ...]) -> None:
-    """Refuse a body that lies outside the workspace (a body across its border is cut by it),
-    and a robot that starts outside it or inside a body: a scene that cannot be, rather than a
-    task that cannot be done."""
+    """Refuse a body that lies outside the workspace (a fixed body across its border is cut by
+    it; a movable one would stand in the boundary wall), and a robot that starts outside it or
+    inside a body: a scene that cannot be, rather than a task that cannot be done. A sphere robot
+    is its disc: it may touch a wall but not stand in one (nor in the boundary); a car is its
+    reference point (section 5)."""
     x0, y0, x1, y1 = workspace
     for i, b in enumerate(bodies):
         xs, ys = zip(*b.box.corners())
-        inside = min(xs) >= x0 and max(xs) <= x1 and min(ys) >= y0 and max(ys) <= y1
-        if not inside and b.box.footprint().intersection(shapely_box(*workspace)).area <= AREA_TOLERANCE:
+        inside = min(xs) >= x0 - PLACE_TOLERANCE and max(xs) <= x1 + PLACE_TOLERANCE and \
+            min(ys) >= y0 - PLACE_TOLERANCE and max(ys) <= y1 + PLACE_TOLERANCE
+        if inside:
+            continue
+        if b.box.footprint().intersection(shapely_box(*workspace)).area <= AREA_TOLERANCE:
             raise SceneError(f"body {b.name!r} lies outside the workspace "
                              f"[{x0:g}, {y0:g}, {x1:g}, {y1:g}]", f"bodies[{i}].box")
+        if b.movable:
+            raise SceneError(f"movable body {b.name!r} crosses the edge of the workspace "
+                             f"[{x0:g}, {y0:g}, {x1:g}, {y1:g}], the boundary wall", f"bodies[{i}].box")
     sx, sy = robot.start[:2]
     if not (x0 <= sx <= x1 and y0 <= sy <= y1):
         raise SceneError(f"the robot starts at ({sx:g}, {sy:g}), outside the workspace "
                          f"[{x0:g}, {y0:g}, {x1:g}, {y1:g}]", "robot.start")
+    r = robot.radius if robot.model == "sphere" else 0.0
+    if min(sx - x0, x1 - sx, sy - y0, y1 - sy) < r - PLACE_TOLERANCE:
+        raise SceneError(f"the robot, of radius {r:g}, starts at ({sx:g}, {sy:g}), across the edge "
+                         f"of the workspace [{x0:g}, {y0:g}, {x1:g}, {y1:g}]", "robot.start")
     for b in bodies:
         if b.box.contains_point(sx, sy):
             raise SceneError(f"the robot starts at ({sx:g}, {sy:g}), inside body {b.name!r}",
                              "robot.start")
+        if r > 0 and b.box.distance_to(sx, sy) < r - PLACE_TOLERANCE:
+            raise SceneError(f"the robot, of radius {r:g}, starts at ({sx:g}, {sy:g}), overlapping "
+                             f"body {b.name!r}", "robot.start")
 
 
 def _unique(names, where):

@@ -132,6 +132,8 @@ def test_query_answers_too_large_are_422(server):
     (lambda s: s["robot"].update(start=[50.0, 50.0, 0.0]), "robot.start"),
     (lambda s: s["robot"].update(start=[3.1, 1.5, 0.0]), "robot.start"),
     (lambda s: s["bodies"][-1]["box"].update(center=[20.0, 20.0]), "bodies[15].box"),
+    (lambda s: s["bodies"][-1]["box"].update(center=[9.9, 5.0]), "bodies[15].box"),
+    (lambda s: s["robot"].update(start=[2.85, 1.5, 0.0]), "robot.start"),
 ])
 def test_impossible_scenes_are_422(server, scene_doc, change, field):
     doc = copy.deepcopy(scene_doc)

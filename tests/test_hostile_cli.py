@@ -168,10 +168,19 @@ def test_names_longer_than_the_limit_are_refused(tmp_path, capsys, scene_a):
     (lambda s: s["robot"].update(start=[50.0, 50.0, 0.0]), "robot.start"),
     (lambda s: s["robot"].update(start=[3.1, 1.5, 0.0]), "robot.start"),  # inside wall r1-side
     (lambda s: s["bodies"][-1]["box"].update(center=[20.0, 20.0]), "bodies[15].box"),
+    (lambda s: s["bodies"][-1]["box"].update(center=[9.9, 5.0]), "bodies[15].box"),  # across the edge
+    (lambda s: s["robot"].update(start=[0.1, 1.0, 0.0]), "robot.start"),  # its disc across the edge
+    (lambda s: s["robot"].update(start=[2.85, 1.5, 0.0]), "robot.start"),  # its disc in wall r1-side
 ])
 def test_impossible_scenes_are_bad_input(tmp_path, capsys, scene_a, change, field):
     change(scene_a)
     assert refused(["evaluate", write(tmp_path, "wrong.json", json.dumps(scene_a))], capsys, "bad-scene")["where"] == field
+
+
+def test_a_robot_may_touch_a_wall_and_the_edge(tmp_path, capsys, scene_a):
+    scene_a["robot"].update(start=[2.8, 0.2, 0.0])  # radius 0.2: wall r1-side's face is at x = 3.0
+    assert main(["evaluate", write(tmp_path, "touching.json", json.dumps(scene_a)), "--json"]) == 0
+    assert "Traceback" not in capsys.readouterr().err
 
 
 def test_scene_limits_are_counted_before_the_items_are_read(scene_a):
