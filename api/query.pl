@@ -230,12 +230,11 @@ solve(Goal, Bindings, Limit, Seconds, Result) :-
         ->  More = true, length(Kept, Limit), append(Kept, _, All)
         ;   More = false, Kept = All
         ),
-        maplist(answer_json, Kept, Objects),
         query_answer_limit(Max),
-        (   json_size_within(Objects, Max, _)
-        ->  with_output_to(string(Json0), json_write(current_output, Objects, [width(0)])),
-            ascii_json(Json0, Json),
-            Result = answers(Json, More)
+        answer_write_seconds(WriteSeconds),
+        (   catch(call_with_time_limit(WriteSeconds, answers_json(Kept, Max, Json)),
+                  time_limit_exceeded, fail)
+        ->  Result = answers(Json, More)
         ;   Result = too_large(Max)
         )
     ;   E == time_limit_exceeded
@@ -272,6 +271,21 @@ query_stack_limit(268435456).
 %  made a text the foreign interface could not hand over, and a body no client wants.
 query_answer_limit(1000000).
 
+%! answers_json(+Answers, +Max, -Json:string) is semidet.
+%
+%  The answers as one JSON text of at most about Max characters; fails when it would be longer.
+answers_json(Kept, Max, Json) :-
+    catch(maplist(answer_json, Kept, Objects), answer_too_large, fail),
+    json_size_within(Objects, Max, _),
+    with_output_to(string(Json0), json_write(current_output, Objects, [width(0)])),
+    ascii_json(Json0, Json).
+
+%  How long writing the answers out may take, in seconds: it is not the goal's work, and answers
+%  that take longer are far beyond query_answer_limit/1 (a term whose subterms are shared, like
+%  X = f(Y, Y), Y = f(Z, Z), ..., is written as a tree of 2^depth nodes; an integer of 10^7 digits
+%  takes seconds to turn into decimals).
+answer_write_seconds(1.0).
+
 %! json_size_within(+Json, +Budget, -Left) is semidet.
 %
 %  About how many characters Json (a json_write/3 term of answer_json/2) takes, within Budget
@@ -290,6 +304,14 @@ json_size_within(Text, Budget, Left) :-
     atomic(Text), \+ number(Text), !,
     atom_length(Text, N),
     Left is Budget - N - 3,
+    Left >= 0.
+json_size_within(Integer, Budget, Left) :-
+    integer(Integer), !,   % measured by its bits: writing 2**10^8 out takes seconds
+    (   Integer =:= 0
+    ->  Digits = 1
+    ;   Digits is truncate((msb(abs(Integer)) + 1) * 0.30103) + 2
+    ),
+    Left is Budget - Digits,
     Left >= 0.
 json_size_within(_, Budget, Left) :-
     Left is Budget - 25,
@@ -321,6 +343,7 @@ binding_json(Name = Value, Name = Json) :-
 %  A Prolog value as a json_write/3 term: atoms and strings as strings, finite numbers, proper
 %  lists (short and shallow) as arrays, unbound as null, anything else as its quoted text.
 value_json(V, _, @(null)) :- var(V), !.
+value_json(V, _, Json) :- integer(V), !, integer_json(V, Json).
 value_json(V, _, V) :- number(V), V =:= V, abs(V) =\= inf, !.
 value_json(V, _, V) :- atom(V), !.
 value_json(V, _, V) :- string(V), !.
@@ -332,7 +355,47 @@ value_json(V, Depth, Json) :-
     Depth1 is Depth + 1,
     maplist(nested_json(Depth1), V, Json).
 value_json(V, _, Text) :-
+    query_answer_limit(Max),
+    \+ \+ writable(V, 64, count(0), Max),
     term_string(V, Text, [quoted(true), max_depth(64)]).
+
+%  An integer as a JSON number when a float could hold it (as it always was), else as its
+%  decimal text; one with more digits than an answer may have throws answer_too_large before
+%  any of it is written (turning 2**10^8 into decimals is one uninterruptible call of seconds).
+integer_json(I, I) :-
+    ( I =:= 0 ; msb(abs(I)) < 1023 ), !.
+integer_json(I, Text) :-
+    query_answer_limit(Max),
+    integer_digits(I, Digits),
+    (   Digits > Max
+    ->  throw(answer_too_large)
+    ;   number_string(I, Text)
+    ).
+
+integer_digits(I, Digits) :-
+    Digits is truncate((msb(abs(I)) + 1) * 0.30103) + 2.
+
+%! writable(+Term, +Depth, !Count, +Max) is det.
+%
+%  Throws answer_too_large when writing Term to max_depth Depth would write an integer of more
+%  than Max digits, or visit more than Max subterms (each at least a character of the answer).
+%  Count (count(N), updated in place) bounds the walk, which sees every path of a term whose
+%  subterms are shared as the writer does.
+writable(V, Depth, Count, Max) :-
+    arg(1, Count, N0),
+    N is N0 + 1,
+    (   N > Max
+    ->  throw(answer_too_large)
+    ;   nb_setarg(1, Count, N)
+    ),
+    (   integer(V)
+    ->  integer_digits(V, Digits),
+        (   Digits > Max -> throw(answer_too_large) ; true )
+    ;   compound(V), Depth > 0
+    ->  Depth1 is Depth - 1,
+        forall(arg(_, V, A), writable(A, Depth1, Count, Max))
+    ;   true
+    ).
 
 nested_json(Depth, Value, Json) :-
     value_json(Value, Depth, Json).

@@ -28,11 +28,36 @@ parsed(Json, Term, Options) :-
 answers(Goal, Limit, Json, More) :-
     run_query(Goal, [], Limit, 2.0, answers(Json, More)).
 
+% `X0 = a, X1 = f(X0, X0), ..., XN = f(XN-1, XN-1)`: a term of 2^N nodes sharing its subterms.
+shared_goal(N, Goal) :-
+    numlist(1, N, Is),
+    foldl(shared_goal_, Is, "X0 = a", Goal).
+
+shared_goal_(I, G0, G) :-
+    I0 is I - 1,
+    format(string(G), "~s, X~d = f(X~d, X~d)", [G0, I, I0, I0]).
+
 :- begin_tests(api_query, [setup(load_fixture), cleanup(unload_fixture)]).
 
 test(offered_predicate_answers, [nondet]) :-
     run_query("body(Scene, B, fixed)", ['Scene'-q_fixture], 10, 2.0, answers(Json, false)),
     sub_string(Json, _, _, _, "\"B\":\"wall\"").
+
+test(answers_too_long_to_write_are_too_large_in_bounded_time) :-
+    shared_goal(40, Goal),
+    get_time(T0),
+    run_query(Goal, [], 1, 2.0, too_large(_)),
+    run_query("X is 2**100000000", [], 1, 2.0, too_large(_)),
+    get_time(T1),
+    T1 - T0 < 4.0,
+    shared_goal(3, Small),
+    run_query(Small, [], 1, 2.0, answers(_, false)).
+
+test(huge_integers_are_measured_not_written) :-
+    X is 2**100000000,
+    \+ api_query:json_size_within([json(['X'=X])], 1000000, _),
+    api_query:json_size_within([json(['X'=12345])], 1000000, Left),
+    Left >= 1000000 - 20.
 
 test(limit_reports_more) :-
     answers("between(1, 5, X)", 2, Json, More),

@@ -128,6 +128,22 @@ def test_query_answers_too_large_are_422(server):
     assert small.status_code == 200 and len(small.json()["answers"]) == 600
 
 
+def test_a_huge_integer_answer_is_422_before_it_is_written_out(server):
+    r = post(server, "/v1/query", {"goal": "X is 2**100000000"})  # 30 million digits: 8 s to write
+    body = problem(r, 422, "query-answer-too-large")
+    assert body["field"] == "limit" and r.elapsed.total_seconds() < 3
+    small = post(server, "/v1/query", {"goal": "X is 2**100"})
+    assert small.status_code == 200 and small.json()["answers"] == [{"X": 2**100}]
+
+
+def test_an_answer_of_shared_subterms_is_422_and_leaves_no_worker_writing_it(server):
+    goal = "X0 = a, " + ", ".join(f"X{i} = f(X{i - 1}, X{i - 1})" for i in range(1, 41))  # 2^40 nodes
+    r = post(server, "/v1/query", {"goal": goal, "limit": 1})  # it was written out for hours
+    assert problem(r, 422, "query-answer-too-large")["field"] == "limit" and r.elapsed.total_seconds() < 5
+    small = post(server, "/v1/query", {"goal": goal.replace("41", "4").split(", X4 ")[0]})
+    assert small.status_code == 200 and small.json()["answers"][0]["X3"] == "f(f(f(a,a),f(a,a)),f(f(a,a),f(a,a)))"
+
+
 @pytest.mark.parametrize("change, field", [
     (lambda s: s["robot"].update(start=[50.0, 50.0, 0.0]), "robot.start"),
     (lambda s: s["robot"].update(start=[3.1, 1.5, 0.0]), "robot.start"),
