@@ -105,6 +105,9 @@ def check_document(doc) -> None:
         if depth >= MAX_DOCUMENT_DEPTH:
             raise LimitExceeded(f"nested deeper than {MAX_DOCUMENT_DEPTH} levels", _field(link),
                                 limit=MAX_DOCUMENT_DEPTH)
+        if type(value) is _Repeated:
+            raise BadInput(f"the key {value.key!r} is given more than once in one object",
+                           _field((link, value.key)))
         values += len(value)
         if values > MAX_DOCUMENT_VALUES:
             raise LimitExceeded(f"the document holds more than {MAX_DOCUMENT_VALUES} values",
@@ -126,6 +129,25 @@ def _field(link) -> str:
     return text
 
 
+class _Repeated(dict):
+    """An object of a document that names `key` more than once (holding the last value, as json
+    and PyYAML do): check_document refuses it, naming the key's field, instead of one value being
+    dropped without a word."""
+
+    key = None
+
+
+def _object(pairs: list) -> dict:
+    """json's object_pairs_hook: the object, or a _Repeated one when a key repeats."""
+    obj = dict(pairs)
+    if len(obj) < len(pairs):
+        seen = set()
+        key = next(k for k, _ in pairs if k in seen or seen.add(k))
+        obj = _Repeated(obj)
+        obj.key = key
+    return obj
+
+
 def _bounded_int(digits: str) -> int:
     if len(digits.lstrip("-")) > MAX_INTEGER_DIGITS:
         raise _TooManyDigits()
@@ -144,7 +166,7 @@ def read_json(text: str):
     """`json.loads(text)` within the document limits. A syntax error raises
     json.JSONDecodeError as json does; a limit, LimitExceeded with its position in the text."""
     try:
-        doc = json.loads(text, parse_int=_bounded_int)
+        doc = json.loads(text, parse_int=_bounded_int, object_pairs_hook=_object)
     except _TooManyDigits:
         found = _LONG_INTEGER.search(text)
         raise LimitExceeded(f"an integer of more than {MAX_INTEGER_DIGITS} digits",
@@ -187,6 +209,24 @@ def _construct_bounded_int(loader, node):
 
 
 _YamlLoader.add_constructor("tag:yaml.org,2002:int", _construct_bounded_int)
+
+
+def _construct_unique_mapping(loader, node):
+    """A mapping whose keys are given once each (keys brought in by a merge `<<` may be
+    overridden, as YAML's merge says); a key given twice is refused at its line."""
+    seen = set()
+    for key_node, _ in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(key_node, yaml.ScalarNode):
+            continue
+        key = (key_node.tag, key_node.value)
+        if key in seen:
+            raise BadInput(f"the key {key_node.value[:80]!r} is given more than once in one mapping",
+                           f"line {key_node.start_mark.line + 1}")
+        seen.add(key)
+    return yaml.constructor.SafeConstructor.construct_yaml_map(loader, node)
+
+
+_YamlLoader.add_constructor("tag:yaml.org,2002:map", _construct_unique_mapping)
 
 
 def read_yaml(text: str):

@@ -56,6 +56,11 @@ def test_integers_of_5000_digits_are_422_on_every_post(server, path):
     assert body["limit"] == MAX_INTEGER_DIGITS and body["position"] == text.index("9")
 
 
+def test_a_key_given_twice_is_422_naming_it(server, stored):
+    body = problem(post(server, "/v1/evaluate", '{"scene_id": "%s", "formula": "F p1", "formula": "F p2"}' % stored), 422)
+    assert body["field"] == "formula" and "more than once" in body["detail"]
+
+
 @pytest.mark.parametrize("formula", ["F " * 499 + "p1", " | ".join(["p1", "p2"] * 260)], ids=["nested", "chain"])
 def test_formulas_beyond_the_depth_limit_are_422(server, stored, formula):
     for path in ("/v1/evaluate", "/v1/plans"):  # a plan job is refused, not started to fail

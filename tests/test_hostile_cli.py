@@ -128,6 +128,23 @@ def test_yaml_alias_bombs_are_refused(tmp_path, capsys, scene_a, field):
     assert error["limit"] == MAX_DOCUMENT_VALUES
 
 
+@pytest.mark.parametrize("suffix", [".json", ".yaml"])
+def test_a_key_given_twice_is_refused_not_one_value_dropped(tmp_path, capsys, scene_a, suffix):
+    if suffix == ".json":  # the second name of bodies[0] was the one read
+        text = json.dumps(scene_a).replace('"name": "r1-top-left"', '"name": "r1-top-left", "name": "other"', 1)
+    else:
+        text = yaml.safe_dump(scene_a) + "name: other\n"
+    error = refused(["evaluate", write(tmp_path, f"twice{suffix}", text)], capsys, "bad-input")
+    assert error["where"] == ("bodies[0].name" if suffix == ".json" else f"line {text.count(chr(10))}")
+    assert "'name' is given more than once" in error["message"]
+
+
+def test_yaml_merge_keys_may_still_be_overridden(tmp_path, capsys, scene_a):
+    text = yaml.safe_dump(scene_a).replace("robot:\n", "robot:\n  <<: {radius: 0.5, mass: 2.0}\n", 1)
+    assert main(["evaluate", write(tmp_path, "merge.yaml", text), "--json"]) == 0  # radius 0.2 overrides
+    assert json.loads(capsys.readouterr().out)["formula"]
+
+
 def test_huge_coordinates_are_refused(tmp_path, capsys, scene_a):
     scene_a["regions"][0]["polygon"] = [[1e308, 1e308], [-1e308, 1e308], [-1e308, -1e308]]
     error = refused(["evaluate", write(tmp_path, "huge.json", json.dumps(scene_a))], capsys)
