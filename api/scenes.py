@@ -15,8 +15,9 @@ from api.bodies import Blueprint
 
 from api.extensions import get_knowledge
 from api.auth import requires_token
-from api.problems import Problem, flatten_messages
+from api.problems import Problem, flatten_messages, problem_response
 from api.schemas import SCENE_RULES, SceneCreated, SceneList, SceneSchema
+from api.store import Unwritable
 from kb.scene import Scene, scene_from_dict
 
 blp = Blueprint("scenes", __name__, url_prefix="/v1/scenes", description="stored scenes")
@@ -81,6 +82,14 @@ def stored(scene_id: str):
     if record is None:
         raise Problem(404, "unknown-scene", f"no scene with id {scene_id!r} is stored", field="scene_id")
     return record
+
+
+@blp.errorhandler(Unwritable)
+def unwritable(exc):
+    """Something that is not a record stands in the data directory under the id: the stored
+    state conflicts with the request (409), which an operator clears, not the client."""
+    return problem_response(Problem(409, "scene-unwritable", f"the stored scene cannot be changed: "
+                                    f"{exc.strerror} (in the service's data directory)", field="scene_id"))
 
 
 @blp.route("", methods=["GET"])

@@ -12,6 +12,7 @@ import json
 import logging
 import os
 import re
+import stat
 import tempfile
 import threading
 from dataclasses import dataclass
@@ -57,6 +58,50 @@ def atomic_write(path: Path, data: bytes) -> None:
         raise
 
 
+#: The largest record file read: a scene body and its OWL are at most 4 MiB each as uploaded.
+MAX_RECORD_BYTES = 64 * 1024 * 1024
+
+
+def _read_record(path: Path) -> str:
+    """The text of a record file. What is not a regular file of at most MAX_RECORD_BYTES (a FIFO,
+    whose open would wait for a writer forever, a device that never ends, a directory) raises
+    OSError: opened without waiting, checked on the open file, read to the limit."""
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    with os.fdopen(fd, "rb") as f:
+        st = os.fstat(f.fileno())
+        if not stat.S_ISREG(st.st_mode):
+            raise OSError(f"{path.name} is not a regular file")
+        data = f.read(MAX_RECORD_BYTES + 1)
+    if len(data) > MAX_RECORD_BYTES:
+        raise OSError(f"{path.name} has more than {MAX_RECORD_BYTES} bytes")
+    return data.decode("utf-8")
+
+
+def _record(scene_id: str, doc) -> SceneRecord:
+    """The record of a file's document; ValueError when it is not one, or is another id's
+    (a record written by hand, or copied under another name, would answer for the wrong id)."""
+    if not isinstance(doc, dict):
+        raise ValueError("not a JSON object")
+    if doc.get("id") != scene_id:
+        raise ValueError(f"its id {shown(doc.get('id'))} is not its file's name")
+    revision = doc.get("revision")
+    if type(revision) is not int or not 1 <= revision <= 2**53:
+        raise ValueError(f"its revision {shown(revision)} is not a number of 1 or more")
+    if doc.get("source") not in ("json", "owl"):
+        raise ValueError(f"its source {shown(doc.get('source'))} is not 'json' or 'owl'")
+    owl = doc.get("owl")
+    if owl is not None and not isinstance(owl, str):
+        raise ValueError("its owl is not a text")
+    scene = scene_from_dict(doc["scene"], source=f"scene {scene_id}")
+    if scene.name != scene_id:
+        raise ValueError(f"its scene is named {scene.name!r}")
+    return SceneRecord(scene_id, revision, doc["source"], scene, owl)
+
+
+class Unwritable(OSError):
+    """What stands in a record's place cannot be replaced or removed (a directory, say)."""
+
+
 class SceneStore:
     """The scene records under `root/scenes/`; safe to use from several threads. Parsed records
     are kept while their file is unchanged (same inode, size and modification time; a write
@@ -85,16 +130,14 @@ class SceneStore:
             cached = self._parsed.get(scene_id)
             if cached is not None and cached[0] == version:
                 return cached[1]
-            text = path.read_text(encoding="utf-8")
+            text = _read_record(path)
         except FileNotFoundError:
             self._parsed.pop(scene_id, None)
             return None
         except (OSError, UnicodeDecodeError) as exc:
             return self._unreadable(scene_id, version, exc)
         try:
-            doc = read_json(text)
-            record = SceneRecord(doc["id"], doc["revision"], doc["source"],
-                                 scene_from_dict(doc["scene"], source=f"scene {scene_id}"), doc.get("owl"))
+            record = _record(scene_id, read_json(text))
         except (ValueError, KeyError, TypeError, BadInput) as exc:  # JSON errors are ValueErrors
             return self._unreadable(scene_id, version, exc)
         self._parsed[scene_id] = (version, record)
@@ -127,7 +170,10 @@ class SceneStore:
             record = SceneRecord(scene.name, (old.revision + 1) if old else 1, source, scene, owl)
             doc = {"id": record.id, "revision": record.revision, "source": source,
                    "scene": scene.to_dict(), "owl": owl}
-            atomic_write(self._path(scene.name), json.dumps(doc, indent=1).encode("utf-8"))
+            try:
+                atomic_write(self._path(scene.name), json.dumps(doc, indent=1).encode("utf-8"))
+            except IsADirectoryError as exc:
+                raise Unwritable(exc.errno, f"{self._path(scene.name).name} is a directory") from None
             return record, True
 
     def delete(self, scene_id: str) -> bool:
@@ -138,4 +184,6 @@ class SceneStore:
                 path.unlink() if path else None
             except FileNotFoundError:
                 return False
+            except IsADirectoryError as exc:
+                raise Unwritable(exc.errno, f"{path.name} is a directory") from None
             return path is not None

@@ -4,6 +4,7 @@ keeps answering small requests while expensive ones are refused or stopped."""
 
 import copy
 import json
+import os
 import threading
 
 import pytest
@@ -123,6 +124,35 @@ def test_a_corrupt_scene_file_is_left_out_of_the_list(server, scene_doc):
         assert put.status_code == 201 and put.json()["revision"] == 1
     finally:
         requests.delete(f"{server.url}/v1/scenes/broken", headers=server.headers, timeout=10)
+
+
+def test_files_in_the_data_directory_that_are_not_records_are_left_out(server, scene_doc):
+    scenes = server.data_dir / "scenes"
+    good = json.loads((scenes / "scenario-a.json").read_text()) if (scenes / "scenario-a.json").exists() else None
+    record = {"id": "scenario-a", "revision": 1, "source": "json", "scene": scene_doc, "owl": None}
+    os.mkfifo(scenes / "fifo.json")  # its open waited for a writer, holding the store's lock
+    (scenes / "dir.json").mkdir()
+    (scenes / "copied.json").write_text(json.dumps(good or record))  # another id's record
+    (scenes / "revision.json").write_text(json.dumps(dict(record, id="revision", revision="x",
+                                                           scene=dict(scene_doc, name="revision"))))
+    (scenes / "owl.json").write_text(json.dumps(dict(record, id="owl", owl=5, scene=dict(scene_doc, name="owl"))))
+    odd = ["fifo", "dir", "copied", "revision", "owl"]
+    try:
+        listed = requests.get(f"{server.url}/v1/scenes", timeout=10)  # the string revision was a 500
+        assert listed.status_code == 200 and not set(odd) & {s["id"] for s in listed.json()["scenes"]}
+        for scene_id in odd:
+            problem(requests.get(f"{server.url}/v1/scenes/{scene_id}/ontology", timeout=10), 404, "unknown-scene")
+        for method in ("put", "delete"):  # a directory in the way was a 500
+            r = getattr(requests, method)(f"{server.url}/v1/scenes/dir", json=dict(scene_doc, name="dir"),
+                                          headers=server.headers, timeout=10)
+            assert problem(r, 409, "scene-unwritable")["field"] == "scene_id"
+        put = requests.put(f"{server.url}/v1/scenes/fifo", json=dict(scene_doc, name="fifo"),
+                           headers=server.headers, timeout=10)
+        assert put.status_code == 201 and (scenes / "fifo.json").is_file()
+    finally:
+        for scene_id in odd:
+            path = scenes / f"{scene_id}.json"
+            path.rmdir() if path.is_dir() else path.unlink(missing_ok=True)
 
 
 def test_query_answers_too_large_are_422(server):
