@@ -13,8 +13,9 @@ import logging
 import re
 from typing import NamedTuple
 
-from kb.errors import OntologyError, SceneError
+from kb.errors import LimitExceeded, OntologyError, SceneError
 from kb.formulation import AXIS_INDIVIDUALS, BODY_CLASSES, OP, RDF_TYPE, ROBOT_CLASSES
+from kb.limits import MAX_DOCUMENT_DEPTH
 from kb.scene import Scene, scene_from_dict
 from kb.wkt import parse_polygon_wkt
 
@@ -206,12 +207,25 @@ def parse_rdfxml(text: str, source: str = "ontology") -> list:
     if _ENTITY_EXTERNAL.search(text):
         raise OntologyError("external XML entities are not allowed", source)
     try:  # ElementTree first: its errors name the line and column of XML that is not well formed
-        ET.fromstring(text)
+        root = ET.fromstring(text)
     except ET.ParseError as exc:
         line, col = exc.position
         msg = re.sub(r":? line \d+, column \d+$", "", str(exc))
         raise OntologyError(f"not well-formed XML at line {line}, column {col + 1}: {msg}", source) from None
+    _check_depth(root, source)
     return _rdflib_triples(text, source)
+
+
+def _check_depth(root, source: str) -> None:
+    """Refuse elements nested deeper than MAX_DOCUMENT_DEPTH (rdflib's RDF/XML parser takes
+    seconds for a few thousand levels; a formulated scene has four). The walk is iterative."""
+    stack = [(root, 1)]
+    while stack:
+        element, depth = stack.pop()
+        if depth > MAX_DOCUMENT_DEPTH:
+            raise LimitExceeded(f"XML elements nested deeper than {MAX_DOCUMENT_DEPTH} levels "
+                                f"(<{element.tag.rsplit('}', 1)[-1]}>)", source, limit=MAX_DOCUMENT_DEPTH)
+        stack.extend((child, depth + 1) for child in element)
 
 
 def scene_from_owl(text: str, source: str = "scene.owl") -> Scene:
