@@ -38,7 +38,9 @@ def load_scene(path: str | Path) -> Scene:
 
 
 def parse_scene_text(text: str, source: str = "scene") -> Scene:
-    """Parse scene text of any of the three formats, told apart by their content."""
+    """Parse scene text of any of the three formats, told apart by their content (after a byte
+    order mark, which some editors write and which would hide an OWL file's `<?xml`)."""
+    text = text.removeprefix("\ufeff")
     head = text.lstrip()[:512]
     if head.startswith("<") and ("rdf:RDF" in head or "<?xml" in head or "Ontology" in head):
         return scene_from_owl(text, source)

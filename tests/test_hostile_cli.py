@@ -253,6 +253,23 @@ def test_serve_refuses_a_host_it_cannot_bind_without_a_traceback():
         assert done.returncode == 3 and json.loads(done.stdout)["error"]["where"] == option
 
 
+def test_owl_files_nested_deeper_than_the_limit_are_refused_before_rdflib_reads_them(tmp_path, capsys):
+    owl = tmp_path / "deep.owl"  # rdflib took 10 s over these 10^5 levels to find no scene in them
+    owl.write_text('<?xml version="1.0"?>\n<rdf:RDF xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax-ns#">'
+                   + "<a>" * 100_000 + "</a>" * 100_000 + "</rdf:RDF>")
+    error = refused(["evaluate", str(owl)], capsys)
+    assert error["where"] == str(owl) and error["limit"] == MAX_DOCUMENT_DEPTH
+
+
+def test_an_owl_file_behind_a_byte_order_mark_is_read_as_owl(tmp_path, capsys):
+    owl = tmp_path / "scene.owl"
+    assert main(["formulate", SCENARIO_A, "-o", str(owl), "--json"]) == 0
+    owl.write_text("\ufeff" + owl.read_text())  # it was taken for YAML: "not valid YAML/JSON"
+    capsys.readouterr()
+    assert main(["evaluate", str(owl), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["simplified"] == "F (p1 & F (p2 & F p4))"
+
+
 def test_an_owl_file_with_a_word_for_a_number_gives_no_traceback(tmp_path):
     owl = tmp_path / "scene.owl"
     assert run("formulate", SCENARIO_A, "-o", str(owl)).returncode == 0
