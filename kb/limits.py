@@ -57,6 +57,9 @@ MAX_AUTOMATON_TRANSITIONS = 1_000_000
 #: The largest random seed of a plan (numpy's and OMPL's seeds are unsigned 32-bit; the HTTP
 #: schema has always said 2³¹ - 1).
 MAX_SEED = 2**31 - 1
+#: The most steps (controls times their steps) of a plan given to `execute --plan`: each is
+#: replayed in physics before anything else is done with the plan.
+MAX_PLAN_STEPS = 100_000
 #: The most runs of `bench` per scene and configuration (its campaign lists every run first).
 MAX_RUNS = 10_000
 #: The most true worlds `plan --robustness` and a plan job's `robustness` replay a plan in.

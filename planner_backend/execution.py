@@ -51,7 +51,8 @@ import numpy as np
 import shapely
 
 from kb import ltl
-from kb.errors import BadInput
+from kb.errors import BadInput, LimitExceeded
+from kb.limits import MAX_PLAN_STEPS
 from kb.scene import Scene
 from planner_backend.automaton import build_automaton
 from planner_backend.physics import BODY_FIELDS, ROBOT_FIELDS, WALL_THICKNESS
@@ -635,6 +636,9 @@ def plan_from_trajectory(scene: Scene, doc, where: str = "plan") -> Plan:
     for i, n in enumerate(steps):
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise BadInput(f"expected a positive number of steps, got {n!r}", f"{where}.steps[{i}]")
+    if sum(steps) > MAX_PLAN_STEPS:  # replayed below, a step at a time
+        raise LimitExceeded(f"a plan of {sum(steps)} steps, more than the {MAX_PLAN_STEPS} allowed",
+                            f"{where}.steps", limit=MAX_PLAN_STEPS)
     try:
         ltl.normalize(formula, scene.proposition_names)
     except BadInput as exc:

@@ -11,8 +11,8 @@ from conftest import ONTOPLAN
 from kb.errors import LimitExceeded
 from kb.limits import (MAX_AUTOMATON_STATES, MAX_BODIES, MAX_DOCUMENT_DEPTH, MAX_DOCUMENT_VALUES,
                        MAX_FORMULA_DEPTH, MAX_FORMULA_LENGTH, MAX_INTEGER_DIGITS, MAX_MAGNITUDE,
-                       MAX_NAME_LENGTH, MAX_NORMAL_FORM_SIZE, MAX_REGIONS, MAX_ROBUSTNESS_WORLDS,
-                       MAX_RUNS, MAX_SCENE_FILE_BYTES)
+                       MAX_NAME_LENGTH, MAX_NORMAL_FORM_SIZE, MAX_PLAN_STEPS, MAX_REGIONS,
+                       MAX_ROBUSTNESS_WORLDS, MAX_RUNS, MAX_SCENE_FILE_BYTES)
 from kb.paths import SCENES
 from kb.scene import scene_from_dict
 from ontoplan.cli import main
@@ -173,6 +173,12 @@ def test_plan_files_that_json_cannot_read_are_refused(tmp_path, capsys, text):
     error = refused(["execute", SCENARIO_A, "--plan", plan, "--quiet"], capsys,
                     "bad-input" if text is not None else "limit-exceeded")
     assert error["where"] == "--plan"
+
+
+def test_plan_files_of_more_steps_than_the_limit_are_refused_before_they_are_replayed(tmp_path, capsys):
+    plan = {"scene": "scenario-a", "formula": "F p1", "controls": [[0.0, 0.0]], "steps": [10**12]}  # it replayed them
+    error = refused(["execute", SCENARIO_A, "--plan", write(tmp_path, "long.json", json.dumps(plan)), "--quiet"], capsys)
+    assert error["where"] == "--plan.steps" and error["limit"] == MAX_PLAN_STEPS
 
 
 def test_names_longer_than_the_limit_are_refused(tmp_path, capsys, scene_a):
