@@ -8,9 +8,10 @@ Its schemas live here rather than in api/schemas.py because no other resource us
 from __future__ import annotations
 
 import marshmallow as ma
-from flask_smorest import Blueprint
 from marshmallow import fields, validate
 
+from api.admission import heavy
+from api.bodies import Blueprint
 from api.problems import Problem
 from api.schemas import FORMULA_RULES, REGION_NAME, Answer, formula_text, scene_name
 from kb.limits import MAX_NAME_LENGTH, MAX_REGIONS
@@ -20,6 +21,9 @@ blp = Blueprint("automaton", __name__, url_prefix="/v1", description="the task a
 #: The longest trace of a request (its letters are at most a scene's regions, as for `ontoplan
 #: automaton --props`; the formula keeps to the contract's limits, its automaton too).
 MAX_TRACE = 10000
+#: Requests for an automaton over more letters than this (its props and the formula's own) are
+#: expensive (api/admission.py): building it and its answer grow with states times letters.
+LIGHT_LETTERS = 64
 #: A letter of a trace: a region name, or "" for in no region.
 TRACE_LETTER = r"^$|%s" % REGION_NAME[1:]
 
@@ -78,6 +82,8 @@ def automaton(body):
     from planner_backend.automaton import build_automaton
 
     nnf = ltl.normalize(body["formula"])
+    if len(set(body["props"]) | ltl.propositions(nnf)) > LIGHT_LETTERS:
+        heavy()
     found = build_automaton(nnf, body["props"])
     answer = {"formula": ltl.to_text(nnf), **found.to_json()}
     if "trace" in body:

@@ -10,6 +10,7 @@ import threading
 import pytest
 import requests
 
+from api.automaton import LIGHT_LETTERS
 from conftest import ServerProcess
 from kb.limits import (MAX_DOCUMENT_DEPTH, MAX_DOCUMENT_VALUES, MAX_FORMULA_DEPTH, MAX_INTEGER_DIGITS, MAX_MAGNITUDE,
                        MAX_NORMAL_FORM_SIZE)
@@ -18,7 +19,7 @@ from kb.local import SCENES_KEPT
 PROBLEM = "application/problem+json"
 DEEP_BODY = '{"scene_id": ' + "[" * 100_000 + "]" * 100_000 + "}"
 POSTS = ["/v1/scenes", "/v1/evaluate", "/v1/inference", "/v1/validity", "/v1/validity/batch",
-         "/v1/query", "/v1/plans"]
+         "/v1/query", "/v1/plans", "/v1/automaton"]  # the automaton's parser was json's own: a 500
 
 
 def problem(response, status, kind=None) -> dict:
@@ -259,3 +260,26 @@ def test_expensive_requests_beyond_the_slots_are_503_while_small_ones_answer(str
     assert health.status_code == 200
     with_token = requests.post(f"{strict.url}/v1/query", json={"goal": "X = 1"}, headers=strict.headers, timeout=30)
     assert with_token.status_code == 200 and with_token.json()["answers"] == [{"X": 1}]
+
+
+def test_automata_over_many_letters_are_expensive_requests(strict):
+    spin = {"goal": "between(1, inf, X), X < 0", "time_limit": 2}
+    many = {"formula": "F p1", "props": [f"r{i}" for i in range(LIGHT_LETTERS)]}  # and p1, ""
+    few = {"formula": "F p1", "props": ["r1"]}
+    outcome = {}
+
+    def hold_the_slot():
+        while requests.post(f"{strict.url}/v1/query", json=spin, timeout=30).status_code == 503:
+            pass
+
+    holder = threading.Thread(target=hold_the_slot)
+    holder.start()
+    while holder.is_alive() and "busy" not in outcome:
+        r = requests.post(f"{strict.url}/v1/automaton", json=many, timeout=30)
+        if r.status_code == 503:
+            outcome["busy"] = r
+            outcome["few"] = requests.post(f"{strict.url}/v1/automaton", json=few, timeout=30)
+    holder.join()
+    assert "busy" in outcome, "the automaton over many letters never waited for the slot"
+    assert problem(outcome["busy"], 503, "busy") and outcome["few"].status_code == 200
+    assert requests.post(f"{strict.url}/v1/automaton", json=many, headers=strict.headers, timeout=30).status_code == 200
