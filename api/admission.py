@@ -3,7 +3,7 @@
 The service answers on a fixed number of worker threads. Without a bound, eight clients sending
 scenes of a thousand regions kept all of them busy and `/health` went unanswered for minutes.
 So a request that is expensive (a body of more than LIGHT_BODY bytes, a scene to load into the
-rule base, a Prolog query) takes one of `HEAVY_REQUESTS` slots for its duration, and when none
+rule base, a Prolog query, an automaton over many letters) takes one of `HEAVY_REQUESTS` slots for its duration, and when none
 is free it is refused at once with 503 and `Retry-After`, holding no worker while it waits.
 Requests carrying the service's bearer token (its own planners and editors) are not counted:
 only clients without it can be many and unknown. Small questions about loaded scenes, and
