@@ -52,14 +52,17 @@ def write_owl(scene: Scene, path: str | Path) -> dict:
     if path.name in (ONTOLOGY_FILE.name, CATALOG_FILE):
         raise BadInput(f"the scene file cannot be named {path.name}: that file is written beside it",
                        str(path))
+    catalog = folder / CATALOG_FILE
+    for target in (path, ontology_copy, catalog):  # checked before any is written: all or none
+        if target.exists() and not target.is_file():
+            raise BadInput(f"cannot write {target.name}: {str(target)!r} is not a file", str(path))
     try:
         folder.mkdir(parents=True, exist_ok=True)
         path.write_text(scene_to_owl(scene), encoding="utf-8")
         if ontology_copy.resolve() != ONTOLOGY_FILE.resolve():
             shutil.copyfile(ONTOLOGY_FILE, ontology_copy)
-        catalog = folder / CATALOG_FILE  # entries of a catalog already there are kept
         catalog.write_text(catalog_xml({ONTOLOGY_IRI: ontology_copy.name}, _catalog_entries(catalog)),
-                           encoding="utf-8")
+                           encoding="utf-8")  # entries of a catalog already there are kept
     except OSError as exc:
         raise BadInput(f"cannot write: {exc.strerror or exc}", str(path)) from None
     return {"owl": str(path), "imports": {ONTOLOGY_IRI: str(ontology_copy)},

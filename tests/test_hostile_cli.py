@@ -276,6 +276,14 @@ def test_an_owl_file_behind_a_byte_order_mark_is_read_as_owl(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["simplified"] == "F (p1 & F (p2 & F p4))"
 
 
+@pytest.mark.parametrize("in_the_way", ["ontoplan.owl", "catalog-v001.xml", "scene.owl"])
+def test_formulate_writes_nothing_when_one_of_its_files_cannot_be_written(tmp_path, capsys, in_the_way):
+    (tmp_path / in_the_way).mkdir()  # scene.owl was written before the copy of the ontology failed
+    error = refused(["formulate", SCENARIO_A, "-o", str(tmp_path / "scene.owl")], capsys, "bad-input")
+    assert in_the_way in error["message"] and error["where"] == str(tmp_path / "scene.owl")
+    assert [p.name for p in tmp_path.iterdir()] == [in_the_way]
+
+
 def test_an_owl_file_with_a_word_for_a_number_gives_no_traceback(tmp_path):
     owl = tmp_path / "scene.owl"
     assert run("formulate", SCENARIO_A, "-o", str(owl)).returncode == 0
