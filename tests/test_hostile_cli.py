@@ -311,6 +311,14 @@ def test_an_output_directory_where_a_file_is_is_refused_before_any_work(tmp_path
     assert a_file.read_text() == "kept" and sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]
 
 
+@pytest.mark.parametrize("in_the_way", ["trajectory.json", "plan.gif"])
+def test_plan_refuses_an_output_file_that_is_a_directory_before_planning(tmp_path, capsys, in_the_way):
+    (tmp_path / in_the_way).mkdir()  # found after the plan, with trajectory.json and plan.png written
+    error = refused(["plan", SCENARIO_A, "--out", str(tmp_path), "--quiet"], capsys, "bad-input")
+    assert error["where"] == "--out" and in_the_way in error["message"]
+    assert [p.name for p in tmp_path.iterdir()] == [in_the_way]
+
+
 def test_serve_refuses_a_data_directory_it_cannot_make_without_a_traceback(tmp_path):
     a_file = tmp_path / "a-file"
     a_file.write_text("kept")

@@ -18,16 +18,21 @@ MODULES = (
 )
 
 
-def check_out_dir(path, option: str) -> None:
+def check_out_dir(path, option: str, files=()) -> None:
     """Refuse (BadInput naming `option`) an output directory that cannot be made: a file is in
-    its place, or the nearest folder that exists above it is not a writable directory. Checked
-    before the work whose results go there, and without creating anything."""
+    its place, or the nearest folder that exists above it is not a writable directory, or one of
+    the `files` to be written in it is there as something else than a file (a directory).
+    Checked before the work whose results go there, and without creating anything."""
     import os
     from pathlib import Path
 
     from kb.errors import BadInput
 
     path = Path(path)
+    for name in files:
+        if (path / name).exists() and not (path / name).is_file():
+            raise BadInput(f"cannot write {name} in the output directory {str(path)!r}: it is "
+                           "there and not a file", option)
     for place in (path, *path.absolute().parents):
         if place.exists():
             if not place.is_dir():

@@ -17,6 +17,10 @@ from ontoplan.commands import check_out_dir
 from planner_backend.plan import PLANNERS
 
 
+#: What a solved plan writes into --out (planner_backend/plan.py).
+OUT_FILES = ("trajectory.json", "plan.png", "plan.gif")
+
+
 def register(subparsers):
     cmd = subparsers.add_parser("plan", help="plan a trajectory satisfying an LTL formula",
                                 description=__doc__)
@@ -128,7 +132,7 @@ def run(args):
 
         check_scene(scene, "--robustness")
     out_dir = args.out if args.out is not None else f"out/{scene.name}"
-    check_out_dir(out_dir, "--out")
+    check_out_dir(out_dir, "--out", OUT_FILES)
     progress = None if args.quiet else ProgressLine()
     try:
         result = run_plan(scene, formula=args.formula, seed=args.seed, time_limit=args.time_limit,
