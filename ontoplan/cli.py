@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
 import sys
 
 from kb.errors import OntoplanError
@@ -51,10 +52,15 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
-    if want_json or args.render is None:
-        print(json.dumps(result, indent=None if want_json else 2))
-    else:
-        print(args.render(result))
+    try:
+        if want_json or args.render is None:
+            print(json.dumps(result, indent=None if want_json else 2))
+        else:
+            print(args.render(result))
+        sys.stdout.flush()
+    except BrokenPipeError:  # the reader stopped reading (`| head`): the outcome is the same
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # so that the flush at exit finds somewhere to go
     return code
 
 

@@ -248,6 +248,16 @@ def run(*argv, timeout=120):
     return subprocess.run([str(ONTOPLAN), *argv], capture_output=True, text=True, timeout=timeout)
 
 
+def test_a_reader_that_stops_reading_gets_no_traceback():
+    props = ",".join(f"r{i}" for i in range(300))  # an answer of 600 KB, more than a pipe holds
+    argv = [str(ONTOPLAN), "automaton", "--formula", " & ".join(f"F p{i}" for i in range(7)), "--props", props, "--json"]
+    with subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE) as done:
+        assert done.stdout.read(10) == b'{"formula"'
+        done.stdout.close()  # as `| head -c 10` does: the rest was a BrokenPipeError's traceback
+        err = done.stderr.read().decode()
+        assert done.wait(timeout=60) == 0 and "Traceback" not in err, err
+
+
 def test_serve_refuses_a_host_it_cannot_bind_without_a_traceback():
     done = run("serve", "--host", "bad host!", "--port", "0", "--json")
     assert done.returncode == 3 and "Traceback" not in done.stderr
