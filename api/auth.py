@@ -19,10 +19,20 @@ from api.problems import Problem
 TOKEN_ENV = "ONTOPLAN_API_TOKEN"
 
 
+#: The longest token read from a token file (its first line), in bytes.
+MAX_TOKEN_BYTES = 4096
+
+
 def load_token(token_file: str | Path | None = None) -> str | None:
     """The configured token: the first line of `token_file`, else `$ONTOPLAN_API_TOKEN`, else None."""
     if token_file is not None:
-        token = Path(token_file).read_text(encoding="utf-8").strip()
+        with Path(token_file).open("rb") as f:  # a line at most: /dev/zero would never end
+            head = f.read(MAX_TOKEN_BYTES + 1)
+        line = head.split(b"\n", 1)[0]
+        if len(line) > MAX_TOKEN_BYTES:
+            raise ValueError(f"the token file {token_file} has a first line of more than "
+                             f"{MAX_TOKEN_BYTES} bytes")
+        token = line.decode("utf-8").strip()
         if not token:
             raise ValueError(f"the token file {token_file} is empty")
         return token

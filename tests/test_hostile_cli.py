@@ -267,6 +267,8 @@ def test_serve_refuses_a_host_it_cannot_bind_without_a_traceback():
     for option in ("--threads", "--plan-workers", "--plan-queue"):  # 10^8 threads were started
         done = run("serve", "--port", "0", option, str(10**8), "--json", timeout=20)
         assert done.returncode == 3 and json.loads(done.stdout)["error"]["where"] == option
+    done = run("serve", "--port", "0", "--token-file", "/dev/zero", "--json", timeout=20)  # read without end
+    assert done.returncode == 3 and json.loads(done.stdout)["error"]["where"] == "--token-file"
 
 
 def test_owl_files_nested_deeper_than_the_limit_are_refused_before_rdflib_reads_them(tmp_path, capsys):
