@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import http.client
 import json
+import math
 import os
 import socket
 import threading
@@ -33,6 +34,19 @@ TOKEN_ENV = "ONTOPLAN_API_TOKEN"
 #: The environment variable that sets the default read timeout (seconds).
 TIMEOUT_ENV = "ONTOPLAN_KB_TIMEOUT"
 _ERRORS = {"bad-scene": SceneError, "bad-ontology": OntologyError}
+
+
+def _timeout_from_environment() -> float:
+    """`$ONTOPLAN_KB_TIMEOUT` in seconds (30 when unset); BadInput naming it unless it is a
+    positive finite number (http.client and the socket refuse the rest with a traceback)."""
+    text = os.environ.get(TIMEOUT_ENV) or "30"
+    try:
+        timeout = float(text)
+    except ValueError:
+        timeout = math.nan
+    if not (math.isfinite(timeout) and 0 < timeout <= 86400):
+        raise BadInput(f"expected seconds in (0, 86400], got {text[:40]!r}", TIMEOUT_ENV)
+    return timeout
 
 
 class RemoteKnowledgeBase:
@@ -54,7 +68,7 @@ class RemoteKnowledgeBase:
         self._address = address
         self._prefix = parts.path
         if timeout is None:
-            timeout = float(os.environ.get(TIMEOUT_ENV) or 30.0)
+            timeout = _timeout_from_environment()
         self.timeout, self.connect_timeout = timeout, connect_timeout
         self.token = token if token is not None else os.environ.get(TOKEN_ENV)
         self._connection: http.client.HTTPConnection | None = None

@@ -312,6 +312,13 @@ def test_a_knowledge_service_url_that_urllib_cannot_split_is_bad_input(url, caps
     assert error["where"] == "--kb-url" and url in error["message"]
 
 
+@pytest.mark.parametrize("value", ["abc", "-5", "nan", "inf"])
+def test_a_knowledge_service_timeout_that_is_not_seconds_is_named(value, capsys, monkeypatch):
+    monkeypatch.setenv("ONTOPLAN_KB_TIMEOUT", value)  # float() and the socket raised tracebacks
+    error = refused(["plan", SCENARIO_A, "--kb-url", "http://127.0.0.1:9", "--quiet"], capsys, "bad-input")
+    assert error["where"] == "ONTOPLAN_KB_TIMEOUT" and repr(value) in error["message"]
+
+
 @pytest.mark.parametrize("command", ["plan", "bench"])
 def test_an_output_directory_where_a_file_is_is_refused_before_any_work(tmp_path, capsys, command):
     a_file = tmp_path / "a-file"

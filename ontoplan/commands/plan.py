@@ -110,6 +110,8 @@ def _knowledge_base(url: str | None):
     try:
         return RemoteKnowledgeBase(url)
     except BadInput as exc:
+        if exc.where != "url":  # $ONTOPLAN_KB_TIMEOUT, named as it is
+            raise
         raise BadInput(exc.reason, "--kb-url") from None
 
 
