@@ -9,7 +9,7 @@ import uuid
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from typing import Callable
 
-from kb.errors import ServiceUnavailable
+from kb.errors import BadInput, ServiceUnavailable
 from planner_backend.bench_run import RunSpec, execute_run, failed_record, kill_running
 
 
@@ -57,6 +57,11 @@ def _run_on_dask(specs, workers, scheduler, arrived):
         if cluster is not None:
             cluster.close()
         raise ServiceUnavailable(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
+    except ValueError as exc:  # an address Dask cannot read: no port, an unknown protocol
+        if cluster is not None:
+            cluster.close()
+        raise BadInput(f"expected a Dask scheduler address (tcp://host:port) or 'local', got "
+                       f"{scheduler!r}: {exc}", "--scheduler") from None
     try:
         campaign = uuid.uuid4().hex[:12]  # task keys unique on a scheduler shared by campaigns
         futures = client.map(execute_run, specs, pure=False,

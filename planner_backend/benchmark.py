@@ -67,8 +67,16 @@ def campaign_specs(scenes: list[dict], configs: list[str], runs: int, time_limit
             for i in range(runs) for scene in scenes for config in configs]
 
 
+#: The largest --memory-limit, in MB (a run's address-space limit in bytes is a C long), and the
+#: largest --time-limit and --grace, in seconds (a run's deadline, 1.25 x the one plus the other,
+#: is a timeout of the operating system's).
+MAX_MEMORY_LIMIT_MB = 1e9
+MAX_SECONDS = 1e6
+
+
 def validate_campaign(scenes: list[dict], configs: list[str], runs: int, time_limit: float,
-                      workers: int | None, seed: int = 1) -> None:
+                      workers: int | None, seed: int = 1, *, grace: float = DEFAULT_GRACE,
+                      memory_limit_mb: float | None = None) -> None:
     """Refuse a campaign that cannot run, before any run starts."""
     unknown = [c for c in configs if c not in CONFIGS]
     if unknown or not configs:
@@ -81,8 +89,14 @@ def validate_campaign(scenes: list[dict], configs: list[str], runs: int, time_li
     if runs > MAX_RUNS:
         raise LimitExceeded(f"{runs} runs, more than the {MAX_RUNS} allowed", "--runs", limit=MAX_RUNS)
     check_seed(seed, "--seed", runs)
-    if not time_limit > 0:
-        raise BadInput(f"expected a positive time limit, got {time_limit}", "--time-limit")
+    if not 0 < time_limit <= MAX_SECONDS:  # a run's deadline is counted from both
+        raise BadInput(f"expected a positive time limit of at most {MAX_SECONDS:g} s, got {time_limit}",
+                       "--time-limit")
+    if not 0 <= grace <= MAX_SECONDS:
+        raise BadInput(f"expected a grace period of 0 to {MAX_SECONDS:g} s, got {grace}", "--grace")
+    if memory_limit_mb is not None and not 0 < memory_limit_mb <= MAX_MEMORY_LIMIT_MB:
+        raise BadInput(f"expected megabytes in (0, {MAX_MEMORY_LIMIT_MB:g}], got {memory_limit_mb}",
+                       "--memory-limit")
     if workers is not None and workers < 1:
         raise BadInput(f"expected at least one worker, got {workers}", "--workers")
     if not scenes:

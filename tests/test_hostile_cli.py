@@ -244,6 +244,15 @@ def test_generated_scenes_beyond_a_limit_are_refused_before_the_campaign(tmp_pat
     assert not (tmp_path / "out").exists()  # no run was started to crash on it
 
 
+@pytest.mark.parametrize("option, value", [
+    ("--time-limit", "inf"), ("--time-limit", "1e308"), ("--grace", "nan"), ("--grace", "-1"),
+    ("--memory-limit", "-1"), ("--memory-limit", "1e300"), ("--scheduler", "no-port"),
+])  # tracebacks (inf, nan, 1e308 past a timeout's range, the address), or runs all crashed and exit 0
+def test_bench_options_that_cannot_bound_a_run_are_refused(tmp_path, capsys, option, value):
+    argv = ["bench", SCENARIO_A, "--runs", "1", "--out", str(tmp_path / "out"), option, value]
+    assert refused(argv, capsys, "bad-input")["where"] == option
+
+
 def run(*argv, timeout=120):
     return subprocess.run([str(ONTOPLAN), *argv], capture_output=True, text=True, timeout=timeout)
 

@@ -59,7 +59,8 @@ def run(args):
             raise BadInput(f"the generated scene {doc['name'][:80]!r} is bad input: {exc}", "--generate") from None
         _check_task(scene, "--generate")
     configs = [c.strip() for c in args.configs.split(",") if c.strip()]
-    validate_campaign(scenes + generated, configs, args.runs, args.time_limit, args.workers, args.seed)
+    validate_campaign(scenes + generated, configs, args.runs, args.time_limit, args.workers, args.seed,
+                      grace=args.grace, memory_limit_mb=args.memory_limit)
     check_out_dir(args.out, "--out")
     for doc in generated:  # kept beside the results, so that a run can be repeated with `plan`
         write_scene(doc, Path(args.out) / "scenes" / f"{doc['name']}.yaml")
