@@ -5,6 +5,7 @@ keeps answering small requests while expensive ones are refused or stopped."""
 import copy
 import json
 import os
+import socket
 import threading
 
 import pytest
@@ -56,6 +57,36 @@ def test_integers_of_5000_digits_are_422_on_every_post(server, path):
     text = '{"scene_id": "scenario-a", "limit": ' + "9" * 5000 + "}"
     body = problem(post(server, path, text), 422, "limit-exceeded")
     assert body["limit"] == MAX_INTEGER_DIGITS and body["position"] == text.index("9")
+
+
+def raw_request(server, data: bytes) -> tuple[int, dict, bytes]:
+    """Send bytes as they are (requests would not send them) and read the answer whole."""
+    host, port = server.url.removeprefix("http://").split(":")
+    answer = b""
+    with socket.create_connection((host, int(port)), timeout=10) as conn:
+        try:  # a server that answers before it has read everything may reset the connection
+            conn.sendall(data)
+            conn.shutdown(socket.SHUT_WR)
+            while chunk := conn.recv(65536):
+                answer += chunk
+        except (BrokenPipeError, ConnectionResetError):
+            pass
+    head, _, body = answer.partition(b"\r\n\r\n")
+    lines = head.decode("latin-1").split("\r\n")
+    headers = dict(line.split(": ", 1) for line in lines[1:])
+    return int(lines[0].split()[1]), headers, body
+
+
+@pytest.mark.parametrize("data, status, kind", [
+    (b"GARBAGE\r\n\r\n", 400, "bad-request"),
+    (b"POST /v1/evaluate HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+     b"Transfer-Encoding: chunked\r\n\r\nzz\r\nabc\r\n0\r\n\r\n", 400, "bad-request"),
+    (b"POST /v1/evaluate HTTP/1.1\r\nHost: x\r\nContent-Length: -5\r\n\r\n", 400, "bad-request"),
+], ids=["request-line", "chunk", "content-length"])
+def test_requests_the_http_server_cannot_read_are_problems_too(server, data, status, kind):
+    answered, headers, body = raw_request(server, data)  # waitress's own answers were text/plain
+    assert answered == status and headers["Content-Type"] == PROBLEM
+    assert json.loads(body)["type"] == f"urn:ontoplan:problem:{kind}"
 
 
 def test_a_key_given_twice_is_422_naming_it(server, stored):

@@ -89,6 +89,7 @@ def run(args):
         raise BadInput(f"cannot listen on {args.host!r} port {args.port}: {reason}",
                        "--port" if isinstance(exc, OSError) and exc.errno in _PORT_ERRORS
                        else "--host") from None
+    _answer_waitress_errors_as_problems(server)
     host, port = server.socket.getsockname()[:2]
     print(f"ontoplan serve: http://{host}:{port}/ (data in {data_dir}; "
           f"{'writes need the token' if token else 'no API token: writes are refused'})",
@@ -102,3 +103,38 @@ def run(args):
     finally:
         server.close()
     return {"stopped": True, "url": f"http://{host}:{port}/"}, 0
+
+
+def _answer_waitress_errors_as_problems(server) -> None:
+    """waitress answers what it cannot read itself (a bad request line or chunk, headers over its
+    limit, a body over max_request_body_size, a bad Content-Length) before the app sees it, in
+    text/plain; its channels are made to answer those as application/problem+json like every
+    other error of the service (docs/CONTRACT.md, section 4)."""
+    import json
+
+    from waitress.channel import HTTPChannel
+    from waitress.server import BaseWSGIServer
+    from waitress.task import ErrorTask
+
+    from api.problems import PROBLEM_MIME, Problem
+
+    kinds = {400: "bad-request", 413: "body-too-large", 431: "header-fields-too-large"}
+
+    class ProblemErrorTask(ErrorTask):
+        def execute(self):
+            error = self.request.error
+            problem = Problem(error.code, kinds.get(error.code, "http-error"), str(error.body),
+                              title=error.reason)
+            body = json.dumps(problem.body()).encode("utf-8")
+            self.status = f"{error.code} {error.reason}"
+            self.response_headers.append(("Content-Type", PROBLEM_MIME))
+            self.set_close_on_finish()
+            self.content_length = len(body)
+            self.write(body)
+
+    class ProblemChannel(HTTPChannel):
+        error_task_class = ProblemErrorTask
+
+    for listener in (server, *getattr(server, "map", {}).values()):
+        if isinstance(listener, BaseWSGIServer):
+            listener.channel_class = ProblemChannel
