@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import http.client
 import json
+import math
 import os
 import socket
 import threading
@@ -35,6 +36,19 @@ TIMEOUT_ENV = "ONTOPLAN_KB_TIMEOUT"
 _ERRORS = {"bad-scene": SceneError, "bad-ontology": OntologyError}
 
 
+def _timeout_from_environment() -> float:
+    """`$ONTOPLAN_KB_TIMEOUT` in seconds (30 when unset); BadInput naming it unless it is a
+    positive finite number (http.client and the socket refuse the rest with a traceback)."""
+    text = os.environ.get(TIMEOUT_ENV) or "30"
+    try:
+        timeout = float(text)
+    except ValueError:
+        timeout = math.nan
+    if not (math.isfinite(timeout) and 0 < timeout <= 86400):
+        raise BadInput(f"expected seconds in (0, 86400], got {text[:40]!r}", TIMEOUT_ENV)
+    return timeout
+
+
 class RemoteKnowledgeBase:
     """The knowledge service at `url`. `timeout` bounds waiting for an answer (default
     `$ONTOPLAN_KB_TIMEOUT`, else 30 s), `connect_timeout` waiting for a connection; `token`
@@ -43,14 +57,18 @@ class RemoteKnowledgeBase:
     def __init__(self, url: str, timeout: float | None = None, *, connect_timeout: float = 3.0,
                  token: str | None = None):
         self.url = url.rstrip("/")
-        parts = urlsplit(self.url)
+        try:  # urlsplit and its port refuse a bad IPv6 literal, a port not a number or past 65535
+            parts = urlsplit(self.url)
+            address = (parts.hostname, parts.port)
+        except ValueError as exc:
+            raise BadInput(f"expected an http:// or https:// URL, got {url!r} ({exc})", "url") from None
         if parts.scheme not in ("http", "https") or not parts.hostname:
             raise BadInput(f"expected an http:// or https:// URL, got {url!r}", "url")
         self._connection_type = http.client.HTTPSConnection if parts.scheme == "https" else http.client.HTTPConnection
-        self._address = (parts.hostname, parts.port)
+        self._address = address
         self._prefix = parts.path
         if timeout is None:
-            timeout = float(os.environ.get(TIMEOUT_ENV) or 30.0)
+            timeout = _timeout_from_environment()
         self.timeout, self.connect_timeout = timeout, connect_timeout
         self.token = token if token is not None else os.environ.get(TOKEN_ENV)
         self._connection: http.client.HTTPConnection | None = None

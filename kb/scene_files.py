@@ -24,7 +24,12 @@ def load_scene(path: str | Path) -> Scene:
         if size > MAX_SCENE_FILE_BYTES:
             raise LimitExceeded(f"a file of {size} bytes, more than the {MAX_SCENE_FILE_BYTES} a "
                                 "scene file may have", str(path), limit=MAX_SCENE_FILE_BYTES)
-        text = path.read_text(encoding="utf-8")
+        with path.open("rb") as f:  # a device or a pipe says 0 bytes and never ends: read at most the limit
+            data = f.read(MAX_SCENE_FILE_BYTES + 1)
+        if len(data) > MAX_SCENE_FILE_BYTES:
+            raise LimitExceeded(f"a file of more than the {MAX_SCENE_FILE_BYTES} bytes a scene file "
+                                "may have", str(path), limit=MAX_SCENE_FILE_BYTES)
+        text = data.decode("utf-8")
     except FileNotFoundError:
         raise SceneError("no such file", str(path)) from None
     except (OSError, UnicodeDecodeError) as exc:
@@ -33,7 +38,9 @@ def load_scene(path: str | Path) -> Scene:
 
 
 def parse_scene_text(text: str, source: str = "scene") -> Scene:
-    """Parse scene text of any of the three formats, told apart by their content."""
+    """Parse scene text of any of the three formats, told apart by their content (after a byte
+    order mark, which some editors write and which would hide an OWL file's `<?xml`)."""
+    text = text.removeprefix("\ufeff")
     head = text.lstrip()[:512]
     if head.startswith("<") and ("rdf:RDF" in head or "<?xml" in head or "Ontology" in head):
         return scene_from_owl(text, source)

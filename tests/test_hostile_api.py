@@ -4,19 +4,23 @@ keeps answering small requests while expensive ones are refused or stopped."""
 
 import copy
 import json
+import os
+import socket
 import threading
 
 import pytest
 import requests
 
+from api.automaton import LIGHT_LETTERS
 from conftest import ServerProcess
-from kb.limits import MAX_DOCUMENT_DEPTH, MAX_DOCUMENT_VALUES, MAX_FORMULA_DEPTH, MAX_INTEGER_DIGITS, MAX_MAGNITUDE
+from kb.limits import (MAX_DOCUMENT_DEPTH, MAX_DOCUMENT_VALUES, MAX_FORMULA_DEPTH, MAX_INTEGER_DIGITS, MAX_MAGNITUDE,
+                       MAX_NORMAL_FORM_SIZE)
 from kb.local import SCENES_KEPT
 
 PROBLEM = "application/problem+json"
 DEEP_BODY = '{"scene_id": ' + "[" * 100_000 + "]" * 100_000 + "}"
 POSTS = ["/v1/scenes", "/v1/evaluate", "/v1/inference", "/v1/validity", "/v1/validity/batch",
-         "/v1/query", "/v1/plans"]
+         "/v1/query", "/v1/plans", "/v1/automaton"]  # the automaton's parser was json's own: a 500
 
 
 def problem(response, status, kind=None) -> dict:
@@ -55,11 +59,53 @@ def test_integers_of_5000_digits_are_422_on_every_post(server, path):
     assert body["limit"] == MAX_INTEGER_DIGITS and body["position"] == text.index("9")
 
 
+def raw_request(server, data: bytes) -> tuple[int, dict, bytes]:
+    """Send bytes as they are (requests would not send them) and read the answer whole."""
+    host, port = server.url.removeprefix("http://").split(":")
+    answer = b""
+    with socket.create_connection((host, int(port)), timeout=10) as conn:
+        try:  # a server that answers before it has read everything may reset the connection
+            conn.sendall(data)
+            conn.shutdown(socket.SHUT_WR)
+            while chunk := conn.recv(65536):
+                answer += chunk
+        except (BrokenPipeError, ConnectionResetError):
+            pass
+    head, _, body = answer.partition(b"\r\n\r\n")
+    lines = head.decode("latin-1").split("\r\n")
+    headers = dict(line.split(": ", 1) for line in lines[1:])
+    return int(lines[0].split()[1]), headers, body
+
+
+@pytest.mark.parametrize("data, status, kind", [
+    (b"GARBAGE\r\n\r\n", 400, "bad-request"),
+    (b"POST /v1/evaluate HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+     b"Transfer-Encoding: chunked\r\n\r\nzz\r\nabc\r\n0\r\n\r\n", 400, "bad-request"),
+    (b"POST /v1/evaluate HTTP/1.1\r\nHost: x\r\nContent-Length: -5\r\n\r\n", 400, "bad-request"),
+], ids=["request-line", "chunk", "content-length"])
+def test_requests_the_http_server_cannot_read_are_problems_too(server, data, status, kind):
+    answered, headers, body = raw_request(server, data)  # waitress's own answers were text/plain
+    assert answered == status and headers["Content-Type"] == PROBLEM
+    assert json.loads(body)["type"] == f"urn:ontoplan:problem:{kind}"
+
+
+def test_a_key_given_twice_is_422_naming_it(server, stored):
+    body = problem(post(server, "/v1/evaluate", '{"scene_id": "%s", "formula": "F p1", "formula": "F p2"}' % stored), 422)
+    assert body["field"] == "formula" and "more than once" in body["detail"]
+
+
 @pytest.mark.parametrize("formula", ["F " * 499 + "p1", " | ".join(["p1", "p2"] * 260)], ids=["nested", "chain"])
 def test_formulas_beyond_the_depth_limit_are_422(server, stored, formula):
     for path in ("/v1/evaluate", "/v1/plans"):  # a plan job is refused, not started to fail
         body = problem(post(server, path, {"scene_id": stored, "formula": formula}), 422, "limit-exceeded")
         assert body["limit"] == MAX_FORMULA_DEPTH and 0 < body["position"] < len(formula)
+
+
+def test_chains_of_iff_are_422_not_a_500_or_a_time_out(server, stored):
+    formula = " <-> ".join(["p1", "p2"] * 12)  # 2^23 copies of p1 in its negation normal form
+    for path, body in (("/v1/automaton", {"formula": formula}), ("/v1/evaluate", {"scene_id": stored, "formula": formula})):
+        body = problem(post(server, path, body), 422, "limit-exceeded")
+        assert body["limit"] == MAX_NORMAL_FORM_SIZE and formula[body["position"]:].startswith("<->")
 
 
 def test_yaml_uploads_nested_or_alias_bombs_are_422(server, scene_doc):
@@ -112,6 +158,35 @@ def test_a_corrupt_scene_file_is_left_out_of_the_list(server, scene_doc):
         requests.delete(f"{server.url}/v1/scenes/broken", headers=server.headers, timeout=10)
 
 
+def test_files_in_the_data_directory_that_are_not_records_are_left_out(server, scene_doc):
+    scenes = server.data_dir / "scenes"
+    good = json.loads((scenes / "scenario-a.json").read_text()) if (scenes / "scenario-a.json").exists() else None
+    record = {"id": "scenario-a", "revision": 1, "source": "json", "scene": scene_doc, "owl": None}
+    os.mkfifo(scenes / "fifo.json")  # its open waited for a writer, holding the store's lock
+    (scenes / "dir.json").mkdir()
+    (scenes / "copied.json").write_text(json.dumps(good or record))  # another id's record
+    (scenes / "revision.json").write_text(json.dumps(dict(record, id="revision", revision="x",
+                                                           scene=dict(scene_doc, name="revision"))))
+    (scenes / "owl.json").write_text(json.dumps(dict(record, id="owl", owl=5, scene=dict(scene_doc, name="owl"))))
+    odd = ["fifo", "dir", "copied", "revision", "owl"]
+    try:
+        listed = requests.get(f"{server.url}/v1/scenes", timeout=10)  # the string revision was a 500
+        assert listed.status_code == 200 and not set(odd) & {s["id"] for s in listed.json()["scenes"]}
+        for scene_id in odd:
+            problem(requests.get(f"{server.url}/v1/scenes/{scene_id}/ontology", timeout=10), 404, "unknown-scene")
+        for method in ("put", "delete"):  # a directory in the way was a 500
+            r = getattr(requests, method)(f"{server.url}/v1/scenes/dir", json=dict(scene_doc, name="dir"),
+                                          headers=server.headers, timeout=10)
+            assert problem(r, 409, "scene-unwritable")["field"] == "scene_id"
+        put = requests.put(f"{server.url}/v1/scenes/fifo", json=dict(scene_doc, name="fifo"),
+                           headers=server.headers, timeout=10)
+        assert put.status_code == 201 and (scenes / "fifo.json").is_file()
+    finally:
+        for scene_id in odd:
+            path = scenes / f"{scene_id}.json"
+            path.rmdir() if path.is_dir() else path.unlink(missing_ok=True)
+
+
 def test_query_answers_too_large_are_422(server):
     goal = "findall(A0, (findall(97, between(1, 90000, _), Cs), atom_codes(A0, Cs)), [A]), between(1, 600, N)"
     body = problem(post(server, "/v1/query", {"goal": goal, "limit": 1000}), 422, "query-answer-too-large")
@@ -120,10 +195,28 @@ def test_query_answers_too_large_are_422(server):
     assert small.status_code == 200 and len(small.json()["answers"]) == 600
 
 
+def test_a_huge_integer_answer_is_422_before_it_is_written_out(server):
+    r = post(server, "/v1/query", {"goal": "X is 2**100000000"})  # 30 million digits: 8 s to write
+    body = problem(r, 422, "query-answer-too-large")
+    assert body["field"] == "limit" and r.elapsed.total_seconds() < 3
+    small = post(server, "/v1/query", {"goal": "X is 2**100"})
+    assert small.status_code == 200 and small.json()["answers"] == [{"X": 2**100}]
+
+
+def test_an_answer_of_shared_subterms_is_422_and_leaves_no_worker_writing_it(server):
+    goal = "X0 = a, " + ", ".join(f"X{i} = f(X{i - 1}, X{i - 1})" for i in range(1, 41))  # 2^40 nodes
+    r = post(server, "/v1/query", {"goal": goal, "limit": 1})  # it was written out for hours
+    assert problem(r, 422, "query-answer-too-large")["field"] == "limit" and r.elapsed.total_seconds() < 5
+    small = post(server, "/v1/query", {"goal": goal.replace("41", "4").split(", X4 ")[0]})
+    assert small.status_code == 200 and small.json()["answers"][0]["X3"] == "f(f(f(a,a),f(a,a)),f(f(a,a),f(a,a)))"
+
+
 @pytest.mark.parametrize("change, field", [
     (lambda s: s["robot"].update(start=[50.0, 50.0, 0.0]), "robot.start"),
     (lambda s: s["robot"].update(start=[3.1, 1.5, 0.0]), "robot.start"),
     (lambda s: s["bodies"][-1]["box"].update(center=[20.0, 20.0]), "bodies[15].box"),
+    (lambda s: s["bodies"][-1]["box"].update(center=[9.9, 5.0]), "bodies[15].box"),
+    (lambda s: s["robot"].update(start=[2.85, 1.5, 0.0]), "robot.start"),
 ])
 def test_impossible_scenes_are_422(server, scene_doc, change, field):
     doc = copy.deepcopy(scene_doc)
@@ -198,3 +291,26 @@ def test_expensive_requests_beyond_the_slots_are_503_while_small_ones_answer(str
     assert health.status_code == 200
     with_token = requests.post(f"{strict.url}/v1/query", json={"goal": "X = 1"}, headers=strict.headers, timeout=30)
     assert with_token.status_code == 200 and with_token.json()["answers"] == [{"X": 1}]
+
+
+def test_automata_over_many_letters_are_expensive_requests(strict):
+    spin = {"goal": "between(1, inf, X), X < 0", "time_limit": 2}
+    many = {"formula": "F p1", "props": [f"r{i}" for i in range(LIGHT_LETTERS)]}  # and p1, ""
+    few = {"formula": "F p1", "props": ["r1"]}
+    outcome = {}
+
+    def hold_the_slot():
+        while requests.post(f"{strict.url}/v1/query", json=spin, timeout=30).status_code == 503:
+            pass
+
+    holder = threading.Thread(target=hold_the_slot)
+    holder.start()
+    while holder.is_alive() and "busy" not in outcome:
+        r = requests.post(f"{strict.url}/v1/automaton", json=many, timeout=30)
+        if r.status_code == 503:
+            outcome["busy"] = r
+            outcome["few"] = requests.post(f"{strict.url}/v1/automaton", json=few, timeout=30)
+    holder.join()
+    assert "busy" in outcome, "the automaton over many letters never waited for the slot"
+    assert problem(outcome["busy"], 503, "busy") and outcome["few"].status_code == 200
+    assert requests.post(f"{strict.url}/v1/automaton", json=many, headers=strict.headers, timeout=30).status_code == 200

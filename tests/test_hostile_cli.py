@@ -11,7 +11,8 @@ from conftest import ONTOPLAN
 from kb.errors import LimitExceeded
 from kb.limits import (MAX_AUTOMATON_STATES, MAX_BODIES, MAX_DOCUMENT_DEPTH, MAX_DOCUMENT_VALUES,
                        MAX_FORMULA_DEPTH, MAX_FORMULA_LENGTH, MAX_INTEGER_DIGITS, MAX_MAGNITUDE,
-                       MAX_NAME_LENGTH, MAX_SCENE_FILE_BYTES)
+                       MAX_NAME_LENGTH, MAX_NORMAL_FORM_SIZE, MAX_PLAN_STEPS, MAX_REGIONS,
+                       MAX_ROBUSTNESS_WORLDS, MAX_RUNS, MAX_SCENE_FILE_BYTES)
 from kb.paths import SCENES
 from kb.scene import scene_from_dict
 from ontoplan.cli import main
@@ -73,6 +74,17 @@ def test_formulas_longer_than_the_limit_are_refused(capsys):
     assert error["limit"] == MAX_FORMULA_LENGTH and error["position"] == MAX_FORMULA_LENGTH
 
 
+IFF_CHAIN = " <-> ".join(["p1", "p2"] * 12)  # 23 operators deep, 2^23 copies of p1 in its normal form
+
+
+@pytest.mark.parametrize("command", FORMULA_COMMANDS)
+def test_chains_of_iff_are_refused_before_their_normal_form_is_built(command, capsys):
+    error = refused([*FORMULA_COMMANDS[command], IFF_CHAIN], capsys)
+    assert error["limit"] == MAX_NORMAL_FORM_SIZE and 0 < error["position"] < len(IFF_CHAIN)
+    assert IFF_CHAIN[error["position"]:].startswith("<->")
+    assert main([*FORMULA_COMMANDS[command], " <-> ".join(["p1", "p2"] * 5), "--json"]) == 0
+
+
 def test_automata_beyond_the_limits_are_refused(capsys):
     conjunction = " & ".join(f"F q{i}" for i in range(18))  # 2^18 states
     assert refused(["automaton", "--formula", conjunction], capsys)["limit"] == MAX_AUTOMATON_STATES
@@ -116,6 +128,23 @@ def test_yaml_alias_bombs_are_refused(tmp_path, capsys, scene_a, field):
     assert error["limit"] == MAX_DOCUMENT_VALUES
 
 
+@pytest.mark.parametrize("suffix", [".json", ".yaml"])
+def test_a_key_given_twice_is_refused_not_one_value_dropped(tmp_path, capsys, scene_a, suffix):
+    if suffix == ".json":  # the second name of bodies[0] was the one read
+        text = json.dumps(scene_a).replace('"name": "r1-top-left"', '"name": "r1-top-left", "name": "other"', 1)
+    else:
+        text = yaml.safe_dump(scene_a) + "name: other\n"
+    error = refused(["evaluate", write(tmp_path, f"twice{suffix}", text)], capsys, "bad-input")
+    assert error["where"] == ("bodies[0].name" if suffix == ".json" else f"line {text.count(chr(10))}")
+    assert "'name' is given more than once" in error["message"]
+
+
+def test_yaml_merge_keys_may_still_be_overridden(tmp_path, capsys, scene_a):
+    text = yaml.safe_dump(scene_a).replace("robot:\n", "robot:\n  <<: {radius: 0.5, mass: 2.0}\n", 1)
+    assert main(["evaluate", write(tmp_path, "merge.yaml", text), "--json"]) == 0  # radius 0.2 overrides
+    assert json.loads(capsys.readouterr().out)["formula"]
+
+
 def test_huge_coordinates_are_refused(tmp_path, capsys, scene_a):
     scene_a["regions"][0]["polygon"] = [[1e308, 1e308], [-1e308, 1e308], [-1e308, -1e308]]
     error = refused(["evaluate", write(tmp_path, "huge.json", json.dumps(scene_a))], capsys)
@@ -132,6 +161,26 @@ def test_scenes_beyond_the_size_limits_are_refused(tmp_path, capsys, scene_a):
     assert refused(["evaluate", str(big)], capsys)["limit"] == MAX_SCENE_FILE_BYTES
 
 
+def test_a_file_that_never_ends_is_read_only_to_the_limit(capsys):
+    error = refused(["evaluate", "/dev/zero"], capsys)  # its size says 0 bytes
+    assert error["where"] == "/dev/zero" and error["limit"] == MAX_SCENE_FILE_BYTES
+
+
+@pytest.mark.parametrize("text", ["[" * 100_000 + "]" * 100_000, '{"controls": ' + "9" * 5000 + "}", None],
+                         ids=["nested", "digits", "endless"])
+def test_plan_files_that_json_cannot_read_are_refused(tmp_path, capsys, text):
+    plan = write(tmp_path, "trajectory.json", text) if text is not None else "/dev/zero"
+    error = refused(["execute", SCENARIO_A, "--plan", plan, "--quiet"], capsys,
+                    "bad-input" if text is not None else "limit-exceeded")
+    assert error["where"] == "--plan"
+
+
+def test_plan_files_of_more_steps_than_the_limit_are_refused_before_they_are_replayed(tmp_path, capsys):
+    plan = {"scene": "scenario-a", "formula": "F p1", "controls": [[0.0, 0.0]], "steps": [10**12]}  # it replayed them
+    error = refused(["execute", SCENARIO_A, "--plan", write(tmp_path, "long.json", json.dumps(plan)), "--quiet"], capsys)
+    assert error["where"] == "--plan.steps" and error["limit"] == MAX_PLAN_STEPS
+
+
 def test_names_longer_than_the_limit_are_refused(tmp_path, capsys, scene_a):
     scene_a["name"] = "a" * 300
     error = refused(["evaluate", write(tmp_path, "long.json", json.dumps(scene_a))], capsys)
@@ -142,10 +191,19 @@ def test_names_longer_than_the_limit_are_refused(tmp_path, capsys, scene_a):
     (lambda s: s["robot"].update(start=[50.0, 50.0, 0.0]), "robot.start"),
     (lambda s: s["robot"].update(start=[3.1, 1.5, 0.0]), "robot.start"),  # inside wall r1-side
     (lambda s: s["bodies"][-1]["box"].update(center=[20.0, 20.0]), "bodies[15].box"),
+    (lambda s: s["bodies"][-1]["box"].update(center=[9.9, 5.0]), "bodies[15].box"),  # across the edge
+    (lambda s: s["robot"].update(start=[0.1, 1.0, 0.0]), "robot.start"),  # its disc across the edge
+    (lambda s: s["robot"].update(start=[2.85, 1.5, 0.0]), "robot.start"),  # its disc in wall r1-side
 ])
 def test_impossible_scenes_are_bad_input(tmp_path, capsys, scene_a, change, field):
     change(scene_a)
     assert refused(["evaluate", write(tmp_path, "wrong.json", json.dumps(scene_a))], capsys, "bad-scene")["where"] == field
+
+
+def test_a_robot_may_touch_a_wall_and_the_edge(tmp_path, capsys, scene_a):
+    scene_a["robot"].update(start=[2.8, 0.2, 0.0])  # radius 0.2: wall r1-side's face is at x = 3.0
+    assert main(["evaluate", write(tmp_path, "touching.json", json.dumps(scene_a)), "--json"]) == 0
+    assert "Traceback" not in capsys.readouterr().err
 
 
 def test_scene_limits_are_counted_before_the_items_are_read(scene_a):
@@ -169,8 +227,44 @@ def test_a_seed_out_of_range_is_refused(argv, capsys):
     assert refused(argv, capsys, "bad-input")["where"] == "--seed"
 
 
+@pytest.mark.parametrize("argv, where, limit", [
+    (["plan", SCENARIO_A, "--robustness", str(10**10)], "--robustness", MAX_ROBUSTNESS_WORLDS),
+    (["bench", SCENARIO_A, "--runs", str(10**11)], "--runs", MAX_RUNS),  # it named --seed
+    (["bench", "--generate", "rooms=100000000"], "--generate", MAX_REGIONS),  # built 10^8 rooms first
+], ids=["robustness", "runs", "rooms"])
+def test_counts_of_worlds_runs_and_rooms_beyond_the_limits_are_refused_at_once(argv, where, limit, capsys):
+    error = refused(argv, capsys)
+    assert error["where"] == where and error["limit"] == limit
+
+
+@pytest.mark.parametrize("spec, fault", [("rooms=300", "nests deeper than 200"), ("flush=" + "9" * 70, "name")])
+def test_generated_scenes_beyond_a_limit_are_refused_before_the_campaign(tmp_path, capsys, spec, fault):
+    error = refused(["bench", "--generate", spec, "--runs", "1", "--out", str(tmp_path / "out")], capsys, "bad-input")
+    assert error["where"] == "--generate" and fault in error["message"]
+    assert not (tmp_path / "out").exists()  # no run was started to crash on it
+
+
+@pytest.mark.parametrize("option, value", [
+    ("--time-limit", "inf"), ("--time-limit", "1e308"), ("--grace", "nan"), ("--grace", "-1"),
+    ("--memory-limit", "-1"), ("--memory-limit", "1e300"), ("--scheduler", "no-port"),
+])  # tracebacks (inf, nan, 1e308 past a timeout's range, the address), or runs all crashed and exit 0
+def test_bench_options_that_cannot_bound_a_run_are_refused(tmp_path, capsys, option, value):
+    argv = ["bench", SCENARIO_A, "--runs", "1", "--out", str(tmp_path / "out"), option, value]
+    assert refused(argv, capsys, "bad-input")["where"] == option
+
+
 def run(*argv, timeout=120):
     return subprocess.run([str(ONTOPLAN), *argv], capture_output=True, text=True, timeout=timeout)
+
+
+def test_a_reader_that_stops_reading_gets_no_traceback():
+    props = ",".join(f"r{i}" for i in range(300))  # an answer of 600 KB, more than a pipe holds
+    argv = [str(ONTOPLAN), "automaton", "--formula", " & ".join(f"F p{i}" for i in range(7)), "--props", props, "--json"]
+    with subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE) as done:
+        assert done.stdout.read(10) == b'{"formula"'
+        done.stdout.close()  # as `| head -c 10` does: the rest was a BrokenPipeError's traceback
+        err = done.stderr.read().decode()
+        assert done.wait(timeout=60) == 0 and "Traceback" not in err, err
 
 
 def test_serve_refuses_a_host_it_cannot_bind_without_a_traceback():
@@ -179,6 +273,36 @@ def test_serve_refuses_a_host_it_cannot_bind_without_a_traceback():
     assert json.loads(done.stdout)["error"]["where"] == "--host"
     done = run("serve", "--threads", "0", "--json")
     assert done.returncode == 3 and json.loads(done.stdout)["error"]["where"] == "--threads"
+    for option in ("--threads", "--plan-workers", "--plan-queue"):  # 10^8 threads were started
+        done = run("serve", "--port", "0", option, str(10**8), "--json", timeout=20)
+        assert done.returncode == 3 and json.loads(done.stdout)["error"]["where"] == option
+    done = run("serve", "--port", "0", "--token-file", "/dev/zero", "--json", timeout=20)  # read without end
+    assert done.returncode == 3 and json.loads(done.stdout)["error"]["where"] == "--token-file"
+
+
+def test_owl_files_nested_deeper_than_the_limit_are_refused_before_rdflib_reads_them(tmp_path, capsys):
+    owl = tmp_path / "deep.owl"  # rdflib took 10 s over these 10^5 levels to find no scene in them
+    owl.write_text('<?xml version="1.0"?>\n<rdf:RDF xmlns:rdf="http://www.w3.org/1999/02/22-rdf-syntax-ns#">'
+                   + "<a>" * 100_000 + "</a>" * 100_000 + "</rdf:RDF>")
+    error = refused(["evaluate", str(owl)], capsys)
+    assert error["where"] == str(owl) and error["limit"] == MAX_DOCUMENT_DEPTH
+
+
+def test_an_owl_file_behind_a_byte_order_mark_is_read_as_owl(tmp_path, capsys):
+    owl = tmp_path / "scene.owl"
+    assert main(["formulate", SCENARIO_A, "-o", str(owl), "--json"]) == 0
+    owl.write_text("\ufeff" + owl.read_text())  # it was taken for YAML: "not valid YAML/JSON"
+    capsys.readouterr()
+    assert main(["evaluate", str(owl), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["simplified"] == "F (p1 & F (p2 & F p4))"
+
+
+@pytest.mark.parametrize("in_the_way", ["ontoplan.owl", "catalog-v001.xml", "scene.owl"])
+def test_formulate_writes_nothing_when_one_of_its_files_cannot_be_written(tmp_path, capsys, in_the_way):
+    (tmp_path / in_the_way).mkdir()  # scene.owl was written before the copy of the ontology failed
+    error = refused(["formulate", SCENARIO_A, "-o", str(tmp_path / "scene.owl")], capsys, "bad-input")
+    assert in_the_way in error["message"] and error["where"] == str(tmp_path / "scene.owl")
+    assert [p.name for p in tmp_path.iterdir()] == [in_the_way]
 
 
 def test_an_owl_file_with_a_word_for_a_number_gives_no_traceback(tmp_path):
@@ -189,3 +313,45 @@ def test_an_owl_file_with_a_word_for_a_number_gives_no_traceback(tmp_path):
     done = run("evaluate", str(owl))
     assert done.returncode == 3 and "Traceback" not in done.stderr
     assert "op:maxForce is not a number: 'heavy'" in done.stderr
+
+
+@pytest.mark.parametrize("url", ["http://127.0.0.1:99999", "http://localhost:abc", "http://[::1"])
+def test_a_knowledge_service_url_that_urllib_cannot_split_is_bad_input(url, capsys):
+    error = refused(["plan", SCENARIO_A, "--kb-url", url, "--quiet"], capsys, "bad-input")
+    assert error["where"] == "--kb-url" and url in error["message"]
+
+
+@pytest.mark.parametrize("value", ["abc", "-5", "nan", "inf"])
+def test_a_knowledge_service_timeout_that_is_not_seconds_is_named(value, capsys, monkeypatch):
+    monkeypatch.setenv("ONTOPLAN_KB_TIMEOUT", value)  # float() and the socket raised tracebacks
+    error = refused(["plan", SCENARIO_A, "--kb-url", "http://127.0.0.1:9", "--quiet"], capsys, "bad-input")
+    assert error["where"] == "ONTOPLAN_KB_TIMEOUT" and repr(value) in error["message"]
+
+
+@pytest.mark.parametrize("command", ["plan", "bench"])
+def test_an_output_directory_where_a_file_is_is_refused_before_any_work(tmp_path, capsys, command):
+    a_file = tmp_path / "a-file"
+    a_file.write_text("kept")
+    for out in (a_file, a_file / "below"):
+        argv = [command, SCENARIO_A, "--out", str(out), "--time-limit", "1"]
+        error = refused([*argv, "--quiet"] if command == "plan" else [*argv, "--runs", "1"], capsys, "bad-input")
+        assert error["where"] == "--out" and "is not a directory" in error["message"]
+    assert a_file.read_text() == "kept" and sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]
+
+
+@pytest.mark.parametrize("in_the_way", ["trajectory.json", "plan.gif"])
+def test_plan_refuses_an_output_file_that_is_a_directory_before_planning(tmp_path, capsys, in_the_way):
+    (tmp_path / in_the_way).mkdir()  # found after the plan, with trajectory.json and plan.png written
+    error = refused(["plan", SCENARIO_A, "--out", str(tmp_path), "--quiet"], capsys, "bad-input")
+    assert error["where"] == "--out" and in_the_way in error["message"]
+    assert [p.name for p in tmp_path.iterdir()] == [in_the_way]
+
+
+def test_serve_refuses_a_data_directory_it_cannot_make_without_a_traceback(tmp_path):
+    a_file = tmp_path / "a-file"
+    a_file.write_text("kept")
+    for data_dir in (a_file, a_file / "below"):
+        done = run("serve", "--port", "0", "--data-dir", str(data_dir), "--json")
+        assert done.returncode == 3 and "Traceback" not in done.stderr
+        assert json.loads(done.stdout)["error"]["where"] == "--data-dir"
+    assert a_file.read_text() == "kept"

@@ -11,9 +11,14 @@ from __future__ import annotations
 import sys
 from typing import TextIO
 
-from kb.errors import BadInput
-from kb.limits import check_seed
+from kb.errors import BadInput, LimitExceeded
+from kb.limits import MAX_ROBUSTNESS_WORLDS, check_seed
+from ontoplan.commands import check_out_dir
 from planner_backend.plan import PLANNERS
+
+
+#: What a solved plan writes into --out (planner_backend/plan.py).
+OUT_FILES = ("trajectory.json", "plan.png", "plan.gif")
 
 
 def register(subparsers):
@@ -105,6 +110,8 @@ def _knowledge_base(url: str | None):
     try:
         return RemoteKnowledgeBase(url)
     except BadInput as exc:
+        if exc.where != "url":  # $ONTOPLAN_KB_TIMEOUT, named as it is
+            raise
         raise BadInput(exc.reason, "--kb-url") from None
 
 
@@ -117,6 +124,9 @@ def run(args):
     check_seed(args.seed, "--seed")
     if args.robustness is not None and args.robustness < 1:
         raise BadInput(f"must be a positive number of worlds, got {args.robustness}", "--robustness")
+    if args.robustness is not None and args.robustness > MAX_ROBUSTNESS_WORLDS:
+        raise LimitExceeded(f"{args.robustness} worlds, more than the {MAX_ROBUSTNESS_WORLDS} allowed",
+                            "--robustness", limit=MAX_ROBUSTNESS_WORLDS)
     model = error_model(args) if args.robustness is not None else None
     scene = load_scene(args.scene)
     if model is not None:
@@ -124,6 +134,7 @@ def run(args):
 
         check_scene(scene, "--robustness")
     out_dir = args.out if args.out is not None else f"out/{scene.name}"
+    check_out_dir(out_dir, "--out", OUT_FILES)
     progress = None if args.quiet else ProgressLine()
     try:
         result = run_plan(scene, formula=args.formula, seed=args.seed, time_limit=args.time_limit,

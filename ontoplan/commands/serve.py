@@ -10,10 +10,15 @@ import errno
 import signal
 import sys
 
-from kb.errors import BadInput
+from kb.errors import BadInput, LimitExceeded
+from ontoplan.commands import check_out_dir
 
 #: Errors of binding that are the port's fault (taken, or privileged), not the host's.
 _PORT_ERRORS = (errno.EADDRINUSE, errno.EACCES)
+#: The most worker threads, plan processes and waiting plan jobs a service may be started with.
+MAX_THREADS = 1024
+MAX_PLAN_WORKERS = 256
+MAX_PLAN_QUEUE = 10_000
 
 
 def register(subparsers):
@@ -46,10 +51,14 @@ def run(args):
     if not 0 <= args.port <= 65535:
         raise BadInput(f"expected a port in 0..65535, got {args.port}", "--port")
     heavy = args.heavy_requests if args.heavy_requests is not None else max(1, args.threads // 4)
-    for option, value, least in (("--threads", args.threads, 1), ("--plan-workers", args.plan_workers, 1),
-                                 ("--plan-queue", args.plan_queue, 0), ("--heavy-requests", heavy, 1)):
+    for option, value, least, most in (("--threads", args.threads, 1, MAX_THREADS),
+                                       ("--plan-workers", args.plan_workers, 1, MAX_PLAN_WORKERS),
+                                       ("--plan-queue", args.plan_queue, 0, MAX_PLAN_QUEUE),
+                                       ("--heavy-requests", heavy, 1, MAX_THREADS)):
         if value < least:
             raise BadInput(f"must be >= {least}, got {value}", option)
+        if value > most:  # each a thread or a process started (or a job kept) before it is needed
+            raise LimitExceeded(f"{value}, more than the {most} allowed", option, limit=most)
     if heavy >= args.threads:
         raise BadInput(f"must be fewer than --threads ({args.threads}), so that small requests "
                        f"always find a worker; got {heavy}", "--heavy-requests")
@@ -63,9 +72,13 @@ def run(args):
     # behind threads busy in Python (validating a large scene) before it gets its turn
     sys.setswitchinterval(0.001)
     data_dir = args.data_dir or str(default_data_dir())
-    app = create_app({"DATA_DIR": data_dir, "API_TOKEN": token,
-                      "PLAN_WORKERS": args.plan_workers, "PLAN_QUEUE": args.plan_queue,
-                      "REASONING_TIME_LIMIT": args.time_limit, "HEAVY_REQUESTS": heavy})
+    check_out_dir(data_dir, "--data-dir")
+    try:
+        app = create_app({"DATA_DIR": data_dir, "API_TOKEN": token,
+                          "PLAN_WORKERS": args.plan_workers, "PLAN_QUEUE": args.plan_queue,
+                          "REASONING_TIME_LIMIT": args.time_limit, "HEAVY_REQUESTS": heavy})
+    except OSError as exc:  # the data directory's folders cannot be made
+        raise BadInput(f"cannot use {data_dir!r} for the data: {exc.strerror or exc}", "--data-dir") from None
     # waitress buffers bodies up to this size; the app refuses those over MAX_BODY itself, as a
     # problem+json 413 (waitress's own 413, beyond this, is plain text)
     try:
@@ -76,6 +89,7 @@ def run(args):
         raise BadInput(f"cannot listen on {args.host!r} port {args.port}: {reason}",
                        "--port" if isinstance(exc, OSError) and exc.errno in _PORT_ERRORS
                        else "--host") from None
+    _answer_waitress_errors_as_problems(server)
     host, port = server.socket.getsockname()[:2]
     print(f"ontoplan serve: http://{host}:{port}/ (data in {data_dir}; "
           f"{'writes need the token' if token else 'no API token: writes are refused'})",
@@ -89,3 +103,38 @@ def run(args):
     finally:
         server.close()
     return {"stopped": True, "url": f"http://{host}:{port}/"}, 0
+
+
+def _answer_waitress_errors_as_problems(server) -> None:
+    """waitress answers what it cannot read itself (a bad request line or chunk, headers over its
+    limit, a body over max_request_body_size, a bad Content-Length) before the app sees it, in
+    text/plain; its channels are made to answer those as application/problem+json like every
+    other error of the service (docs/CONTRACT.md, section 4)."""
+    import json
+
+    from waitress.channel import HTTPChannel
+    from waitress.server import BaseWSGIServer
+    from waitress.task import ErrorTask
+
+    from api.problems import PROBLEM_MIME, Problem
+
+    kinds = {400: "bad-request", 413: "body-too-large", 431: "header-fields-too-large"}
+
+    class ProblemErrorTask(ErrorTask):
+        def execute(self):
+            error = self.request.error
+            problem = Problem(error.code, kinds.get(error.code, "http-error"), str(error.body),
+                              title=error.reason)
+            body = json.dumps(problem.body()).encode("utf-8")
+            self.status = f"{error.code} {error.reason}"
+            self.response_headers.append(("Content-Type", PROBLEM_MIME))
+            self.set_close_on_finish()
+            self.content_length = len(body)
+            self.write(body)
+
+    class ProblemChannel(HTTPChannel):
+        error_task_class = ProblemErrorTask
+
+    for listener in (server, *getattr(server, "map", {}).values()):
+        if isinstance(listener, BaseWSGIServer):
+            listener.channel_class = ProblemChannel
