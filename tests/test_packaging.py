@@ -1,5 +1,6 @@
 """A non-editable install runs: the wheel carries the rule base, the ontology, the rules of
-/v1/query and the web page, which live beside the packages (kb/paths.py), not inside them."""
+/v1/query and every file of the web page, which live beside the packages (kb/paths.py) or are
+not Python."""
 
 import json
 import os
@@ -9,6 +10,7 @@ import sys
 import zipfile
 from pathlib import Path
 
+from api.page import STATIC
 from kb.paths import ROOT, SCENES
 
 
@@ -24,7 +26,8 @@ def test_wheel_carries_the_rules_and_an_install_of_it_evaluates(tmp_path):
     names = set(zipfile.ZipFile(wheel).namelist())
     for rules in (ROOT / "prolog_rules").glob("*.pl"):
         assert f"prolog_rules/{rules.name}" in names
-    assert {"ontologies/ontoplan.owl", "api/query.pl", "api/static/index.html"} <= names
+    assert {"ontologies/ontoplan.owl", "api/query.pl"} <= names
+    assert {f"api/static/{p.relative_to(STATIC)}" for p in STATIC.rglob("*") if p.is_file()} <= names
 
     target = tmp_path / "site"
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target),
