@@ -79,6 +79,7 @@ class Knowledge:
         if scene is None:
             return self._run_query(goal, [], limit, time_limit)
         with self._using(scene, self.time_limit + time_limit) as scene_id:
+            self.kb.with_graph(scene_id)  # the goal may read the scene's triples
             return self._run_query(goal, [("Scene", scene_id)], limit, time_limit)
 
     def _run_query(self, goal: str, presets: list, limit: int, time_limit: float):

@@ -2,12 +2,14 @@
 
 Every answer is one query to the rule base (prolog_rules/), made through the process's SWI-Prolog
 with the values passed as terms; the typed results are turned into the JSON of
-ARCHITECTURE.md ("Knowledge answers"). Loading formulates the scene as OWL (kb.formulation,
-its triples as N-Triples), loads it into its own graph of the semweb store, and hands the rules the
-geometric facts of its regions (kb.geometry). Scene ids are the scene's name plus a short hash
-of its content, so loading the same scene again is free and an edited scene gets a new id.
+ARCHITECTURE.md ("Knowledge answers"). Loading hands the rules the facts of the scene's
+individuals as one term (scene_kb:assert_scene/2: what the rules would read from its OWL), and the
+geometric facts of its regions (kb.geometry); the scene's triples, its formulation as OWL
+(kb.formulation, as N-Triples), go into its own graph of the semweb store only when a goal is to
+read them (`with_graph`: /v1/query). Scene ids are the scene's name plus a short hash of its
+content, so loading the same scene again is free and an edited scene gets a new id.
 
-In the rule base a scene's individuals are named in an ontology of a *slot*
+In the triple store a scene's individuals are named in an ontology of a *slot*
 (`http://www.ontoplan.org/scenes/loaded/<slot>.owl#<name>`), numbered from 0 and taken again by a
 later scene once its scene is unloaded: SWI-Prolog's triple store keeps an entry for every IRI it
 ever held, so IRIs made of ever new scene names would grow a long-running service without bound.
@@ -71,6 +73,7 @@ _UNLOADED: OrderedDict[str, Scene] = OrderedDict()
 _TABLE_LOCK = threading.Lock()  # guards _SCENES, _IN_USE and _UNLOADED
 _LOAD_LOCK = threading.Lock()  # one load or unload at a time: a scene's facts are not interleaved
 _SLOTS: dict[str, int] = {}  # scene id -> its slot (see the module docstring); _LOAD_LOCK held
+_GRAPHS: set[str] = set()  # scene ids whose triples are in the store; _LOAD_LOCK held
 
 
 def scene_id_of(scene: Scene) -> str:
@@ -117,6 +120,21 @@ class LocalKnowledgeBase:
         self._engine.once("scene_kb", "unload_scene", scene_id)
         self._engine.once("accessibility", "set_region_access", scene_id, [])
         _SLOTS.pop(scene_id, None)
+        _GRAPHS.discard(scene_id)
+
+    def with_graph(self, scene_id: str) -> None:
+        """Put the triples of the scene loaded under `scene_id` into its graph of the semweb
+        store, for goals that read the store; the caller holds the scene (`using`)."""
+        scene = self._loaded(scene_id).scene
+        with _LOAD_LOCK:
+            if scene_id in _GRAPHS:
+                return
+            slot = _SLOTS.get(scene_id)
+            if slot is None:  # unloaded meanwhile: not held, as this method asks
+                raise BadInput(f"no scene loaded with id {shown(scene_id)}", "scene_id")
+            text = scene_to_ntriples(scene, f"{SCENES_BASE}loaded/{slot}.owl")
+            self._ask("scene_kb", "load_scene_graph", scene_id, PString(text), "ntriples")
+            _GRAPHS.add(scene_id)
 
     def holds(self, scene: Scene) -> bool:
         """Whether `scene` is loaded (asking about it now costs no load)."""
@@ -142,14 +160,13 @@ class LocalKnowledgeBase:
 
     def _load(self, scene: Scene, scene_id: str) -> _Loaded:
         try:
-            # the geometry of the fixed bodies is computed in a thread while the rule base loads
-            # the scene: both release the GIL, and for 10^4 bodies each takes a second or more
+            # the geometry of the fixed bodies is computed in a thread while the rule base finds
+            # the kinds of the bodies: both release the GIL, and for 10^4 bodies each takes a
+            # good part of a second
             with ThreadPoolExecutor(1, thread_name_prefix="reachability") as pool:
                 reachability = pool.submit(Reachability, scene)
-                slot = min(set(range(len(_SLOTS) + 1)) - set(_SLOTS.values()))
-                _SLOTS[scene_id] = slot
-                text = scene_to_ntriples(scene, f"{SCENES_BASE}loaded/{slot}.owl")
-                self._ask("scene_kb", "load_scene", scene_id, PString(text), "ntriples")
+                _SLOTS[scene_id] = min(set(range(len(_SLOTS) + 1)) - set(_SLOTS.values()))
+                self._ask("scene_kb", "assert_scene", scene_id, _facts_term(scene))
                 (text,) = self._ask("answers", "static_answer", scene_id, Var())
                 static = {row[0]: (row[1], row[2]) for row in _json(text, "static_answer")}
                 unmovable = [name for name, (_, kind) in static.items() if kind in UNMOVABLE_KINDS]
@@ -297,6 +314,19 @@ def _translated(exc: PrologError) -> Exception:
 
 
 # --- JSON <-> terms ---------------------------------------------------------------------------
+
+
+def _facts_term(scene: Scene) -> Compound:
+    """The facts of `scene` as scene_kb:assert_scene/2 takes them, the numbers its formulation
+    writes (scene_kb:graph_facts/2 reads the same term from the scene's OWL)."""
+    r = scene.robot
+    bodies = [Compound("body", b.name, *map(float, (*b.box.center, b.box.yaw, *b.box.size)),
+                       Compound("movable", float(b.mass), float(b.friction), list(b.push_axes))
+                       if b.movable else "fixed")
+              for b in scene.bodies]
+    return Compound("scene", Compound("workspace", *map(float, scene.workspace)),
+                    Compound("robot", float(r.radius), float(r.max_force), *map(float, r.start)),
+                    float(scene.gravity), bodies, [region.name for region in scene.regions])
 
 
 def _state_term(loaded: _Loaded, state, where: str = "state") -> Compound:

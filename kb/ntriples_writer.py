@@ -1,5 +1,5 @@
-"""A formulated scene as N-Triples, the text the rule base loads (kb.local): the triples of
-kb.formulation, one a line. SWI-Prolog reads N-Triples with a parser written in C, RDF/XML with
+"""A formulated scene as N-Triples, the text the rule base loads into its triple store (kb.local,
+when a query reads a scene's triples): the triples of kb.formulation, one a line. SWI-Prolog reads N-Triples with a parser written in C, RDF/XML with
 one written in Prolog, which takes longer for the same triples (bench/README.md, large scenes)."""
 
 from __future__ import annotations

@@ -1,6 +1,9 @@
 :- module(scene_kb,
     [ load_scene/2,            % +Scene, +RdfXml
       load_scene/3,            % +Scene, +Text, +Format
+      assert_scene/2,          % +Scene, +Facts
+      load_scene_graph/3,      % +Scene, +Text, +Format
+      graph_facts/2,           % +Scene, -Facts
       unload_scene/1,          % +Scene
       scene_loaded/2,          % ?Scene, ?Generation
       scene_derived/3,         % ?Scene, :Derive, -Value
@@ -19,12 +22,18 @@
     ]).
 /** <module> Scene access: the only module that reads the semweb store
 
-A scene (RDF/XML written by OntologyFormulation) is loaded into its own named graph, the
-project ontology (ontologies/ontoplan.owl) once into the graph `ontoplan`. On load, the scene's
-individuals are read once into facts indexed by the scene's graph name, because the planner asks
-for the same numbers thousands of times per second and must not pay RDF lookups for each. What
-other modules derive from those facts alone (kinds of the bodies, fixed footprints) they keep with
-scene_derived/3, computed once per load of the scene.
+A scene (RDF/XML or N-Triples written by OntologyFormulation) is loaded into its own named
+graph, the project ontology (ontologies/ontoplan.owl) once into the graph `ontoplan`. On load, the
+scene's individuals are read once into facts indexed by the scene's graph name (graph_facts/2),
+because the planner asks for the same numbers thousands of times per second and must not pay RDF
+lookups for each. What other modules derive from those facts alone (kinds of the bodies, fixed
+footprints) they keep with scene_derived/3, computed once per load of the scene.
+
+The Python side, which formulates every scene it loads itself, hands the rules the same facts as
+one term instead (assert_scene/2), and the scene's triples only when a query reads the store
+(load_scene_graph/3): the triple store's load was most of the time of loading a scene of 10^4
+bodies (bench/README.md, large scenes), for facts the rules then read out of it again. That the
+two ways give the same facts is tested (scene_kb.plt, tests/test_scene_facts.py).
 
 Bodies, regions and the robot are individuals `<scene-iri>#<name>`; their names are the IRI
 fragments. Kinds: `fixed` (op:FixedBody) or `movable` (op:MovableBody).
@@ -68,15 +77,82 @@ load_scene(Scene, RdfXml) :-
 load_scene(Scene, Text, Format) :-
     ensure_ontology,
     unload_scene(Scene),
-    atomic_list_concat(['http://www.ontoplan.org/scenes/', Scene, '.owl'], Base),
+    scene_base(Scene, Base),
     setup_call_cleanup(
         open_string(Text, In),
         catch(rdf_load(In, [graph(Scene), format(Format), base_uri(Base), silent(true)]),
               E, (unload_scene(Scene), not_rdf(E))),
         close(In)),
-    catch(read_scene(Scene), Error, (unload_scene(Scene), throw(Error))),
+    catch(( graph_facts(Scene, Facts), assert_facts(Scene, Facts) ), Error,
+          ( unload_scene(Scene), throw(Error) )),
+    new_generation(Scene).
+
+%! assert_scene(+Scene:atom, +Facts) is det.
+%
+%  Make Facts the facts of scene Scene, replacing what was there (its graph too), without its
+%  triples. Facts is what graph_facts/2 reads from a scene's graph:
+%  `scene(workspace(XMin, YMin, XMax, YMax), robot(Radius, MaxForce, X, Y, Yaw), Gravity, Bodies,
+%  Regions)`, Bodies `body(Name, X, Y, Yaw, SizeX, SizeY, Movable)` in the scene's order with
+%  Movable `fixed` or `movable(Mass, Mu, Axes)`, Regions the regions' names in order; numbers are
+%  floats. Throws ontoplan(bad_scene(Message)) for a term of another shape.
+assert_scene(Scene, Facts) :-
+    ensure_ontology,
+    unload_scene(Scene),
+    catch(assert_facts(Scene, Facts), Error, ( unload_scene(Scene), throw(Error) )),
+    new_generation(Scene).
+
+%! load_scene_graph(+Scene:atom, +Text:string, +Format) is det.
+%
+%  Load the triples of scene Scene, whose facts assert_scene/2 made, into its graph (as
+%  load_scene/3 would; nothing when the graph is there): for goals that read the store.
+load_scene_graph(Scene, _, _) :-
+    rdf_graph(Scene), !.
+load_scene_graph(Scene, Text, Format) :-
+    scene_base(Scene, Base),
+    setup_call_cleanup(
+        open_string(Text, In),
+        catch(rdf_load(In, [graph(Scene), format(Format), base_uri(Base), silent(true)]),
+              E, (unload_graph(Scene), not_rdf(E))),
+        close(In)).
+
+scene_base(Scene, Base) :-
+    atomic_list_concat(['http://www.ontoplan.org/scenes/', Scene, '.owl'], Base).
+
+unload_graph(Scene) :-
+    ( rdf_graph(Scene) -> rdf_unload_graph(Scene) ; true ).
+
+new_generation(Scene) :-
     flag(scene_generation, Generation, Generation + 1),
     assertz(scene_loaded(Scene, Generation)).
+
+%  assert_facts(+Scene, +Facts): the facts of assert_scene/2.
+assert_facts(G, scene(workspace(X0, Y0, X1, Y1), robot(Radius, MaxForce, X, Y, Yaw), Gravity,
+                      Bodies, Regions)) :-
+    is_list(Bodies), is_list(Regions), !,
+    assertz(workspace(G, X0, Y0, X1, Y1)),
+    assertz(robot_radius(G, Radius)),
+    assertz(robot_max_force(G, MaxForce)),
+    assertz(robot_start(G, X, Y, Yaw)),
+    assertz(gravity(G, Gravity)),
+    maplist(assert_body(G), Bodies),
+    forall(member(R, Regions), assertz(region(G, R))).
+assert_facts(_, Facts) :-
+    bad_scene("not the facts of a scene: ~q", [Facts]).
+
+assert_body(G, body(Name, X, Y, Yaw, SX, SY, Movable)) :-
+    (   Movable == fixed -> Kind = fixed
+    ;   Movable = movable(Mass, Mu, Axes), is_list(Axes) -> Kind = movable
+    ;   bad_scene("body ~q is neither fixed nor movable(Mass, Mu, Axes): ~q", [Name, Movable])
+    ),
+    assertz(body(G, Name, Kind)),
+    assertz(body_size(G, Name, SX, SY)),
+    assertz(body_scene_pose(G, Name, X, Y, Yaw)),
+    (   Kind == movable
+    ->  assertz(body_mass(G, Name, Mass)),
+        assertz(body_friction(G, Name, Mu)),
+        forall(member(Axis, Axes), assertz(body_push_axis(G, Name, Axis)))
+    ;   true
+    ).
 
 %! scene_loaded(?Scene, ?Generation) is nondet.
 %
@@ -131,7 +207,7 @@ stale_or_replaced(Scene, Derive, derived(S, D, G, _)) :-
 %  Remove the scene's graph and everything read from it or derived from it (no-op for an unknown
 %  scene).
 unload_scene(Scene) :-
-    ( rdf_graph(Scene) -> rdf_unload_graph(Scene) ; true ),
+    unload_graph(Scene),
     forall(member(P/N, [workspace/5, robot_radius/2, robot_max_force/2, robot_start/4, gravity/2,
                         body/3, body_size/4, body_scene_pose/5, body_mass/3, body_friction/3,
                         body_push_axis/3, region/2, scene_loaded/2, derived_/4]),
@@ -158,22 +234,22 @@ bad_scene(Format, Args) :-
     format(string(Message), Format, Args),
     throw(ontoplan(bad_scene(Message))).
 
-%  read_scene(+Scene) is det.
-%  Read the scene's individuals into facts; the graph must hold exactly one op:Scene.
-read_scene(G) :-
+%! graph_facts(+Scene:atom, -Facts) is det.
+%  The facts (as assert_scene/2 takes them) of the individuals in the graph of Scene, which must
+%  hold exactly one op:Scene; throws ontoplan(bad_scene(Message)) naming what is missing.
+graph_facts(G, scene(Workspace, Robot, Gravity, Bodies, Regions)) :-
     findall(S, rdf(S, rdf:type, op:'Scene', G), Scenes),
     (   Scenes = [S] -> true
     ;   Scenes = [] -> bad_scene("no individual of op:Scene", [])
     ;   bad_scene("more than one individual of op:Scene", [])
     ),
-    read_workspace(G, S),
-    read_robot(G, S),
+    read_workspace(G, S, Workspace),
+    read_robot(G, S, Robot),
     number_value(G, S, gravity, Gravity),    % formulation writes it: its default is kb.scene.GRAVITY
-    assertz(gravity(G, Gravity)),
-    listed(G, S, op:hasBody, Bodies),
-    maplist(read_body(G), Bodies),
-    listed(G, S, op:hasRegion, Regions),
-    forall(member(R, Regions), ( fragment(R, Name), assertz(region(G, Name)) )).
+    listed(G, S, op:hasBody, BodyIndividuals),
+    maplist(read_body(G), BodyIndividuals, Bodies),
+    listed(G, S, op:hasRegion, RegionIndividuals),
+    maplist(fragment, RegionIndividuals, Regions).
 
 %  listed(+Graph, +Scene, +Property, -Individuals): the individuals the scene links by Property,
 %  in the order of their op:listIndex (those without one last, by name), as formulation wrote
@@ -190,25 +266,21 @@ listed(G, S, P, Individuals) :-
     keysort(Keyed, Sorted),
     pairs_values(Sorted, Individuals).
 
-read_workspace(G, S) :-
+read_workspace(G, S, workspace(X0, Y0, X1, Y1)) :-
     (   rdf(S, op:hasWorkspace, W, G) -> true
     ;   bad_scene("the scene has no op:hasWorkspace", [])
     ),
-    maplist(number_value(G, W), [xMin, yMin, xMax, yMax], [X0, Y0, X1, Y1]),
-    assertz(workspace(G, X0, Y0, X1, Y1)).
+    maplist(number_value(G, W), [xMin, yMin, xMax, yMax], [X0, Y0, X1, Y1]).
 
-read_robot(G, S) :-
+read_robot(G, S, robot(Radius, MaxForce, X, Y, Yaw)) :-
     (   rdf(S, op:hasRobot, R, G) -> true
     ;   bad_scene("the scene has no op:hasRobot", [])
     ),
     maplist(number_value(G, R), [radius, maxForce, startX, startY],
             [Radius, MaxForce, X, Y]),
-    optional_number(G, R, startYaw, 0.0, Yaw),
-    assertz(robot_radius(G, Radius)),
-    assertz(robot_max_force(G, MaxForce)),
-    assertz(robot_start(G, X, Y, Yaw)).
+    optional_number(G, R, startYaw, 0.0, Yaw).
 
-read_body(G, B) :-
+read_body(G, B, body(Name, X, Y, Yaw, SX, SY, Movable)) :-
     fragment(B, Name),
     (   individual_of(G, B, op:'FixedBody') -> Kind = fixed
     ;   individual_of(G, B, op:'MovableBody') -> Kind = movable
@@ -216,16 +288,12 @@ read_body(G, B) :-
     ),
     maplist(number_value(G, B), [centerX, centerY, sizeX, sizeY], [X, Y, SX, SY]),
     optional_number(G, B, yaw, 0.0, Yaw),
-    assertz(body(G, Name, Kind)),
-    assertz(body_size(G, Name, SX, SY)),
-    assertz(body_scene_pose(G, Name, X, Y, Yaw)),
     (   Kind == movable
     ->  number_value(G, B, mass, Mass),
         number_value(G, B, frictionCoefficient, Mu),
-        assertz(body_mass(G, Name, Mass)),
-        assertz(body_friction(G, Name, Mu)),
-        read_push_axes(G, B, Name)
-    ;   true
+        read_push_axes(G, B, Axes),
+        Movable = movable(Mass, Mu, Axes)
+    ;   Movable = fixed
     ).
 
 %  individual_of(+Graph, +I, +Class): I is asserted in Graph to be of Class or of a subclass
@@ -236,10 +304,9 @@ individual_of(G, I, Class) :-
     rdf_reachable(C, rdfs:subClassOf, Class), !.
 
 %  A movable body without op:allowsPushAxis may be pushed along both axes (the contract's default).
-read_push_axes(G, B, Name) :-
+read_push_axes(G, B, Axes) :-
     findall(Axis, ( rdf(B, op:allowsPushAxis, A, G), push_axis(A, Axis) ), Found),
-    (   Found == [] -> Axes = [x, y] ; sort(Found, Axes) ),
-    forall(member(Axis, Axes), assertz(body_push_axis(G, Name, Axis))).
+    (   Found == [] -> Axes = [x, y] ; sort(Found, Axes) ).
 
 push_axis(A, x) :- rdf_equal(A, op:'AxisX').
 push_axis(A, y) :- rdf_equal(A, op:'AxisY').

@@ -34,6 +34,46 @@ test(body_numbers, [setup(load_fixture(classes, kb_c)), cleanup(unload_scene(kb_
     body_friction(kb_c, 'heavy-box', 0.5),
     \+ body_mass(kb_c, wall, _).
 
+%  The facts of a scene asserted from the term graph_facts/2 reads are those its load made, and
+%  asserting them leaves no graph: the rules answer the same either way (kb/local.py asserts).
+test(asserted_facts_are_the_loaded_ones,
+     [setup(load_fixture(classes, kb_c)), cleanup((unload_scene(kb_c), unload_scene(kb_a)))]) :-
+    graph_facts(kb_c, Facts),
+    assert_scene(kb_a, Facts),
+    \+ rdf_graph(kb_a),
+    scene_loaded(kb_a, _),
+    forall(member(P/N, [workspace/5, robot_radius/2, robot_max_force/2, robot_start/4, gravity/2,
+                        body/3, body_size/4, body_scene_pose/5, body_mass/3, body_friction/3,
+                        body_push_axis/3, region/2]),
+           ( facts_of(kb_c, P, N, Loaded), facts_of(kb_a, P, N, Asserted),
+             assertion(Loaded == Asserted) )),
+    assertion(classification:body_kind(kb_a, 'heavy-box', immovable)).
+
+test(asserted_facts_of_another_shape_refused, [cleanup(unload_scene(kb_a))]) :-
+    catch(assert_scene(kb_a, scene(nothing)), ontoplan(bad_scene(Message)), true),
+    sub_string(Message, 0, _, _, "not the facts of a scene"),
+    \+ scene_loaded(kb_a, _).
+
+%  A scene's graph added to its asserted facts holds its triples and leaves its facts alone.
+test(graph_added_to_asserted_facts, [cleanup(unload_scene(kb_a))]) :-
+    rules_directory(Dir),
+    format(atom(File), '~w/fixtures/classes.owl', [Dir]),
+    read_file_to_string(File, Text, []),
+    load_scene(kb_c, Text), graph_facts(kb_c, Facts), unload_scene(kb_c),
+    assert_scene(kb_a, Facts),
+    scene_loaded(kb_a, Generation),
+    load_scene_graph(kb_a, Text, xml),
+    rdf_graph(kb_a),
+    scene_loaded(kb_a, Generation),
+    graph_facts(kb_a, Facts).
+
+%  facts_of(+Scene, +Name, +Arity, -Rows): the facts of Name/Arity for Scene, in order, without
+%  the scene argument.
+facts_of(Scene, Name, Arity, Rows) :-
+    functor(Head, Name, Arity),
+    arg(1, Head, Scene),
+    findall(Row, ( scene_kb:Head, Head =.. [_, _|Row] ), Rows).
+
 test(push_axes, [setup(load_fixture(classes, kb_c)), cleanup(unload_scene(kb_c))]) :-
     findall(A, body_push_axis(kb_c, cart, A), [x]),
     findall(A, body_push_axis(kb_c, 'free-box', A), [x, y]),     % none asserted: both

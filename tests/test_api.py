@@ -126,6 +126,22 @@ def test_queries_with_side_effects_are_refused(client, goal, culprit):
     assert body["predicate"] == culprit and body["field"] == "goal"
 
 
+def test_a_query_naming_a_scene_reads_its_triples(client, scene_doc, auth):
+    """The rules take a scene's facts without its triples; a query that names the scene finds
+    them in the store, the same numbers as the rules' facts."""
+    bodies = [dict(b, name="crate-q") if b["name"] == "box-1" else b for b in scene_doc["bodies"]]
+    client.post("/v1/scenes", json=dict(scene_doc, name="triples-q", bodies=bodies), headers=auth)
+    mass = "http://www.ontoplan.org/ontology/ontoplan.owl#mass"
+    goal = f"rdf(I, '{mass}', literal(type(_, M))), sub_atom(I, _, _, 0, '#crate-q')"
+    assert client.post("/v1/evaluate", json={"scene_id": "triples-q"}).status_code == 200  # loaded
+    assert client.post("/v1/query", json={"goal": goal}).get_json()["answers"] == []  # no triples yet
+    answer = client.post("/v1/query", json={"goal": goal, "scene_id": "triples-q"}).get_json()
+    (found,) = answer["answers"]
+    assert found["I"].startswith("http://www.ontoplan.org/scenes/loaded/") and float(found["M"]) == 1.0
+    facts = client.post("/v1/query", json={"goal": "body_mass(Scene, 'crate-q', M)", "scene_id": "triples-q"})
+    assert [a["M"] for a in facts.get_json()["answers"]] == [1.0]
+
+
 def test_query_answers_syntax_errors_and_time_limit(client, scene_doc, auth):
     client.post("/v1/scenes", json=scene_doc, headers=auth)
     answer = client.post("/v1/query", json={"goal": "body(Scene, B, movable)", "scene_id": "scenario-a"}).get_json()

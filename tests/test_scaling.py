@@ -205,12 +205,18 @@ def test_scenes_of_new_names_leave_no_new_iris_in_the_triple_store(monkeypatch):
         return count
 
     scenes = [scene_from_dict(dict(base, name=f"slot-{i}")) for i in range(12)]
+
+    def with_graph(scene) -> str:  # each scene's triples in the store, as a query puts them
+        with kb.using(scene) as scene_id:
+            kb.with_graph(scene_id)
+        return scene_id
+
     try:
         for scene in scenes[:3]:
-            kb.evaluate(kb.load(scene))
+            kb.evaluate(with_graph(scene))
         before = resources()
         for scene in scenes[3:]:
-            assert kb.evaluate(kb.load(scene))["simplified"] == "F (p1 & F (p2 & F p4))"
+            assert kb.evaluate(with_graph(scene))["simplified"] == "F (p1 & F (p2 & F p4))"
         # two kept, and the one being loaded before the least recently used goes
         assert resources() == before and len(local._SLOTS) == 2 and set(local._SLOTS.values()) <= {0, 1, 2}
     finally:
