@@ -10,7 +10,7 @@ import math
 from typing import NamedTuple
 
 from kb.errors import BadInput
-from kb.limits import MAX_BODIES, shown
+from kb.limits import MAX_BODIES, MAX_MAGNITUDE, shown
 
 Pose = tuple[float, float, float]
 
@@ -73,5 +73,8 @@ def _pose(value, where: str, path: tuple) -> Pose:
         number = finite_number(item)
         if number is None:
             raise StateError(f"expected a finite number, got {shown(item)}", where, (*path, i))
+        if abs(number) > MAX_MAGNITUDE:  # the bound of a scene's numbers (docs/CONTRACT.md, section 6)
+            raise StateError(f"{shown(item)} is beyond ±{MAX_MAGNITUDE:g}, the largest magnitude a "
+                             "state's numbers may have", where, (*path, i))
         pose.append(number)
     return tuple(pose)

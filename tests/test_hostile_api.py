@@ -134,6 +134,18 @@ def test_huge_coordinates_are_422(server, scene_doc):
     assert problem(post(server, "/v1/evaluate", {"scene": doc}), 422)["field"] == "scene.regions[0].polygon[0][0]"
 
 
+def test_huge_coordinates_in_states_are_422(server, stored):
+    """A state's poses are held to the magnitude of a scene's numbers: 1e308 is no place to be."""
+    cases = [("/v1/inference", {"state": {"robot": [1e308, 1.0, 0.0]}}, "state.robot[0]"),
+             ("/v1/validity", {"state": {"robot": [1.0, 1.0, 0.0], "bodies": {"box-1": [2.0, -2e6, 0.0]}},
+                               "contacts": []}, "state.bodies.box-1[1]"),
+             ("/v1/validity/batch", {"checks": [{"state": {"robot": [1.0, 1.0, 1e7]}, "contacts": []}]},
+              "checks[0].state.robot[2]")]
+    for path, body, field in cases:
+        answer = problem(post(server, path, {"scene_id": stored, **body}), 422)
+        assert answer["field"] == field and "1e+06" in answer["detail"], answer
+
+
 def test_scene_ids_longer_than_a_name_are_404_in_paths_and_422_in_bodies(server, scene_doc):
     long_id = "a" * 300
     for method in ("get", "put", "delete"):
