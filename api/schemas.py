@@ -308,8 +308,8 @@ class SceneList(Answer):
 class StateSchema(ma.Schema):
     """A state of the world in the scene of the request; see STATE_RULES."""
 
-    robot = Vector(3, required=True, metadata={"description": "x, y, yaw", "example": [5.0, 5.0, 0.0]})
-    bodies = fields.Dict(keys=fields.String(), values=Vector(3), validate=validate.Length(max=MAX_BODIES),
+    robot = Vector(3, MAX_MAGNITUDE, required=True, metadata={"description": "x, y, yaw", "example": [5.0, 5.0, 0.0]})
+    bodies = fields.Dict(keys=fields.String(), values=Vector(3, MAX_MAGNITUDE), validate=validate.Length(max=MAX_BODIES),
                          metadata={"description": "body name -> [x, y, yaw]; bodies left out stay at "
                                                   "their scene pose"})
 
