@@ -20,12 +20,13 @@ jammed bodies are of class op:FixedBody.
 A push's travel depends on the pushed body's pose alone (what stops it never moves), so the
 travels of the poses seen are kept (travel_memo_/5): in a planner's states most bodies stand where
 they stood in the state before. The memo is the process's, shared by its threads, and bounded
-(travel_memo_limit/1): kept per thread, a service's eight threads each filled a memo of its own
+(travel_memo_limit/2): kept per thread, a service's eight threads each filled a memo of its own
 with the poses its clients sent, megabytes that only grew.
 */
 
 :- set_prolog_flag(optimise, true).
 
+:- use_module(library(aggregate)).
 :- use_module(library(apply)).
 :- use_module(library(assoc)).
 :- use_module(library(lists)).
@@ -35,26 +36,26 @@ with the poses its clients sent, megabytes that only grew.
 
 :- dynamic travel_memo_/5.
 
-%! travel_memo_limit(-Limit) is det.
-%  The most poses the process remembers the travels of before it forgets them all: room for
-%  every movable body of the loaded scenes twice over (the knowledge of one state asks for all
-%  of them) and for travel_memo_spare/1 poses more.
-travel_memo_limit(Limit) :-
-    (   predicate_property(scene_kb:body_mass(_, _, _), number_of_clauses(Movable))
-    ->  true
-    ;   Movable = 0
-    ),
+%! travel_memo_limit(+Scene, -Limit) is det.
+%  The most poses the process remembers the travels of before it forgets them all, when a pose
+%  of a body of Scene is added: room for the scene's movable bodies twice over (the knowledge of
+%  one state asks for all of them) and for travel_memo_spare/1 poses more.
+travel_memo_limit(Scene, Limit) :-
+    scene_derived(Scene, movable_count, Movable),
     travel_memo_spare(Spare),
     Limit is Spare + 2 * Movable.
 
 travel_memo_spare(4096).
 
-%  travel_memo_full(+Size): a memo of Size poses is at its limit (the limit, which asks for a
-%  predicate's properties, is only worked out once Size is past the spare poses).
-travel_memo_full(Size) :-
+movable_count(Scene, Count) :-
+    aggregate_all(count, body(Scene, _, movable), Count).
+
+%  travel_memo_full(+Scene, +Size): a memo of Size poses is at its limit (the limit is only
+%  worked out once Size is past the spare poses).
+travel_memo_full(Scene, Size) :-
     travel_memo_spare(Spare),
     Size >= Spare,
-    travel_memo_limit(Limit),
+    travel_memo_limit(Scene, Limit),
     Size >= Limit.
 
 %! body_kind(?Scene, ?Body, ?Kind) is nondet.
@@ -200,7 +201,7 @@ pose_travels(Scene, fp(Body, Pose, Corners, BBox), Travels) :-
 %  when it holds its limit (the count is a flag, which threads update atomically).
 remember_travels(Hash, Scene, Generation, Key, Travels) :-
     flag(ontoplan_travel_memo_size, Size, Size + 1),
-    (   travel_memo_full(Size)
+    (   travel_memo_full(Scene, Size)
     ->  retractall(travel_memo_(_, _, _, _, _)),
         flag(ontoplan_travel_memo_size, _, 1)
     ;   true

@@ -87,15 +87,32 @@ indexed_obstacles(Index, BBox, Footprints) :-
     numbered_obstacles(Index, BBox, Numbered),
     pairs_values(Numbered, Footprints).
 
-%  numbered_obstacles(+Index, +BBox, -Numbered): indexed_obstacles/3 as I-Footprint pairs.
+%  numbered_obstacles(+Index, +BBox, -Numbered): indexed_obstacles/3 as I-Footprint pairs. The
+%  cells' entries are joined as they are, not collected by findall/3, which copied every
+%  footprint it found: a push's sweep across a large scene meets hundreds of them.
 numbered_obstacles(Index, BBox, Numbered) :-
     Index = index(_, _, _, Columns, _, Grid),
     cell_range(Index, BBox, CX0, CY0, CX1, CY1),
-    findall(Entry, ( between(CY0, CY1, CY), between(CX0, CX1, CX),
-                     Key is CY * Columns + CX + 1,
-                     arg(Key, Grid, Entries), member(Entry, Entries) ),
-            Found),
+    rows_entries(CY0, CY1, CX0, CX1, Columns, Grid, Found, []),
     sort(1, @<, Found, Numbered).
+
+%  rows_entries(+CY, +CY1, +CX0, +CX1, +Columns, +Grid, -Found, ?Rest): the entries of the
+%  cells CX0..CX1 of the rows CY..CY1, as the difference list Found-Rest.
+rows_entries(CY, CY1, _, _, _, _, Found, Found) :-
+    CY > CY1, !.
+rows_entries(CY, CY1, CX0, CX1, Columns, Grid, Found, Rest) :-
+    row_entries(CX0, CX1, CY, Columns, Grid, Found, Found1),
+    CYn is CY + 1,
+    rows_entries(CYn, CY1, CX0, CX1, Columns, Grid, Found1, Rest).
+
+row_entries(CX, CX1, _, _, _, Found, Found) :-
+    CX > CX1, !.
+row_entries(CX, CX1, CY, Columns, Grid, Found, Rest) :-
+    Key is CY * Columns + CX + 1,
+    arg(Key, Grid, Entries),
+    append(Entries, Found1, Found),
+    CXn is CX + 1,
+    row_entries(CXn, CX1, CY, Columns, Grid, Found1, Rest).
 
 %! push_travel(+Footprint, +Direction, +Index, +Workspace, -Travel, -StoppedBy) is det.
 %
@@ -122,7 +139,9 @@ stretches(Sweep, From, Stretch, Best0, Best) :-
     To is min(From + Stretch, Edge),
     stretch_bbox(BBox, Unit, From, To, Part),
     numbered_obstacles(Index, Part, Obstacles),
-    foldl(nearer_contact(Corners, BBox, Unit, Slop), Obstacles, Best0, Best1),
+    Best0 = best(Distance0, _, _),
+    stretch_bbox(BBox, Unit, 0.0, Distance0, Reach0),
+    foldl(nearer_contact(Corners, BBox, Unit, Slop), Obstacles, Best0-Reach0, Best1-_),
     Best1 = best(Distance, _, _),
     (   ( Distance =< To ; To >= Edge )
     ->  Best = Best1
@@ -138,15 +157,17 @@ stretch_bbox(bbox(X0, Y0, X1, Y1), [UX, UY], From, To, bbox(SX0, SY0, SX1, SY1))
     SY0 is Y0 + min(AY, BY), SY1 is Y1 + max(AY, BY).
 
 %  nearer_contact: the obstacle stops the push before the best so far, or as soon and first in
-%  the index's order (tested only where the sweep up to the best so far meets its bounding box).
+%  the index's order (tested only where Reach, the bounding box of the sweep up to the best so
+%  far, meets its bounding box).
 nearer_contact(Corners, BBox, Unit, Slop, I-fp(Obstacle, _, ObstacleCorners, ObstacleBBox),
-               best(Best0, I0, By0), Best) :-
-    (   stretch_bbox(BBox, Unit, 0.0, Best0, Sweep),
-        bboxes_overlap(Sweep, ObstacleBBox),
+               best(Best0, I0, By0)-Reach0, Best-Reach) :-
+    (   bboxes_overlap(Reach0, ObstacleBBox),
         first_contact(Corners, Unit, ObstacleCorners, Slop, Distance),
         ( Distance < Best0 ; Distance =:= Best0, I < I0 )
-    ->  Best = best(Distance, I, body(Obstacle))
-    ;   Best = best(Best0, I0, By0)
+    ->  Best = best(Distance, I, body(Obstacle)),
+        stretch_bbox(BBox, Unit, 0.0, Distance, Reach)
+    ;   Best = best(Best0, I0, By0),
+        Reach = Reach0
     ).
 
 %! useful_push(+Active, +Travel, -Useful) is det.
