@@ -8,7 +8,9 @@ engine is started (what `ontoplan evaluate` and `/v1/evaluate` do after start-up
 
 The scenes (`regions_scene`, `bodies_scene`) are grids in the style of a warehouse:
   - regions: 1000 square regions, 100 fixed walls between them, the robot in a corner;
-  - bodies: 10^4 boxes, every tenth movable (1000), 100 regions among them.
+  - bodies: 10^4 boxes, every tenth movable (1000), 100 regions among them; and the same boxes
+    with one movable and with every other one movable (5000: most of the pushes along the
+    columns of movable boxes travel to the workspace edge).
 Each run is a fresh process (`--code` puts another checkout first on its path, so two versions
 can be measured in one sitting); the medians over `--runs` are reported, with the phases
 (parsing and validating the text, loading into the rule base, Evaluate) and the process's CPU
@@ -101,7 +103,10 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for label, doc, target in (("1000 regions", regions_scene(), 1.0), ("10^4 bodies", bodies_scene(), 5.0)):
+        scenes = (("1000 regions", regions_scene(), 1.0), ("10^4 bodies", bodies_scene(), 5.0),
+                  ("10^4 bodies, 1 movable", dict(bodies_scene(movable_every=10_000), name="bodies-1-movable"), 5.0),
+                  ("10^4 bodies, 5000 movable", dict(bodies_scene(movable_every=2), name="bodies-half-movable"), 5.0))
+        for label, doc, target in scenes:
             path = Path(tmp) / f"{doc['name']}.json"
             path.write_text(json.dumps(doc))
             runs = [run(args.code.resolve(), str(path)) for _ in range(args.runs)]
