@@ -77,12 +77,7 @@ load_scene(Scene, RdfXml) :-
 load_scene(Scene, Text, Format) :-
     ensure_ontology,
     unload_scene(Scene),
-    scene_base(Scene, Base),
-    setup_call_cleanup(
-        open_string(Text, In),
-        catch(rdf_load(In, [graph(Scene), format(Format), base_uri(Base), silent(true)]),
-              E, (unload_scene(Scene), not_rdf(E))),
-        close(In)),
+    load_graph(Scene, Text, Format),
     catch(( graph_facts(Scene, Facts), assert_facts(Scene, Facts) ), Error,
           ( unload_scene(Scene), throw(Error) )),
     new_generation(Scene).
@@ -108,6 +103,11 @@ assert_scene(Scene, Facts) :-
 load_scene_graph(Scene, _, _) :-
     rdf_graph(Scene), !.
 load_scene_graph(Scene, Text, Format) :-
+    load_graph(Scene, Text, Format).
+
+%  load_graph(+Scene, +Text, +Format): Text's triples into the graph Scene; on an error, no
+%  graph is left and not_rdf/1 says what it was.
+load_graph(Scene, Text, Format) :-
     scene_base(Scene, Base),
     setup_call_cleanup(
         open_string(Text, In),
