@@ -295,15 +295,13 @@ class _Run:
         letter = executor.letter(*state[:2])
         self.trace = [letter]
         self.z = executor.automaton.step(executor.automaton.initial, letter)
-        ids = self.true.world.movable_ids
-        self.index_of = {uid: k for k, uid in enumerate(ids)}
         self._know_bodies()
 
     def _know_bodies(self):
-        """Masses and floor friction forces μ·m·g of the movable bodies in the model, by id."""
-        ids, bodies = self.true.world.movable_ids, self.model.movable_bodies
-        self.body_mass = {uid: b.mass for uid, b in zip(ids, bodies)}
-        self.friction_force = {uid: self.model.friction_force(b) for uid, b in zip(ids, bodies)}
+        """Masses and floor friction forces μ·m·g of the movable bodies in the model, by index."""
+        bodies = self.model.movable_bodies
+        self.body_mass = [b.mass for b in bodies]
+        self.friction_force = [self.model.friction_force(b) for b in bodies]
 
     def close(self):
         for system in self.owned:
@@ -371,13 +369,13 @@ class _Run:
         mass = self.true.robot_mass
         fx, fy = fx + mass * ax, fy + mass * ay
         if touched:
-            _, away = self._bodies_near(state, [self.index_of[uid] for uid in touched])
-            for uid, (nx, ny) in zip(touched, away):
-                along = self.body_mass[uid] * (nx * ax + ny * ay)
+            _, away = self._bodies_near(state, list(touched))
+            for k, (nx, ny) in zip(touched, away):
+                along = self.body_mass[k] * (nx * ax + ny * ay)
                 fx, fy = fx + along * nx, fy + along * ny
         gap = math.hypot(ex, ey)
         if touched and k >= reference.planned and gap > STALL_MOTION:
-            feed = sum(self.friction_force[uid] for uid in touched) / gap
+            feed = sum(self.friction_force[k] for k in touched) / gap
             fx, fy = fx + feed * ex, fy + feed * ey
         return self._kept_clear(state, *self.true.world.clamp_force(fx, fy))
 
@@ -477,8 +475,7 @@ class _Run:
         common = frozenset.intersection(*self.touched[-STALL_STEPS:])
         expected = np.sum(self.expected[-STALL_STEPS:], axis=0)
         moved = self._motions(self.states[-STALL_STEPS - 1], self.states[-1])
-        for uid in common:
-            k = self.index_of[uid]
+        for k in common:
             if moved[k] >= STALL_MOTION or expected[k] < STALL_EXPECTED:
                 continue
             if self._probe(k):

@@ -11,11 +11,13 @@ Design (why it looks like this):
   on (snapshot, control, sub-steps) only: a long-lived world and a fresh one give the same
   floats, and the world between two steps is exactly its snapshot (the paper's
   E_{i+1} = PROPAGATOR(E_i, u, Δt)), whatever the calls are cut into.
-- A box that nothing can reach within the step, that pybullet holds exactly as the snapshot has
-  it and that touches nothing is not parked and set again: it would come back to the same state
-  with no contact to remember, so the floats are the same; in a scene of many rooms such boxes
-  are most of the bodies. A box resting against a wall is parked and set as always (it has a
-  contact to forget).
+- Locality: a step simulates only the boxes that something moving could touch within it
+  (`local_boxes`: near the robot, moving, or touching such a box); the others are not in the
+  pybullet world at all, and keep their poses. In a scene of hundreds of boxes most are metres
+  from the robot, and a resting multibody costs pybullet as much as a moving one (PAMO*'s
+  observation that objects far from the robot stay intact, applied to the simulator). The
+  boxes of a step are a function of its snapshot, and they enter the world in one fixed order
+  (`_hold`), so the world of a step, body for body, is the same whatever came before.
 - Planar motion by construction: the robot and every movable box hang on joints of a fixed,
   shapeless base (robot: prismatic x, prismatic y; box: prismatic x, prismatic y, revolute z),
   at the height that puts them on the floor. They cannot fly, tip or sink, and gravity is
@@ -56,13 +58,22 @@ FAR_AWAY = 1e4  # where `restore` parks dynamic bodies to drop cached contacts
 CARRIER_MASS = 1e-6  # kg: the shapeless intermediate links of a planar joint chain
 REST_SPEED = 1e-9  # m/s (and rad/s): a box slower than this is at rest
 WAKE_MARGIN = 0.1  # m: more than anything moves in one physics step
+#: Side (m) of the cells of the floor whose centre stands for the robot when the boxes of a step
+#: are chosen (PhysicsWorld.local_boxes).
+CELL = 1.0
+#: The longest chain of touching boxes a step follows from a box it simulates.
+MAX_CHAIN = 8
+#: Gap (m) beyond how far a box can go in a step within which it still counts as touching the
+#: next one (contact processing reaches a little beyond touching).
+CHAIN_SLACK = 0.02
 _FLAT = (0.0, 0.0, 0.0, 1.0)
 
 
 @dataclass(frozen=True)
 class StepOutcome:
     """One PROPAGATOR step: the new snapshot, whether a fixed body was touched (then no
-    snapshot), and the movable bodies touched in any sub-step (pybullet ids)."""
+    snapshot), and the movable bodies touched in any sub-step (their indices in the scene's
+    movable bodies)."""
 
     snapshot: np.ndarray | None
     fixed_contact: bool
@@ -71,7 +82,8 @@ class StepOutcome:
 
 @dataclass(frozen=True)
 class Contacts:
-    """What the robot touched in a sub-step: a fixed body or wall, and which movable bodies."""
+    """What the robot touched in a sub-step: a fixed body or wall, and which movable bodies (their
+    indices)."""
 
     fixed: bool
     movable: frozenset[int]
@@ -101,21 +113,24 @@ class PhysicsWorld:
                                            (*b.box.size, b.box.height)): b.name
                           for b in scene.bodies if not b.movable}
         self.wall_ids = tuple(self._walls(scene.workspace))
-        self.movable_ids = tuple(self._movable_box(b) for b in scene.movable_bodies)
-        #: per movable body: sliding friction force μ·m·g and friction torque μ·m·g·c
+        self.robot = self._robot(scene.robot)
+        self._obstacles = frozenset(self.fixed_ids) | frozenset(self.wall_ids)
+        self._movable = scene.movable_bodies
+        self._shapes: dict[int, int] = {}  # box index -> its collision shape, made once
+        #: per box: sliding friction force μ·m·g and friction torque μ·m·g·c
         self._friction = tuple((scene.friction_force(b), scene.friction_force(b) * mean_radius(b.box.size))
                                for b in scene.movable_bodies)
-        self.robot = self._robot(scene.robot)
         #: how close (centre to centre) something must come to touch a box, beyond its own reach
-        self._reach = tuple(math.hypot(*b.box.size) / 2 + WAKE_MARGIN / 2 for b in scene.movable_bodies)
+        self._reach = np.array([math.hypot(*b.box.size) / 2 + WAKE_MARGIN / 2 for b in scene.movable_bodies])
+        self._half = np.array([b.box.size for b in scene.movable_bodies]).reshape(-1, 2) / 2
         self._robot_reach = scene.robot.radius + WAKE_MARGIN / 2
+        self._chain_depth = _chain_depth(self.max_force, [f for f, _ in self._friction])
         self.robot_mass = scene.robot.mass + 2 * CARRIER_MASS  # with its joints' carriers
-        self._obstacles = frozenset(self.fixed_ids) | frozenset(self.wall_ids)
-        self._movable_set = frozenset(self.movable_ids)
         self.initial = self._initial_snapshot(scene)
-        #: per box: what it was last set to in pybullet, None once pybullet has moved it
-        self._placed: list[list[float] | None] = [None] * len(self.movable_ids)
-        self._motors_on = [True] * len(self.movable_ids)
+        #: the boxes in the pybullet world, ascending, and their pybullet ids
+        self._present: list[int] = []
+        self._uid: dict[int, int] = {}
+        self._index_of: dict[int, int] = {}
         self.restore(self.initial)
 
     # --- construction ---------------------------------------------------------------------
@@ -156,11 +171,13 @@ class PhysicsWorld:
                               jointDamping=0.0, physicsClientId=c)
         return body
 
-    def _movable_box(self, body) -> int:
-        c = self.client
+    def _movable_box(self, k: int) -> int:
+        c, body = self.client, self._movable[k]
         (sx, sy), h = body.box.size, body.box.height
-        shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=(sx / 2, sy / 2, h / 2), physicsClientId=c)
-        uid = self._planar_chain(h / 2, shape, body.mass, yaw_joint=True)
+        if k not in self._shapes:
+            self._shapes[k] = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=(sx / 2, sy / 2, h / 2),
+                                                      physicsClientId=c)
+        uid = self._planar_chain(h / 2, self._shapes[k], body.mass, yaw_joint=True)
         pb.changeDynamics(uid, 2, lateralFriction=body.friction, physicsClientId=c)
         return uid
 
@@ -190,6 +207,69 @@ class PhysicsWorld:
         except Exception:  # interpreter shutdown: pybullet may be gone already
             pass
 
+    # --- the boxes a step simulates -------------------------------------------------------
+
+    def local_boxes(self, snapshot: np.ndarray, horizon: float) -> list[int]:
+        """The boxes a step of `horizon` seconds from `snapshot` simulates, ascending: those that
+        anything moving could touch by then. The robot's reach is taken from the centre of the
+        CELL it stands in (so that steps from nearby states simulate the same boxes), a moving
+        box's from where it is. A box taken could push the boxes within its travel in the step
+        (what the robot's speed bound lets it go, beyond its own speed), and those the boxes
+        within what is left of it, and so on, as far as the robot's force could push a chain
+        of them (`_chain_depth`): the gaps along a chain add up."""
+        boxes = snapshot[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)
+        if not len(boxes):
+            return []
+        travel = 2 * self.max_speed * horizon + WAKE_MARGIN
+        cx, cy = ((np.floor(snapshot[0:2] / CELL) + 0.5) * CELL).tolist()
+        xy, reach = boxes[:, :2], self._reach
+        speed = np.hypot(boxes[:, 3], boxes[:, 4])
+        moving = speed + np.abs(boxes[:, 5]) > REST_SPEED
+        taken = moving | ((xy[:, 0] - cx) ** 2 + (xy[:, 1] - cy) ** 2
+                          < (reach + self._robot_reach + travel + CELL * math.sqrt(0.5)) ** 2)
+        budget = np.where(taken, self.max_speed * horizon + speed * horizon + CHAIN_SLACK, -np.inf)
+        frontier = np.nonzero(taken)[0]
+        if len(frontier) == len(boxes):
+            return frontier.tolist()
+        # the boxes' bounding boxes, whose gaps are at most the boxes' own
+        c, s = np.abs(np.cos(boxes[:, 2])), np.abs(np.sin(boxes[:, 2]))
+        hx, hy = self._half[:, 0], self._half[:, 1]
+        extent = np.column_stack([c * hx + s * hy, s * hx + c * hy])
+        low, high = xy - extent, xy + extent
+        for _ in range(self._chain_depth):
+            if not len(frontier):
+                break
+            gaps = np.maximum(np.maximum(low[:, None, :] - high[None, frontier, :],
+                                         low[None, frontier, :] - high[:, None, :]).max(axis=-1), 0.0)
+            left = np.where(taken[:, None], -np.inf, budget[None, frontier] - gaps)  # (n, frontier)
+            best = left.max(axis=1)
+            reached = best > 0
+            budget[reached] = best[reached]
+            frontier = np.nonzero(reached)[0]
+            taken[frontier] = True
+        return np.nonzero(taken)[0].tolist()
+
+    def _hold(self, wanted: list[int]) -> None:
+        """Make the world's boxes `wanted` (ascending), always created in ascending order: boxes
+        from the first that differs on are removed last first, then the rest added in order.
+        Bullet keeps its bodies, colliders and constraints in arrays in the order they were
+        added; removing from the end keeps the order of the rest. So the world of a step is
+        the same, body for body and in the same order, whatever the steps before it: its
+        floats depend on the step alone."""
+        present = self._present
+        same = 0
+        while same < min(len(present), len(wanted)) and present[same] == wanted[same]:
+            same += 1
+        c = self.client
+        for k in reversed(present[same:]):
+            pb.removeBody(self._uid[k], physicsClientId=c)
+            del self._index_of[self._uid.pop(k)]
+        del present[same:]
+        for k in wanted[same:]:
+            uid = self._movable_box(k)
+            self._uid[k], self._index_of[uid] = uid, k
+            present.append(k)
+
     # --- snapshot and restore -------------------------------------------------------------
 
     def _set_joints(self, uid: int, positions, velocities):
@@ -198,110 +278,47 @@ class PhysicsWorld:
                                     targetVelocities=[[v] for v in velocities], physicsClientId=self.client)
 
     def restore(self, snapshot: np.ndarray, horizon: float | None = None):
-        """Put the world into `snapshot`, with no contact remembered from before and every
-        friction motor set from the snapshot alone. A box that nothing can reach within
-        `horizon` seconds (default: one physics step), that pybullet holds exactly as the
-        snapshot has it and that touches nothing is left as it is: it is already so."""
-        s = snapshot.tolist()
-        self._robot_state = s[0:4]
-        self._boxes = boxes = [s[ROBOT_FIELDS + BODY_FIELDS * k: ROBOT_FIELDS + BODY_FIELDS * (k + 1)]
-                               for k in range(len(self.movable_ids))]
-        self._awake = [False] * len(boxes)
-        self._update_awake(range(len(boxes)), settle=False)
-        self._wakeable = self._wakeable_boxes(self.time_step if horizon is None else horizon)
-        wakeable, c = set(self._wakeable), self.client
-        placed = [k for k, box in enumerate(boxes)
-                  if k in wakeable or self._placed[k] != box
-                  or pb.getContactPoints(bodyA=self.movable_ids[k], physicsClientId=c)]
+        """Put the world into `snapshot`, for a step of `horizon` seconds (default: one physics
+        step): the boxes that step may touch (`local_boxes`) are in the world, at their poses,
+        with no contact remembered from before; the others are not simulated at all."""
+        self._robot_state = snapshot[0:4].tolist()
+        self._boxes = snapshot[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS).copy()
+        self._local = self.local_boxes(snapshot, self.time_step if horizon is None else horizon)
+        self._hold(self._local)
+        c, uid = self.client, self._uid
         self._set_joints(self.robot, (FAR_AWAY, FAR_AWAY), (0.0, 0.0))
-        for k in placed:
-            self._set_joints(self.movable_ids[k], (FAR_AWAY * (k + 2), FAR_AWAY, 0.0), (0.0, 0.0, 0.0))
+        for k in self._local:
+            self._set_joints(uid[k], (FAR_AWAY * (k + 2), FAR_AWAY, 0.0), (0.0, 0.0, 0.0))
         pb.performCollisionDetection(physicsClientId=c)
-        self._set_joints(self.robot, s[0:2], s[2:4])
-        for k in placed:
-            self._set_joints(self.movable_ids[k], boxes[k][:3], boxes[k][3:])
-            self._placed[k] = list(boxes[k])
-        for k, awake in enumerate(self._awake):
-            if not awake and self._motors_on[k]:
-                self._motors(k, 0.0, 0.0, 0.0)
+        self._set_joints(self.robot, self._robot_state[0:2], self._robot_state[2:4])
+        for k in self._local:
+            box = self._boxes[k].tolist()
+            self._set_joints(uid[k], box[:3], box[3:])
 
     def snapshot(self) -> np.ndarray:
         """The current world as one float array (see the module docstring for the layout)."""
-        state = list(self._robot_state)
-        for box in self._boxes:
-            state += box
-        return np.array(state, dtype=np.float64)
+        return np.concatenate([self._robot_state, self._boxes.ravel()])
 
-    # --- floor friction and sleeping boxes ------------------------------------------------
-    #
-    # A friction motor costs solver time in every step, so a box that is at rest and that
-    # neither the robot nor a moving box can reach within a step has its motors off and is not
-    # read: nothing can move it. Whether a box is awake is a function of the current state, and
-    # `restore` sets every motor, so this hidden state never outlives a step. Only the boxes
-    # that something could reach within the step (`_wakeable`) are looked at between sub-steps.
-
-    def _motors(self, k: int, fx: float, fy: float, torque: float):
-        pb.setJointMotorControlArray(self.movable_ids[k], (0, 1, 2), pb.VELOCITY_CONTROL,
-                                     targetVelocities=(0, 0, 0), forces=(fx, fy, torque),
-                                     physicsClientId=self.client)
-        self._motors_on[k] = fx != 0.0 or fy != 0.0 or torque != 0.0
+    # --- floor friction ---------------------------------------------------------------------
 
     def _apply_floor_friction(self):
-        """Coulomb friction on every awake box, opposite its current sliding direction."""
-        for k in self._wakeable:
-            if self._awake[k]:
-                force, torque = self._friction[k]
-                vx, vy = self._boxes[k][3:5]
-                speed = math.hypot(vx, vy)
-                if speed > REST_SPEED:
-                    self._motors(k, force * abs(vx) / speed, force * abs(vy) / speed, torque)
-                else:
-                    self._motors(k, force, force, torque)
-
-    def _read_awake_boxes(self):
+        """Coulomb friction on every box of the step, opposite its current sliding direction."""
         c = self.client
-        for k in self._wakeable:
-            if self._awake[k]:
-                (x, vx, *_), (y, vy, *_), (yaw, wz, *_) = pb.getJointStates(self.movable_ids[k], (0, 1, 2),
-                                                                            physicsClientId=c)
-                self._boxes[k] = [x, y, yaw, vx, vy, wz]
-                self._placed[k] = None
+        for k in self._local:
+            force, torque = self._friction[k]
+            vx, vy = self._boxes[k, 3:5].tolist()
+            speed = math.hypot(vx, vy)
+            fx, fy = (force * abs(vx) / speed, force * abs(vy) / speed) if speed > REST_SPEED else (force, force)
+            pb.setJointMotorControlArray(self._uid[k], (0, 1, 2), pb.VELOCITY_CONTROL,
+                                         targetVelocities=(0, 0, 0), forces=(fx, fy, torque),
+                                         physicsClientId=c)
 
-    def _update_awake(self, candidates, settle: bool = True):
-        """Wake every box of `candidates` that something could touch in the next step; put the
-        others to sleep (at exactly zero velocity, motors off) when `settle` (between sub-steps;
-        `restore` sets the boxes itself)."""
-        rx, ry = self._robot_state[0:2]
-        boxes, reach, robot_reach = self._boxes, self._reach, self._robot_reach
-        moving = [k for k in candidates if abs(boxes[k][3]) + abs(boxes[k][4]) + abs(boxes[k][5]) > REST_SPEED]
-        for k in candidates:
-            box = boxes[k]
-            x, y = box[0], box[1]
-            near = k in moving or (x - rx) ** 2 + (y - ry) ** 2 < (reach[k] + robot_reach) ** 2
-            for j in moving:
-                if near:
-                    break
-                near = (x - boxes[j][0]) ** 2 + (y - boxes[j][1]) ** 2 < (reach[k] + reach[j]) ** 2
-            if near != self._awake[k]:
-                self._awake[k] = near
-                if settle and not near:
-                    box[3:6] = [0.0, 0.0, 0.0]
-                    self._set_joints(self.movable_ids[k], box[:3], box[3:])
-                    self._placed[k] = None  # pybullet moves it on until the step ends
-                    self._motors(k, 0.0, 0.0, 0.0)
-
-    def _wakeable_boxes(self, horizon: float) -> list[int]:
-        """The boxes that the robot or a moving box could come to touch within `horizon`
-        seconds: those within reach of what can move, grown by twice as far as it moves."""
-        rx, ry = self._robot_state[0:2]
-        boxes, reach = self._boxes, self._reach
-        travel = 2 * self.max_speed * horizon + WAKE_MARGIN
-        movers = [(rx, ry, self._robot_reach + travel)]
-        movers += [(b[0], b[1], reach[k] + travel + 2 * math.hypot(b[3], b[4]) * horizon)
-                   for k, b in enumerate(boxes) if self._awake[k]]
-        return [k for k, b in enumerate(boxes)
-                if self._awake[k] or any((b[0] - x) ** 2 + (b[1] - y) ** 2 < (reach[k] + r) ** 2
-                                         for x, y, r in movers)]
+    def _read_boxes(self):
+        c = self.client
+        for k in self._local:
+            (x, vx, *_), (y, vy, *_), (yaw, wz, *_) = pb.getJointStates(self._uid[k], (0, 1, 2),
+                                                                        physicsClientId=c)
+            self._boxes[k] = (x, y, yaw, vx, vy, wz)
 
     # --- stepping -------------------------------------------------------------------------
 
@@ -344,11 +361,10 @@ class PhysicsWorld:
             pb.resetJointState(robot, 0, x, vx, physicsClientId=c)
             pb.resetJointState(robot, 1, y, vy, physicsClientId=c)
         self._robot_state = [x, y, vx, vy]
-        self._read_awake_boxes()
-        self._update_awake(self._wakeable)
+        self._read_boxes()
         touched = {pt[2] for pt in pb.getContactPoints(bodyA=robot, physicsClientId=c)}
         return Contacts(fixed=not touched.isdisjoint(self._obstacles),
-                        movable=frozenset(touched & self._movable_set))
+                        movable=frozenset(self._index_of[u] for u in touched if u in self._index_of))
 
     def step(self, snapshot: np.ndarray, control, substeps: int) -> StepOutcome:
         """E_{i+1} = PROPAGATOR(E_i, u, Δt): restore `snapshot`, apply `control` (clamped) for
@@ -377,6 +393,18 @@ class PhysicsWorld:
             snapshot = outcome.snapshot
             out.append(snapshot)
         return out
+
+
+def _chain_depth(max_force: float, frictions) -> int:
+    """How many boxes in a row the robot's force could push at most, the lightest first (at
+    least one, at most MAX_CHAIN): how far a step's boxes reach through boxes touching."""
+    total, depth = 0.0, 0
+    for force in sorted(frictions):
+        total += force
+        if total > max_force or depth >= MAX_CHAIN:
+            break
+        depth += 1
+    return max(1, depth)
 
 
 def mean_radius(size, samples: int = 64) -> float:

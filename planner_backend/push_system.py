@@ -76,7 +76,6 @@ class PushSystem:
         self.robot_mass = self.world.robot_mass
         self.workspace = scene.workspace
         self.body_names = self.world.movable_names
-        self._name_of = dict(zip(self.world.movable_ids, self.body_names))
         self.control_bounds = ((-self.max_force, -self.max_force), (self.max_force, self.max_force))
         self.kb_queries = 0
         self.pushes = 0
@@ -206,7 +205,7 @@ class PushSystem:
                 memos.append(None)
                 continue
             robot = (_rounded(new[0], qp), _rounded(new[1], qp))
-            memos.append((key, robot, tuple(sorted(self._name_of[i] for i in touched))))
+            memos.append((key, robot, tuple(sorted(self.body_names[i] for i in touched))))
         unknown = list(dict.fromkeys(m for m in memos if m is not None and m not in self._validity))
         if unknown:
             answers = self.kb.validity_batch(

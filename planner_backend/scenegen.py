@@ -40,15 +40,14 @@ import yaml
 
 from kb.errors import BadInput, LimitExceeded
 from kb.limits import MAX_REGIONS
+from planner_backend.scene_layout import ROBOT, WALL, Layout, mm, sequence_formula
 
 ROOM = 3.2  # room width and depth, metres
 HALL = 3.6  # width of the hall between the two rows of rooms
-WALL = 0.2  # wall thickness
 DOOR = 0.8  # door width
 BOX_SIZE = (0.6, 0.4)  # along the wall, across it
 REGION = 0.7  # side of the square propositional region in each room
 REGION_MARGIN = 0.3  # from the room's back wall
-ROBOT = {"model": "sphere", "radius": 0.2, "mass": 1.0, "max_force": 10.0, "max_speed": 1.0}
 BOX_PHYSICS = {"mass": 1.0, "friction": 0.5}  # about 4.9 N to slide, below the robot's 10 N
 
 GENERATE_RE = re.compile(r"^([a-z-]+)=(\d+(?:,\d+)*)$")
@@ -66,14 +65,6 @@ def _square(cx: float, y0: float) -> list[list[float]]:
     h = REGION / 2
     return [[round(cx - h, 6), y0], [round(cx + h, 6), y0],
             [round(cx + h, 6), round(y0 + REGION, 6)], [round(cx - h, 6), round(y0 + REGION, 6)]]
-
-
-def sequence_formula(propositions: list[str]) -> str:
-    """`F (p1 & F (p2 & ... F pN))`: visit the regions in the given order."""
-    formula = f"F {propositions[-1]}"
-    for p in reversed(propositions[:-1]):
-        formula = f"F ({p} & {formula})"
-    return formula
 
 
 def rooms_scene(n_rooms: int) -> dict:
@@ -119,63 +110,7 @@ def rooms_scene(n_rooms: int) -> dict:
 # --- families ------------------------------------------------------------------------------------
 
 
-def _mm(rng: random.Random, low: float, high: float) -> float:
-    """A uniform draw rounded to the millimetre: sums and halves of such numbers are exact at the
-    six decimals scene files keep, so walls meant to meet do, to the last digit (a gap of a
-    micrometre between a wall and the workspace's edge makes a sliver of the triangulation)."""
-    return round(rng.uniform(low, high), 3)
-
-
-class _Layout:
-    """Bodies and regions of a generated scene, placed in a frame that may be turned by `yaw`
-    about `pivot` (the `turned` family): walls are rectangles given by their corners in the
-    frame, boxes by centre, size and yaw in the frame."""
-
-    def __init__(self, rng: random.Random, pivot=(0.0, 0.0), yaw: float = 0.0):
-        self.rng = rng
-        self.pivot, self.yaw = pivot, yaw
-        self.bodies: list[dict] = []
-        self.regions: list[dict] = []
-
-    def point(self, x: float, y: float) -> list[float]:
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        px, py = self.pivot
-        return [round(px + c * (x - px) - s * (y - py), 6), round(py + s * (x - px) + c * (y - py), 6)]
-
-    def wall(self, name: str, x0: float, y0: float, x1: float, y1: float) -> None:
-        if x1 - x0 > 1e-9 and y1 - y0 > 1e-9:
-            self._body(name, ((x0 + x1) / 2, (y0 + y1) / 2), (x1 - x0, y1 - y0), 0.0, None)
-
-    def box(self, name: str, centre, size, yaw: float = 0.0, *, heavy: bool = False) -> None:
-        """A movable box: light enough to push (μ·m·g at most 8.8 N against the robot's 10 N) or,
-        `heavy`, far too heavy (at least 15 N)."""
-        rng = self.rng
-        if heavy:
-            physics = {"mass": _mm(rng, 3.0, 6.0), "friction": _mm(rng, 0.5, 0.8)}
-        else:
-            physics = {"mass": _mm(rng, 0.5, 1.5), "friction": _mm(rng, 0.3, 0.6)}
-        self._body(name, centre, size, yaw, physics)
-
-    def _body(self, name, centre, size, yaw, physics) -> None:
-        body = {"name": name, "movable": physics is not None,
-                "box": {"center": self.point(*centre), "size": [round(v, 6) for v in size],
-                        "height": 0.3 if physics else 0.5, "yaw": round(self.yaw + yaw, 6)}}
-        if physics:
-            body.update(physics)
-        self.bodies.append(body)
-
-    def region(self, name: str, cx: float, cy: float, side: float = 0.6) -> None:
-        h = side / 2
-        corners = [(cx - h, cy - h), (cx + h, cy - h), (cx + h, cy + h), (cx - h, cy + h)]
-        self.regions.append({"name": name, "polygon": [self.point(x, y) for x, y in corners]})
-
-    def scene(self, name: str, workspace, start, formula: str) -> dict:
-        return {"name": name, "workspace": [round(v, 6) for v in workspace],
-                "robot": {**ROBOT, "start": [*self.point(*start), 0.0]},
-                "bodies": self.bodies, "regions": self.regions, "formula": formula}
-
-
-def _door_wall(layout: _Layout, prefix: str, y: float, x0: float, x1: float, doors) -> None:
+def _door_wall(layout: Layout, prefix: str, y: float, x0: float, x1: float, doors) -> None:
     """A horizontal wall of thickness WALL centred on y from x0 to x1, with doors given as
     (centre, width)."""
     edges = [x0] + [v for c, w in sorted(doors) for v in (c - w / 2, c + w / 2)] + [x1]
@@ -185,41 +120,41 @@ def _door_wall(layout: _Layout, prefix: str, y: float, x0: float, x1: float, doo
 
 def flush_scene(variant: int) -> dict:
     rng = random.Random(f"flush-{variant}")
-    layout = _Layout(rng)
+    layout = Layout(rng)
     rooms = rng.choice((1, 2))
-    room_width = _mm(rng, 3.0, 4.0)
-    width, hall = rooms * room_width + 2.0, _mm(rng, 2.5, 3.5)
+    room_width = mm(rng, 3.0, 4.0)
+    width, hall = rooms * room_width + 2.0, mm(rng, 2.5, 3.5)
     wall_y = hall + WALL / 2
-    height = wall_y + WALL / 2 + _mm(rng, 2.5, 3.5)
+    height = wall_y + WALL / 2 + mm(rng, 2.5, 3.5)
     doors, propositions = [], []
     for k in range(rooms):
         left = 1.0 + k * room_width
-        door = _mm(rng, 0.6, 0.9)
-        centre = left + room_width / 2 + _mm(rng, -0.5, 0.5)
+        door = mm(rng, 0.6, 0.9)
+        centre = left + room_width / 2 + mm(rng, -0.5, 0.5)
         doors.append((centre, door))
-        length, depth = door + _mm(rng, 0.3, 0.8), _mm(rng, 0.3, 0.5)
+        length, depth = door + mm(rng, 0.3, 0.8), mm(rng, 0.3, 0.5)
         slack = (length - door) / 2 - 0.05
-        layout.box(f"box-{k + 1}", (centre + _mm(rng, -slack, slack), wall_y - WALL / 2 - depth / 2),
+        layout.box(f"box-{k + 1}", (centre + mm(rng, -slack, slack), wall_y - WALL / 2 - depth / 2),
                    (length, depth))
         if k:  # the wall between two rooms
             layout.wall(f"side-{k}", left - WALL / 2, wall_y, left + WALL / 2, height)
-        layout.region(f"p{k + 1}", left + room_width / 2 + _mm(rng, -1.0, 1.0),
-                      _mm(rng, wall_y + 1.2, height - 0.6))
+        layout.region(f"p{k + 1}", left + room_width / 2 + mm(rng, -1.0, 1.0),
+                      mm(rng, wall_y + 1.2, height - 0.6))
         propositions.append(f"p{k + 1}")
     _door_wall(layout, "wall", wall_y, 0.0, width, doors)
-    start = (_mm(rng, 0.8, width - 0.8), _mm(rng, 0.6, hall - 1.2))
+    start = (mm(rng, 0.8, width - 0.8), mm(rng, 0.6, hall - 1.2))
     return layout.scene(f"flush-{variant}", (0, 0, width, height), start, sequence_formula(propositions))
 
 
 def corridor_scene(variant: int) -> dict:
     rng = random.Random(f"corridor-{variant}")
-    layout = _Layout(rng)
-    box_across, box_along = _mm(rng, 0.4, 0.7), _mm(rng, 0.4, 0.8)
-    corridor = box_across + _mm(rng, 0.12, 0.3)  # the robot (0.4 m) fits, but not beside the box
-    length = _mm(rng, 2.0, 3.5)
-    start_room, goal_room = _mm(rng, 2.5, 3.5), _mm(rng, 3.0, 4.0)
-    width, height = start_room + length + goal_room, _mm(rng, 5.0, 7.0)
-    y = _mm(rng, 2.0, height - 2.0)
+    layout = Layout(rng)
+    box_across, box_along = mm(rng, 0.4, 0.7), mm(rng, 0.4, 0.8)
+    corridor = box_across + mm(rng, 0.12, 0.3)  # the robot (0.4 m) fits, but not beside the box
+    length = mm(rng, 2.0, 3.5)
+    start_room, goal_room = mm(rng, 2.5, 3.5), mm(rng, 3.0, 4.0)
+    width, height = start_room + length + goal_room, mm(rng, 5.0, 7.0)
+    y = mm(rng, 2.0, height - 2.0)
     x0, x1 = start_room, start_room + length
     layout.wall("corridor-low", x0, y - corridor / 2 - WALL, x1, y - corridor / 2)
     layout.wall("corridor-high", x0, y + corridor / 2, x1, y + corridor / 2 + WALL)
@@ -227,103 +162,103 @@ def corridor_scene(variant: int) -> dict:
     layout.wall("end-high", x0, y + corridor / 2, x0 + WALL, height)
     layout.wall("exit-low", x1 - WALL, 0.0, x1, y - corridor / 2)
     layout.wall("exit-high", x1 - WALL, y + corridor / 2, x1, height)
-    along = _mm(rng, x0 + box_along / 2 + 0.3, x1 - box_along / 2 - 0.3)
+    along = mm(rng, x0 + box_along / 2 + 0.3, x1 - box_along / 2 - 0.3)
     layout.box("box-1", (along, y), (box_along, box_across))
     side = rng.choice((-1, 1))
-    gy = y + side * _mm(rng, 1.0, 1.8)
+    gy = y + side * mm(rng, 1.0, 1.8)
     gy = min(max(gy, 0.6), height - 0.6)
-    layout.region("p1", x1 + _mm(rng, 1.0, goal_room - 0.8), gy)
-    start = (_mm(rng, 0.6, start_room - 0.8), _mm(rng, 0.6, height - 0.6))
+    layout.region("p1", x1 + mm(rng, 1.0, goal_room - 0.8), gy)
+    start = (mm(rng, 0.6, start_room - 0.8), mm(rng, 0.6, height - 0.6))
     return layout.scene(f"corridor-{variant}", (0, 0, width, height), start, "F p1")
 
 
 def two_ways_scene(variant: int) -> dict:
     rng = random.Random(f"two-ways-{variant}")
-    layout = _Layout(rng)
-    width, hall = _mm(rng, 8.0, 10.0), _mm(rng, 2.5, 3.5)
+    layout = Layout(rng)
+    width, hall = mm(rng, 8.0, 10.0), mm(rng, 2.5, 3.5)
     wall_y = hall + WALL / 2
-    height = wall_y + WALL / 2 + _mm(rng, 2.5, 3.5)
+    height = wall_y + WALL / 2 + mm(rng, 2.5, 3.5)
     near_left = rng.choice((True, False))
-    near = _mm(rng, 1.2, 2.5) if near_left else width - _mm(rng, 1.2, 2.5)
-    far = width - _mm(rng, 1.0, 1.8) if near_left else _mm(rng, 1.0, 1.8)
-    door_near, door_far = _mm(rng, 0.7, 0.9), _mm(rng, 0.7, 0.9)
+    near = mm(rng, 1.2, 2.5) if near_left else width - mm(rng, 1.2, 2.5)
+    far = width - mm(rng, 1.0, 1.8) if near_left else mm(rng, 1.0, 1.8)
+    door_near, door_far = mm(rng, 0.7, 0.9), mm(rng, 0.7, 0.9)
     _door_wall(layout, "wall", wall_y, 0.0, width, [(near, door_near), (far, door_far)])
-    layout.box("heavy-1", (near, wall_y), (door_near - 0.2, WALL + _mm(rng, 0.1, 0.3)), heavy=True)
-    layout.region("p1", near + _mm(rng, -0.8, 0.8), _mm(rng, wall_y + 1.2, height - 0.6))
-    start = (near + _mm(rng, -0.8, 0.8), _mm(rng, 0.6, hall - 1.0))
+    layout.box("heavy-1", (near, wall_y), (door_near - 0.2, WALL + mm(rng, 0.1, 0.3)), weight="heavy")
+    layout.region("p1", near + mm(rng, -0.8, 0.8), mm(rng, wall_y + 1.2, height - 0.6))
+    start = (near + mm(rng, -0.8, 0.8), mm(rng, 0.6, hall - 1.0))
     return layout.scene(f"two-ways-{variant}", (0, 0, width, height), start, "F p1")
 
 
 def series_scene(variant: int) -> dict:
     rng = random.Random(f"series-{variant}")
-    layout = _Layout(rng)
+    layout = Layout(rng)
     boxes = rng.choice((2, 3))
-    rooms = [_mm(rng, 2.5, 3.5) for _ in range(boxes + 1)]
-    height = _mm(rng, 3.5, 5.0)
+    rooms = [mm(rng, 2.5, 3.5) for _ in range(boxes + 1)]
+    height = mm(rng, 3.5, 5.0)
     x, propositions = 0.0, []
     for k, room in enumerate(rooms):
         if k:  # the wall in front of room k, its door closed by box-k sitting in it
-            door = _mm(rng, 0.7, 0.9)
-            centre = _mm(rng, door / 2 + 0.6, height - door / 2 - 0.6)
+            door = mm(rng, 0.7, 0.9)
+            centre = mm(rng, door / 2 + 0.6, height - door / 2 - 0.6)
             layout.wall(f"wall-{k}-low", x - WALL / 2, 0.0, x + WALL / 2, centre - door / 2)
             layout.wall(f"wall-{k}-high", x - WALL / 2, centre + door / 2, x + WALL / 2, height)
-            layout.box(f"box-{k}", (x, centre), (WALL + _mm(rng, 0.1, 0.3), door - 0.2))
-            layout.region(f"p{k}", x + room * _mm(rng, 0.55, 0.8), _mm(rng, 0.6, height - 0.6))
+            layout.box(f"box-{k}", (x, centre), (WALL + mm(rng, 0.1, 0.3), door - 0.2))
+            layout.region(f"p{k}", x + room * mm(rng, 0.55, 0.8), mm(rng, 0.6, height - 0.6))
             propositions.append(f"p{k}")
         x += room
-    start = (_mm(rng, 0.6, rooms[0] - 0.8), _mm(rng, 0.6, height - 0.6))
+    start = (mm(rng, 0.6, rooms[0] - 0.8), mm(rng, 0.6, height - 0.6))
     return layout.scene(f"series-{variant}", (0, 0, x, height), start, sequence_formula(propositions))
 
 
 def turned_scene(variant: int) -> dict:
     rng = random.Random(f"turned-{variant}")
-    side = _mm(rng, 2.6, 3.4)
+    side = mm(rng, 2.6, 3.4)
     size = side + 2 * WALL + 4.0
     centre = (size / 2, size / 2)
-    layout = _Layout(rng, pivot=centre, yaw=math.radians(_mm(rng, 15.0, 75.0)))
+    layout = Layout(rng, pivot=centre, yaw=math.radians(mm(rng, 15.0, 75.0)))
     x0, y0, x1, y1 = centre[0] - side / 2, centre[1] - side / 2, centre[0] + side / 2, centre[1] + side / 2
-    door = _mm(rng, 0.7, 0.9)
-    door_x = _mm(rng, x0 + door / 2 + 0.4, x1 - door / 2 - 0.4)
+    door = mm(rng, 0.7, 0.9)
+    door_x = mm(rng, x0 + door / 2 + 0.4, x1 - door / 2 - 0.4)
     _door_wall(layout, "front", y0 - WALL / 2, x0 - WALL, x1 + WALL, [(door_x, door)])
     layout.wall("back", x0 - WALL, y1, x1 + WALL, y1 + WALL)
     layout.wall("left", x0 - WALL, y0 - WALL, x0, y1 + WALL)  # overlapping the front and back
     layout.wall("right", x1, y0 - WALL, x1 + WALL, y1 + WALL)
-    layout.box("box-1", (door_x, y0 - WALL / 2), (door - 0.2, WALL + _mm(rng, 0.1, 0.3)),
-               math.radians(_mm(rng, -5.0, 5.0)))
-    layout.region("p1", door_x + _mm(rng, -0.6, 0.6), _mm(rng, y0 + 1.4, y1 - 0.6))
-    start = (centre[0] + _mm(rng, -1.2, 1.2), y0 - WALL - _mm(rng, 0.6, 1.2))
+    layout.box("box-1", (door_x, y0 - WALL / 2), (door - 0.2, WALL + mm(rng, 0.1, 0.3)),
+               math.radians(mm(rng, -5.0, 5.0)))
+    layout.region("p1", door_x + mm(rng, -0.6, 0.6), mm(rng, y0 + 1.4, y1 - 0.6))
+    start = (centre[0] + mm(rng, -1.2, 1.2), y0 - WALL - mm(rng, 0.6, 1.2))
     return layout.scene(f"turned-{variant}", (0, 0, size, size), start, "F p1")
 
 
 def nonvalid_scene(variant: int) -> dict:
     rng = random.Random(f"nonvalid-{variant}")
-    layout = _Layout(rng)
-    room_width = _mm(rng, 2.8, 3.4)
-    width, hall = 3 * room_width, _mm(rng, 2.5, 3.5)
+    layout = Layout(rng)
+    room_width = mm(rng, 2.8, 3.4)
+    width, hall = 3 * room_width, mm(rng, 2.5, 3.5)
     wall_y = hall + WALL / 2
-    height = wall_y + WALL / 2 + _mm(rng, 2.5, 3.5)
+    height = wall_y + WALL / 2 + mm(rng, 2.5, 3.5)
     closed = rng.randrange(3)  # the nonvalid room
     narrow = rng.choice((True, False))  # closed by a too narrow door, or enclosed
     doors = []
     for k in range(3):
         left = k * room_width
-        centre = left + room_width / 2 + _mm(rng, -0.5, 0.5)
+        centre = left + room_width / 2 + mm(rng, -0.5, 0.5)
         if k == closed:
             if narrow:
-                doors.append((centre, _mm(rng, 0.2, 0.35)))
+                doors.append((centre, mm(rng, 0.2, 0.35)))
         else:
-            door = _mm(rng, 0.7, 0.9)
+            door = mm(rng, 0.7, 0.9)
             doors.append((centre, door))
-            layout.box(f"box-{k + 1}", (centre, wall_y), (door - 0.2, WALL + _mm(rng, 0.1, 0.3)))
+            layout.box(f"box-{k + 1}", (centre, wall_y), (door - 0.2, WALL + mm(rng, 0.1, 0.3)))
         if k:
             layout.wall(f"side-{k}", left - WALL / 2, wall_y, left + WALL / 2, height)
-        layout.region(f"p{k + 1}", left + room_width / 2 + _mm(rng, -0.8, 0.8),
-                      _mm(rng, wall_y + 1.2, height - 0.6))
+        layout.region(f"p{k + 1}", left + room_width / 2 + mm(rng, -0.8, 0.8),
+                      mm(rng, wall_y + 1.2, height - 0.6))
     _door_wall(layout, "wall", wall_y, 0.0, width, doors)
     others = [f"p{k + 1}" for k in range(3) if k != closed]
     either = sorted([f"p{closed + 1}", others[0]])
     formula = f"F (({either[0]} | {either[1]}) & F {others[1]})"
-    start = (_mm(rng, 0.8, width - 0.8), _mm(rng, 0.6, hall - 1.0))
+    start = (mm(rng, 0.8, width - 0.8), mm(rng, 0.6, hall - 1.0))
     return layout.scene(f"nonvalid-{variant}", (0, 0, width, height), start, formula)
 
 

@@ -33,7 +33,7 @@ def test_snapshot_layout_and_restore_round_trip(world):
     state = at(world, (1.0, 2.0), (0.3, -0.2))
     world.restore(state)
     assert world.snapshot().tolist() == state.tolist()
-    assert len(state) == ROBOT_FIELDS + BODY_FIELDS * len(world.movable_ids)
+    assert len(state) == ROBOT_FIELDS + BODY_FIELDS * len(world.movable_names)
 
 
 def test_propagation_is_pure_in_long_lived_and_fresh_worlds(world):
