@@ -32,9 +32,11 @@ def evaluate(body):
 @blp.arguments(InferenceRequest())
 @blp.response(200, InferenceAnswer)
 def inference(body):
-    """INFERENCE: the instantiated knowledge κ in `state` (with `changes` since `previous`)."""
+    """INFERENCE: the instantiated knowledge κ in `state` (with `changes` since `previous`), of
+    the bodies named in `focus` when it is given."""
     k = get_knowledge()
-    return jsonify(k.ask("inference", k.stored_scene(body["scene_id"]), body["state"], body.get("previous")))
+    return jsonify(k.ask("inference", k.stored_scene(body["scene_id"]), body["state"], body.get("previous"),
+                         body.get("focus")))
 
 
 @blp.route("/validity", methods=["POST"])

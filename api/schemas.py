@@ -395,6 +395,8 @@ def contact_names(**kw):
 class InferenceRequest(SceneRequest):
     state = StateField(required=True)
     previous = StateField(metadata={"description": "the state before; the answer then lists `changes`"})
+    focus = contact_names(metadata={"description": "names of bodies of the scene: κ of these only "
+                                                   "(in the scene's order); absent: of every body"})
 
 
 class ValidityRequest(SceneRequest):
@@ -428,9 +430,16 @@ class MRegion(Answer):
     travel = fields.Float(metadata={"description": "how far the push along `direction` carries the "
                                                    "body before it meets what stops it (m)"})
     stopped_by = fields.String(allow_none=True, metadata={
-        "description": "the fixed, immovable or jammed body that stops the push; null: the workspace edge"})
+        "description": "the fixed, immovable or jammed body that stops the push, or the movable body "
+                       "whose friction the chain pushed along cannot take on; null: the workspace edge"})
     useful = fields.Boolean(metadata={"description": "the robot can stand here (active) and the push "
                                                      "has travel"})
+    chain = fields.List(fields.String(), metadata={
+        "description": "the movable bodies the push carries along, in the order it meets them"})
+    force = fields.Float(metadata={"description": "the floor friction of the pushed body and its chain "
+                                                  "together (N)"})
+    contact = fields.Boolean(metadata={"description": "the robot may touch the body from here "
+                                                      "(docs/CONTRACT.md, section 3: contact faces)"})
 
 
 class BodyKnowledge(Answer):

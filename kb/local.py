@@ -53,6 +53,11 @@ class _Loaded:
     static: dict[str, tuple[str, str]]
     movable: dict[str, bool]
 
+    @functools.cached_property
+    def pushable(self) -> frozenset[str]:
+        """The bodies whose knowledge depends on the state (not fixed, immovable nor jammed)."""
+        return frozenset(name for name, movable in self.movable.items() if movable and name not in self.static)
+
 
 #: Kinds of movable bodies that this robot cannot move (classification:body_kind/3): κ marks
 #: them with a flag of the kind's name, and they close regions off like fixed bodies.
@@ -197,18 +202,22 @@ class LocalKnowledgeBase:
             "bodies": _bodies_json(bodies),
         }
 
-    def inference(self, scene_id: str, state: dict, previous: dict | None = None) -> dict:
+    def inference(self, scene_id: str, state: dict, previous: dict | None = None,
+                  focus: Sequence[str] | None = None) -> dict:
         """INFERENCE: the instantiated knowledge κ for `state`, with its `changes` since the
-        state `previous` when one is given. The query answers for the bodies the robot can push;
-        the fixed and immovable ones, the same in every state, come from the load."""
+        state `previous` when one is given; of the bodies named in `focus` only, when given (in
+        the scene's order). The query answers for the bodies the robot can push; the fixed and
+        immovable ones, the same in every state, come from the load."""
         loaded = self._loaded(scene_id)
+        named = None if focus is None else _focus(loaded, focus)
         before = "none" if previous is None else _state_term(loaded, previous, "previous")
+        asked = "all" if named is None else [n for n in named if n in loaded.pushable]
         (text,) = self._ask("answers", "inference_answer", scene_id, _state_term(loaded, state),
-                            before, Var())
+                            before, asked, Var())
         movable, changes = _json(text, "inference_answer")
         pushed = _bodies_json(movable)
         bodies = {}
-        for name in loaded.movable:  # the scene's order
+        for name in loaded.movable if named is None else named:  # the scene's order
             entry = pushed.get(name)
             if entry is None:
                 cls, kind = loaded.static[name]
@@ -344,6 +353,17 @@ def _state_term(loaded: _Loaded, state, where: str = "state") -> Compound:
     return Compound("state", Compound("robot", *robot), poses)
 
 
+def _focus(loaded: _Loaded, focus) -> list[str]:
+    """The bodies named in `focus` (a list of names of the scene's bodies), in the scene's order."""
+    if isinstance(focus, str) or not isinstance(focus, (list, tuple)):
+        raise BadInput("expected a list of body names", "focus")
+    for i, name in enumerate(focus):
+        if not isinstance(name, str) or name not in loaded.movable:
+            raise BadInput(f"the scene has no body named {shown(name)}", f"focus[{i}]")
+    named = set(focus)
+    return [name for name in loaded.movable if name in named]
+
+
 def _json(text: str, predicate: str):
     """The JSON answer of `answers:<predicate>` (prolog_rules/answers.pl gives its shapes)."""
     try:
@@ -395,5 +415,6 @@ def _mregion_json(mregion: list) -> dict:
         entry["reason"] = reason
     if by is not None:
         entry["by"] = by
-    entry.update(travel=cells["travel"], stopped_by=cells["stopped_by"], useful=cells["useful"])
+    entry.update(travel=cells["travel"], stopped_by=cells["stopped_by"], useful=cells["useful"],
+                 chain=cells["chain"], force=cells["force"], contact=cells["contact"])
     return entry

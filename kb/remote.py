@@ -90,10 +90,13 @@ class RemoteKnowledgeBase:
             body["formula"] = formula
         return self._request("POST", "/v1/evaluate", payload=body)
 
-    def inference(self, scene_id: str, state: dict, previous: dict | None = None) -> dict:
+    def inference(self, scene_id: str, state: dict, previous: dict | None = None,
+                  focus=None) -> dict:
         body = {"scene_id": scene_id, "state": state}
         if previous is not None:
             body["previous"] = previous
+        if focus is not None:
+            body["focus"] = list(focus)
         return self._request("POST", "/v1/inference", payload=body)
 
     def validity(self, scene_id: str, state: dict, contacts: Sequence[str]) -> dict:

@@ -218,11 +218,11 @@ class PushManoeuvres:
         else carries the body along it; then on through the passage. None when no useful push
         does either, or none has a standing point the robot can reach."""
         key = self.system.body_key(state)
-        tried = self.tried.setdefault((body.index, key[body.index], tuple(passage)), [])
+        tried = self.tried.setdefault((body.index, self.system.pose_in(key, body.index), tuple(passage)), [])
         if len(tried) >= ATTEMPTS or any(m is not None and m.done_what_meant for m in tried):
             return None
         pose = poses[body.index]
-        kappa = self.system.kappa(key)["bodies"][body.name]
+        kappa = self.system.kappa(key, [body.name])["bodies"][body.name]
         triangles = self.triangles[passage]
         lead = self._lead_direction(pose, triangles)
         candidates = []  # (carries?, cost, direction, standing point, offset, distance)

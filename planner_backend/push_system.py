@@ -11,12 +11,16 @@ INFERENCE around it. Per step of `dt` (several physics sub-steps):
   steps of one control at once;
 - INFERENCE: when a body moved in the step, κ_{j+1} is the knowledge of the new body poses,
   rounded to `POSE_QUANTUM`; the validity checks of the next steps use those poses. κ itself
-  (the rule base's `inference` answer) is asked once per rounded configuration, when it is
-  first read: by `sample_control`, which aims directed pushes along active mRegions. So a step
-  in which nothing moved never queries, a revisited configuration costs nothing, and the many
-  intermediate configurations of a push that nothing reads cost nothing either (bench/README.md,
-  planning, has what that saves). κ is a function of the state alone, which
-  keeps propagation pure and replayable.
+  (the rule base's `inference` answer) is asked once per rounded configuration and bodies
+  asked about, when it is first read: by `sample_control`, which aims directed pushes along
+  active mRegions. So a step in which nothing moved never queries, a revisited configuration
+  costs nothing, and the many intermediate configurations of a push that nothing reads cost
+  nothing either (bench/README.md, planning, has what that saves). κ is a function of the
+  state alone, which keeps propagation pure and replayable.
+- Locality: a configuration is the poses of the bodies that are not where the scene put them
+  (most of hundreds never move), and the questions name the bodies they are about: a contact's
+  validity depends on the touched body's pose alone (prolog_rules/contact.pl), so it is asked
+  with that pose only and remembered by it; κ is asked for the bodies near the robot.
 
 With `knowledge=False` this is the paper's simple physics-based planner: the knowledge base is
 never asked and contact with a movable body is allowed from anywhere.
@@ -76,6 +80,10 @@ class PushSystem:
         self.robot_mass = self.world.robot_mass
         self.workspace = scene.workspace
         self.body_names = self.world.movable_names
+        self._index = {name: k for k, name in enumerate(self.body_names)}
+        self._initial_poses = self.poses(self.world.initial).copy()
+        self._scene_poses = [tuple(p) for p in self._initial_poses.tolist()]
+        self._circumradius = np.array([math.hypot(*b.box.size) / 2 for b in scene.movable_bodies])
         self.control_bounds = ((-self.max_force, -self.max_force), (self.max_force, self.max_force))
         self.kb_queries = 0
         self.pushes = 0
@@ -117,13 +125,17 @@ class PushSystem:
     def _push_toward(self, state, heading) -> tuple[float, float] | None:
         """The push direction of a useful mRegion of κ (the robot can stand there, the push has
         travel) that holds the robot's point and points within 90° of `heading`, or None."""
-        key = self.body_key(state)
         x, y = float(state[0]), float(state[1])
-        bodies = self.kappa(key)["bodies"]
-        for (bx, by, _), name in zip(key, self.body_names):
+        near = self.bodies_near(state, (x, y), 2 * self.scene.robot.radius)
+        if not near:
+            return None
+        bodies = self.kappa(self.body_key(state), near)["bodies"]
+        poses = self.poses(state)
+        for name in near:
             for mregion in bodies[name].get("mregions", ()):
                 if mregion["useful"] and _in_convex(x, y, mregion["polygon"]):
                     cx, cy = np.mean(mregion["polygon"], axis=0).tolist()
+                    bx, by = poses[self._index[name], :2].tolist()
                     dx, dy = bx - cx, by - cy
                     if dx * heading[0] + dy * heading[1] > 0:
                         return dx, dy
@@ -168,36 +180,63 @@ class PushSystem:
 
     # --- knowledge ------------------------------------------------------------------------
 
+    def poses(self, state) -> np.ndarray:
+        """(k, 3): x, y, yaw of every movable body in `state`, in the scene's order."""
+        return state[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)[:, :3]
+
     def body_poses(self, state) -> list[tuple[float, float, float]]:
         """(x, y, yaw) of every movable body in `state`, in the scene's order."""
-        return [tuple(p) for p in state[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)[:, :3].tolist()]
+        return [tuple(p) for p in self.poses(state).tolist()]
 
     def body_key(self, state) -> tuple:
-        """The rounded body poses of `state`: the key of its κ."""
-        poses = state[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)[:, :3]
-        rounded = np.round(np.round(poses / _QUANTA) * _QUANTA, 6)
-        return tuple(map(tuple, rounded.tolist()))
+        """The configuration of `state`, the key of its κ: (index, x, y, yaw), rounded, of every
+        movable body not where the scene put it, in the scene's order."""
+        poses = self.poses(state)
+        moved = np.nonzero(np.abs(poses - self._initial_poses).max(axis=1) > MOVE_TOLERANCE)[0]
+        rounded = np.round(np.round(poses[moved] / _QUANTA) * _QUANTA, 6)
+        return tuple((int(k), *p) for k, p in zip(moved.tolist(), rounded.tolist()))
 
-    def kb_state(self, key: tuple, robot=(None, None)) -> dict:
-        """A knowledge-base state (ARCHITECTURE.md) for body poses `key` and a robot point."""
+    def pose_in(self, key: tuple, index: int) -> tuple[float, float, float]:
+        """The pose of movable body `index` in configuration `key`."""
+        for k, x, y, yaw in key:
+            if k == index:
+                return (x, y, yaw)
+        return self._scene_poses[index]
+
+    def bodies_near(self, state, point, distance: float) -> list[str]:
+        """The movable bodies of `state` whose footprint may come within `distance` of `point`
+        (their circumscribed circles do), in the scene's order."""
+        xy = self.poses(state)[:, :2]
+        d2 = ((xy - np.asarray(point)) ** 2).sum(axis=1)
+        return [self.body_names[k] for k in np.nonzero(d2 <= (self._circumradius + distance) ** 2)[0].tolist()]
+
+    def kb_state(self, key: tuple, robot=(None, None), bodies=None) -> dict:
+        """A knowledge-base state (ARCHITECTURE.md) of configuration `key` and a robot point: the
+        bodies `key` moves (those of `bodies` among them, when given); the others stand where
+        the scene put them."""
         rx, ry = robot
         if rx is None:
             rx, ry = self.scene.robot.start[:2]
-        return {"robot": [rx, ry, 0.0], "bodies": {n: list(p) for n, p in zip(self.body_names, key)}}
+        names = self.body_names
+        return {"robot": [rx, ry, 0.0],
+                "bodies": {names[k]: [x, y, yaw] for k, x, y, yaw in key
+                           if bodies is None or names[k] in bodies}}
 
-    def kappa(self, key: tuple) -> dict:
-        """INFERENCE for body poses `key`, asked once per key."""
-        kappa = self._kappa.get(key)
+    def kappa(self, key: tuple, focus=None) -> dict:
+        """INFERENCE for configuration `key`, of the bodies named in `focus` (all when None),
+        asked once per key and focus."""
+        memo = (key, None if focus is None else tuple(focus))
+        kappa = self._kappa.get(memo)
         if kappa is None:
-            kappa = self.kb.inference(self.scene_id, self.kb_state(key))
+            kappa = self.kb.inference(self.scene_id, self.kb_state(key), focus=focus)
             self.kb_queries += 1
-            self._kappa[key] = kappa
+            self._kappa[memo] = kappa
         return kappa
 
     def _first_invalid_contact(self, states, contacts) -> int | None:
-        """The index of the first step whose contacts κ_j does not allow, or None. Answers are
-        memoised by (κ_j key, robot point rounded, bodies touched); the unknown ones are asked in
-        one `validity_batch` query."""
+        """The index of the first step whose contacts κ_j does not allow, or None. A contact's
+        answer depends on the touched bodies' poses in κ_j and the robot's point (rounded): it is
+        memoised by them, and the unknown ones are asked in one `validity_batch` query."""
         qp = POSE_QUANTUM[0]
         memos = []
         for new, (key, touched) in zip(states, contacts):
@@ -205,11 +244,12 @@ class PushSystem:
                 memos.append(None)
                 continue
             robot = (_rounded(new[0], qp), _rounded(new[1], qp))
-            memos.append((key, robot, tuple(sorted(self.body_names[i] for i in touched))))
+            memos.append((robot, tuple((self.body_names[i], self.pose_in(key, i)) for i in sorted(touched))))
         unknown = list(dict.fromkeys(m for m in memos if m is not None and m not in self._validity))
         if unknown:
-            answers = self.kb.validity_batch(
-                self.scene_id, [(self.kb_state(key, robot), list(names)) for key, robot, names in unknown])
+            checks = [({"robot": [rx, ry, 0.0], "bodies": {name: list(pose) for name, pose in touched}},
+                       [name for name, _ in touched]) for (rx, ry), touched in unknown]
+            answers = self.kb.validity_batch(self.scene_id, checks)
             self.kb_queries += 1
             for memo, answer in zip(unknown, answers):
                 self._validity[memo] = bool(answer["valid"])

@@ -64,8 +64,10 @@ class KnowledgeBase(Protocol):
     def evaluate(self, scene_id: str, formula: str | None = None) -> dict:
         """Algorithm 2 as `ontoplan evaluate --json` prints it."""
 
-    def inference(self, scene_id: str, state: dict, previous: dict | None = None) -> dict:
-        """INFERENCE: the instantiated knowledge for `state` (and its changes since `previous`)."""
+    def inference(self, scene_id: str, state: dict, previous: dict | None = None,
+                  focus: Sequence[str] | None = None) -> dict:
+        """INFERENCE: the instantiated knowledge for `state` (and its changes since `previous`),
+        of the bodies named in `focus` only when given."""
 
     def validity(self, scene_id: str, state: dict, contacts: Sequence[str]) -> dict:
         """The knowledge part of VALIDITYCHECKER: `{"valid": bool, "violations": [...]}`."""

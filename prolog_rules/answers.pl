@@ -1,5 +1,6 @@
 :- module(answers,
     [ inference_answer/4,      % +Scene, +State, +Previous, -Text
+      inference_answer/5,      % +Scene, +State, +Previous, +Focus, -Text
       evaluate_answer/4,       % +Scene, +Formula, -Psi, -Text
       static_answer/2,         % +Scene, -Text
       row_fields/3,            % ?Row, -Fields, -Rest
@@ -32,7 +33,12 @@ users of `/v1/query` and the plunit suites see; this module only changes how the
 %! inference_answer(+Scene, +State, +Previous, -Text:string) is det.
 %  inference/4 as the JSON text `[Bodies, Changes]`, Changes null without a Previous state.
 inference_answer(Scene, State, Previous, Text) :-
-    inference(Scene, State, Previous, kappa(Bodies, Changes)),
+    inference_answer(Scene, State, Previous, all, Text).
+
+%! inference_answer(+Scene, +State, +Previous, +Focus, -Text:string) is det.
+%  inference/5 (the bodies of Focus only, or `all`) as inference_answer/4 writes it.
+inference_answer(Scene, State, Previous, Focus, Text) :-
+    inference(Scene, State, Previous, Focus, kappa(Bodies, Changes)),
     maplist(body_json, Bodies, BodiesJson),
     (   Changes == none
     ->  ChangesJson = null
@@ -63,7 +69,7 @@ static_answer(Scene, Text) :-
 %  The rows of the answers: Fields names the row's leading cells in order, Rest what the rest of
 %  the row holds.
 row_fields(body, [name, class, kind, push_directions], mregion_rows).
-row_fields(mregion, [direction, reason, by, travel, stopped_by, useful], corners).
+row_fields(mregion, [direction, reason, by, travel, stopped_by, useful, chain, force, contact], corners).
 row_fields(change, [body, from, to, activated, deactivated], none).
 row_fields(nonvalid, [proposition, reason, detail], none).
 
@@ -83,9 +89,10 @@ body_json(body(Name, Class, Kind, Directions, MRegions),
     maplist(atom_string, Directions, DirectionsS),
     maplist(mregion_json, MRegions, MRegionsJson).
 
-mregion_json(mregion(Direction, Reason, By, Corners, push(Travel, StoppedBy, Useful)),
-             [DirectionS, ReasonJ, ByJ, Travel, StoppedByJ, Useful|Corners]) :-
+mregion_json(mregion(Direction, Reason, By, Corners, push(Travel, StoppedBy, Useful, Chain, Force), Contact),
+             [DirectionS, ReasonJ, ByJ, Travel, StoppedByJ, Useful, ChainS, Force, Contact|Corners]) :-
     atom_string(Direction, DirectionS),
+    maplist(atom_string, Chain, ChainS),
     name_or_null(Reason, ReasonJ),
     name_or_null(By, ByJ),
     stopper_json(StoppedBy, StoppedByJ).

@@ -22,11 +22,13 @@ body_row(body(Name, Class, Kind, Directions, MRegions), Row) :-
     Row = [NameS, ClassS, KindS, DirectionsS|MRegionRows],
     maplist(mregion_row, MRegions, MRegionRows).
 
-mregion_row(mregion(D, Reason, By, Corners, push(Travel, StoppedBy, Useful)), Row) :-
-    row_fields(mregion, [direction, reason, by, travel, stopped_by, useful], corners),
+mregion_row(mregion(D, Reason, By, Corners, push(Travel, StoppedBy, Useful, Chain, Force), Contact), Row) :-
+    row_fields(mregion, [direction, reason, by, travel, stopped_by, useful, chain, force, contact], corners),
     maplist(string_or_null, [D, Reason, By, StoppedBy], [DS, ReasonJ, ByJ, StoppedByJ]),
-    Row = [DS, ReasonJ, ByJ, Travel1, StoppedByJ, Useful|Corners1],
+    maplist(atom_string, Chain, ChainS),
+    Row = [DS, ReasonJ, ByJ, Travel1, StoppedByJ, Useful, ChainS, Force1, Contact|Corners1],
     Travel1 =:= Travel,
+    Force1 =:= Force,
     Corners1 == Corners.                          % the same floats, to the last bit
 
 test(inference_answer_is_the_kappa_row_by_row) :-

@@ -2,6 +2,7 @@
     [ body_kind/3,             % ?Scene, ?Body, ?Kind
       friction_force/3,        % +Scene, +Body, -Newtons
       travel_obstacles/2,      % +Scene, -Obstacles
+      chain_push/6,            % +Scene, +Footprints, +Footprint, +Direction, +Static, -Push
       classify/5               % +Scene, +Footprints, +Body, -Class, -Knowledge
     ]).
 /** <module> Classification of the rigid bodies (the paper's B_fixed, B_free, B_co)
@@ -12,6 +13,12 @@ op:MovableBody that no push can move from where the scene put it: along every al
 direction either the push has no travel before a fixed or immovable body or the workspace edge,
 or its mRegion lies in such a body or outside the workspace) or `movable`. Immovable and jammed
 bodies are obstacles for this robot: they keep their scene pose, since nothing can move them.
+
+A push carries along the movable bodies its body meets, and they the ones they meet: a chain,
+whose floor friction adds up. The push stops where the chain's friction would exceed the robot's
+force bound, at the body that would make it so (chain_push/6), or where any member of the chain
+meets what never moves or the workspace edge: the travel the robot can achieve, not the one a
+push alone would have in an empty floor.
 
 The class of a movable body depends on the state: an op:FreelyMovableBody while all four push
 directions are available, an op:ConstraintOrientedMovableBody otherwise. Fixed, immovable and
@@ -33,6 +40,7 @@ with the poses its clients sent, megabytes that only grew.
 :- use_module(scene_kb).
 :- use_module(mregions).
 :- use_module(push_effects).
+:- use_module(rectangles).
 
 :- dynamic travel_memo_/5.
 
@@ -171,15 +179,86 @@ classify(Scene, Footprints, Body, Class, knowledge(Kind, Directions, MRegions, P
         ),
         body_footprint(Footprints, Body, Footprint),
         pose_travels(Scene, Footprint, Travels),
-        maplist(push_of, MRegions, Travels, Pushes)
+        push_directions_list(All),
+        maplist(chain_push(Scene, Footprints, Footprint), All, Travels, Chains),
+        maplist(push_of, MRegions, Chains, Pushes)
     ;   Class = 'FixedBody',
         Directions = [],
         MRegions = [],
         Pushes = []
     ).
 
-push_of(mregion(_, _, Active, _, _), Travel-By, push(Travel, By, Useful)) :-
+push_directions_list(Directions) :-
+    findall(D, push_direction(D), Directions).
+
+push_of(mregion(_, _, Active, _, _), chain(Travel, By, Chain, Force),
+        push(Travel, By, Useful, Chain, Force)) :-
     useful_push(Active, Travel, Useful).
+
+%! chain_push(+Scene, +Footprints, +Footprint, +Direction, +Static, -Push) is det.
+%
+%  The push along Direction of the body of Footprint in the state of Footprints (a list, index or
+%  view of mregions.pl), Static = Travel-StoppedBy its travel against what never moves
+%  (push_effects:push_travel/6): Push = chain(Travel, StoppedBy, Chain, Force), Chain the movable
+%  bodies it carries along, in the order it meets them, and Force the floor friction of the
+%  pushed body and Chain together (N). StoppedBy is `body(B)` or `workspace_edge` as in
+%  push_travel/6; a movable B is the body whose friction the chain could not take on. Bodies met
+%  at the same distance join in the state's order.
+chain_push(Scene, Footprints, Footprint, Direction, Travel0-By0, chain(Travel, By, Chain, Force)) :-
+    Footprint = fp(Body, Pose, _, _),
+    pose_frame(Pose, Frame),
+    frame_axis(Frame, Direction, Unit),
+    friction_force(Scene, Body, F0),
+    robot_max_force(Scene, Max),
+    Sweep = sweep(Scene, Footprints, Unit, Max),
+    grow_chain(Sweep, [member(Footprint, 0.0)], F0, Travel0, By0, Travel, By, Members, Force),
+    reverse(Members, [_|Met]),
+    maplist([member(fp(B, _, _, _), _), B]>>true, Met, Chain).
+
+%  grow_chain(+Sweep, +Members, +Force, +Bound, +BoundBy, -Travel, -By, -All, -Total): Members
+%  (newest first) pushed together have come to Bound at the latest, stopped by BoundBy.
+grow_chain(Sweep, Members, Force, Bound, BoundBy, Travel, By, All, Total) :-
+    Sweep = sweep(Scene, _, Unit, Max),
+    (   next_member(Sweep, Members, Bound, Distance, Footprint)
+    ->  Footprint = fp(Other, _, _, _),
+        friction_force(Scene, Other, F),
+        Force1 is Force + F,
+        (   Force1 > Max
+        ->  Travel = Distance, By = body(Other), All = Members, Total = Force
+        ;   travel_obstacles(Scene, Index),
+            scene_workspace(Scene, Workspace),
+            unit_travel(Footprint, Unit, Index, Workspace, Own, OwnBy),
+            (   Distance + Own < Bound
+            ->  Bound1 is Distance + Own, By1 = OwnBy
+            ;   Bound1 = Bound, By1 = BoundBy
+            ),
+            grow_chain(Sweep, [member(Footprint, Distance)|Members], Force1, Bound1, By1,
+                       Travel, By, All, Total)
+        )
+    ;   Travel = Bound, By = BoundBy, All = Members, Total = Force
+    ).
+
+%  next_member(+Sweep, +Members, +Bound, -Distance, -Footprint): the first movable body, not one
+%  of Members, that a member meets before the chain has travelled Bound, and the chain's travel
+%  then (a member that joined at S and has moved D meets it at S + D).
+next_member(sweep(Scene, Footprints, Unit, _), Members, Bound, Distance, Footprint) :-
+    contact_slop(Slop),
+    findall(D-Other,
+            ( member(member(fp(B, _, Corners, BBox), Start), Members),
+              Reach is Bound - Start,
+              Reach > 0,
+              swept_bbox(BBox, Unit, Reach, Swept),
+              near_footprints(Footprints, B, Swept, Near),
+              member(Other, Near),
+              Other = fp(O, _, OtherCorners, _),
+              \+ memberchk(member(fp(O, _, _, _), _), Members),
+              body_kind(Scene, O, movable),
+              first_contact(Corners, Unit, OtherCorners, Slop, Contact),
+              D is Start + Contact,
+              D < Bound ),
+            Found),
+    Found \== [],
+    keysort(Found, [Distance-Footprint|_]).
 
 %  pose_travels(+Scene, +Footprint, -Travels): Travel-StoppedBy of each push direction in order,
 %  for the body of Footprint at its pose there.

@@ -3,6 +3,7 @@
       movable_kappa/3,         % +Scene, +State, -Bodies
       static_kappa/2,          % +Scene, -Bodies
       inference/4,             % +Scene, +State, +Previous, -Kappa
+      inference/5,             % +Scene, +State, +Previous, +Focus, -Kappa
       validity/4,              % +Scene, +State, +Contacts, -Validity
       validities/3,            % +Scene, +Checks, -Validities
       evaluate/3,              % +Scene, +Formula, -Evaluation
@@ -12,9 +13,11 @@
 
 The instantiated knowledge kappa of a state is, for every body in the scene's order,
 `body(Name, Class, Kind, PushDirections, MRegions)` (Kind as classification:body_kind/3), each
-mRegion as `mregion(Direction, Reason, By, [X0, Y0, X1, Y1, X2, Y2, X3, Y3], Push)` (Reason
-`none` when it is active; the corners counter-clockwise) with the effect of its push,
-`push(Travel, StoppedBy, Useful)` (push_effects.pl). Only the bodies this robot can push depend
+mRegion as `mregion(Direction, Reason, By, [X0, Y0, X1, Y1, X2, Y2, X3, Y3], Push, Contact)`
+(Reason `none` when it is active; the corners counter-clockwise) with the effect of its push,
+`push(Travel, StoppedBy, Useful, Chain, Force)` (classification:chain_push/6: the bodies the
+push carries along and their friction with the pushed body's), and Contact `true` when the
+robot may touch the body from it (contact.pl). Only the bodies this robot can push depend
 on the state: fixed, immovable and jammed bodies are op:FixedBody without mRegions in every
 state.
 INFERENCE: E_{i+1} x kappa_i -> kappa_{i+1} is the knowledge of the pushable bodies in the new
@@ -30,11 +33,13 @@ without a pose stand at their scene pose.
 
 :- use_module(library(apply)).
 :- use_module(library(lists)).
+:- use_module(library(ordsets)).
 :- use_module(scene_kb).
 :- use_module(classification).
 :- use_module(mregions).
 :- use_module(rectangles).
 :- use_module(accessibility).
+:- use_module(contact).
 :- use_module(ltl).
 
 %! kappa(+Scene, +State, -Bodies:list) is det.
@@ -47,6 +52,16 @@ kappa(Scene, State, Bodies) :-
 movable_kappa(Scene, State, Bodies) :-
     bodies_knowledge(Scene, State, movable, Bodies).
 
+%  focused_kappa(+Scene, +State, +Focus, -Bodies): movable_kappa/3 of the bodies named in Focus
+%  only (`all`: of all), in the scene's order.
+focused_kappa(Scene, State, all, Bodies) :- !,
+    movable_kappa(Scene, State, Bodies).
+focused_kappa(Scene, State, Focus, Bodies) :-
+    sort(Focus, Named),
+    state_view(Scene, State, View),
+    findall(B, ( body_kind(Scene, B, movable), ord_memberchk(B, Named) ), Selected),
+    maplist(body_knowledge(Scene, View), Selected, Bodies).
+
 %! static_kappa(+Scene, -Bodies:list) is det.
 %  The instantiated knowledge of the fixed, immovable and jammed bodies, the same in every state.
 static_kappa(Scene, Bodies) :-
@@ -55,28 +70,39 @@ static_kappa(Scene, Bodies) :-
 
 %  bodies_knowledge(+Scene, +State, ?Kind, -Bodies): kappa of the bodies of Kind (any if unbound).
 bodies_knowledge(Scene, State, Kind, Bodies) :-
-    footprints(Scene, State, Listed),
-    indexed_footprints(Listed, Footprints),
+    state_view(Scene, State, View),
     findall(B, body_kind(Scene, B, Kind), Selected),
-    maplist(body_knowledge(Scene, Footprints), Selected, Bodies).
+    maplist(body_knowledge(Scene, View), Selected, Bodies).
 
 body_knowledge(Scene, Footprints, B, body(B, Class, Kind, Directions, MRegions)) :-
     classify(Scene, Footprints, B, Class, knowledge(Kind, Directions, Found, Pushes)),
-    maplist(answer_mregion, Found, Pushes, MRegions).
+    (   Found == []
+    ->  Faces = []
+    ;   body_footprint(Footprints, B, Footprint),
+        contact_faces(Scene, Footprint, Faces)
+    ),
+    maplist(answer_mregion(Faces), Found, Pushes, MRegions).
 
-answer_mregion(mregion(D, [[X0, Y0], [X1, Y1], [X2, Y2], [X3, Y3]], _, Reason, By), Push,
-               mregion(D, Reason, By, [X0, Y0, X1, Y1, X2, Y2, X3, Y3], Push)).
+answer_mregion(Faces, mregion(D, [[X0, Y0], [X1, Y1], [X2, Y2], [X3, Y3]], _, Reason, By), Push,
+               mregion(D, Reason, By, [X0, Y0, X1, Y1, X2, Y2, X3, Y3], Push, Contact)) :-
+    ( memberchk(D, Faces) -> Contact = true ; Contact = false ).
 
 %! inference(+Scene, +State, +Previous, -Kappa) is det.
 %
 %  Kappa = kappa(Bodies, Changes): the knowledge of the pushable bodies in State
 %  (movable_kappa/3) and its changes since the state Previous (Changes is `none` when Previous
 %  is `none`).
-inference(Scene, State, Previous, kappa(Bodies, Changes)) :-
-    movable_kappa(Scene, State, Bodies),
+inference(Scene, State, Previous, Kappa) :-
+    inference(Scene, State, Previous, all, Kappa).
+
+%! inference(+Scene, +State, +Previous, +Focus, -Kappa) is det.
+%  inference/4 for the bodies named in the list Focus only (`all`: every pushable body): a
+%  planner asks about the bodies near its robot, not about hundreds metres away.
+inference(Scene, State, Previous, Focus, kappa(Bodies, Changes)) :-
+    focused_kappa(Scene, State, Focus, Bodies),
     (   Previous == none
     ->  Changes = none
-    ;   movable_kappa(Scene, Previous, Before),
+    ;   focused_kappa(Scene, Previous, Focus, Before),
         changes(Before, Bodies, Changes)
     ).
 
@@ -97,14 +123,14 @@ change(body(B, From, _, Old, _), body(B, To, _, New, _), Changes, Rest) :-
 %  Whether the robot's contacts with the bodies named in Contacts are allowed in State:
 %  Validity = validity(Valid, Violations), Valid `true` when Violations is empty. A violation is
 %  `violation(Body, Reason, Detail)` with Reason `'unknown-body'`, `'fixed-body'` (also an
-%  immovable or jammed body) or `'not-in-active-mregion'`, or `violation(none, 'outside-workspace', Detail)`
-%  when the robot's reference point has left the workspace. A contact with a movable body is
-%  allowed when the robot's reference point lies in one of that body's active mRegions.
+%  immovable or jammed body) or `'not-in-active-mregion'` (the robot is beside none of the body's
+%  contact faces or corners, contact.pl), or `violation(none, 'outside-workspace', Detail)` when
+%  the robot's reference point has left the workspace. Only the touched bodies' poses matter.
 validity(Scene, State, Contacts, validity(Valid, Violations)) :-
     State = state(robot(X, Y, _), _),
     sort(Contacts, Bodies),
-    footprints(Scene, State, Footprints),
-    convlist(contact_violation(Scene, Footprints, X, Y), Bodies, ContactViolations),
+    state_view(Scene, State, View),
+    convlist(contact_violation(Scene, View, X, Y), Bodies, ContactViolations),
     (   inside_workspace(Scene, X, Y)
     ->  Violations = ContactViolations
     ;   format(string(D), "the robot's reference point (~4f, ~4f) is outside the workspace", [X, Y]),
@@ -126,16 +152,17 @@ check_validity(Scene, check(State, Contacts), Validity) :-
 contact_violation(Scene, _, _, _, Body, violation(Body, 'unknown-body', D)) :-
     \+ body(Scene, Body, _), !,
     format(string(D), "the scene has no body named ~q", [Body]).
-contact_violation(Scene, Footprints, X, Y, Body, Violation) :-
-    classify(Scene, Footprints, Body, Class, knowledge(Kind, Directions, MRegions, _)),
-    (   Class == 'FixedBody'
+contact_violation(Scene, View, X, Y, Body, Violation) :-
+    body_kind(Scene, Body, Kind),
+    (   Kind \== movable
     ->  fixed_detail(Kind, Scene, Body, D),
         Violation = violation(Body, 'fixed-body', D)
-    ;   \+ ( member(mregion(_, Corners, true, _, _), MRegions),
-             point_in_rectangle(X, Y, Corners) )
-    ->  atomic_list_concat(Directions, ', ', Active),
-        format(string(D), "the robot at (~4f, ~4f) is in no active mRegion of ~w (active: ~w)",
-               [X, Y, Body, Active]),
+    ;   body_footprint(View, Body, Footprint),
+        contact_faces(Scene, Footprint, Faces),
+        \+ contact_allowed(Scene, Footprint, Faces, X, Y)
+    ->  atomic_list_concat(Faces, ', ', Allowed),
+        format(string(D), "the robot at (~4f, ~4f) is beside no face of ~w it may be touched from (faces of the pushes: ~w)",
+               [X, Y, Body, Allowed]),
         Violation = violation(Body, 'not-in-active-mregion', D)
     ).
 

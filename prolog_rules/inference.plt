@@ -23,7 +23,7 @@ test(mregions_answered_with_flat_corners) :-
     initial_state(in, State),
     kappa(in, State, Bodies),
     memberchk(body('wall-box', _, movable, _, MRegions), Bodies),
-    MRegions = [mregion('+x', occupied, wall, [X0, Y0|_], _), mregion('-x', none, none, Corners, _)|_],
+    MRegions = [mregion('+x', occupied, wall, [X0, Y0|_], _, false), mregion('-x', none, none, Corners, _, true)|_],
     abs(X0 - 1.7) < 1.0e-9, abs(Y0 - 1.8) < 1.0e-9,
     length(Corners, 8).
 
@@ -58,14 +58,54 @@ test(push_from_an_active_mregion) :-
     state(robot(4.1, 2.0, 0.0), [], S),
     validity(in, S, ['free-box'], validity(true, [])).
 
-test(push_from_a_corner_refused) :-
+test(push_from_a_corner_between_two_contact_faces) :-
+    % beyond the free box's -x and +y faces, both faces it may be touched from: corner first
     state(robot(4.15, 2.35, 0.0), [], S),
+    validity(in, S, ['free-box'], validity(true, [])).
+
+test(push_from_a_corner_beside_a_face_in_a_wall_refused) :-
+    % beyond the wall box's +x face (its +x push's mRegion lies in the wall) and its +y face
+    state(robot(2.05, 2.35, 0.0), [], S),
+    validity(in, S, ['wall-box'], validity(false, [violation('wall-box', 'not-in-active-mregion', _)])).
+
+test(push_from_an_mregion_a_movable_body_occupies) :-
+    % the cart, moved below the free box, fills its +y push's mRegion: the paper's rule would
+    % refuse the contact, this one allows it (the robot pushes the cart along, or wedges)
+    state(robot(4.5, 1.65, 0.0), [pose(cart, 4.5, 1.6, 0.0)], S),
+    kappa(in, S, Bodies),
+    memberchk(body('free-box', _, _, _, MRegions), Bodies),
+    memberchk(mregion('+y', occupied, cart, _, _, true), MRegions),
+    validity(in, S, ['free-box'], validity(true, [])).
+
+test(push_from_too_far_refused) :-
+    % more than the mRegions' depth (0.4 m) below the free box's -y face
+    state(robot(4.5, 1.35, 0.0), [], S),
     validity(in, S, ['free-box'], validity(false, [violation('free-box', 'not-in-active-mregion', _)])).
 
+test(validity_reads_only_the_touched_bodies_poses) :-
+    % other movable bodies elsewhere change nothing about the contact with the free box
+    state(robot(4.15, 2.35, 0.0), [], Alone),
+    state(robot(4.15, 2.35, 0.0), [pose(cart, 4.5, 2.6, 0.0), pose('edge-box', 3.5, 2.0, 0.0)], Crowded),
+    validity(in, Alone, ['free-box'], V),
+    validity(in, Crowded, ['free-box'], V).
+
 test(push_from_a_side_not_allowed_refused) :-
-    % beside the cart's +y face, in its -y mRegion, which its push axes do not allow
+    % beside the cart's +y face, in its -y mRegion, which its push axes do not allow, and at its
+    % corner beside that face and its -x face
     state(robot(4.5, 1.2, 0.0), [], S),
-    validity(in, S, [cart], validity(false, [violation(cart, 'not-in-active-mregion', _)])).
+    validity(in, S, [cart], validity(false, [violation(cart, 'not-in-active-mregion', _)])),
+    state(robot(4.95, 1.15, 0.0), [], Corner),
+    validity(in, Corner, [cart], validity(false, [violation(cart, 'not-in-active-mregion', _)])),
+    state(robot(5.0, 0.8, 0.0), [], Beside),
+    validity(in, Beside, [cart], validity(true, [])).
+
+test(focus_answers_for_the_bodies_named,
+     [true(Names == [cart, 'free-box'])]) :-
+    initial_state(in, State),
+    inference(in, State, none, ['free-box', cart, wall], kappa(Focused, none)),
+    findall(B, member(body(B, _, _, _, _), Focused), Names),
+    inference(in, State, none, kappa(All, none)),
+    forall(member(Body, Focused), memberchk(Body, All)).
 
 test(fixed_and_immovable_contacts,
      [true(Reasons == ['heavy-box'-'fixed-body', wall-'fixed-body'])]) :-
@@ -89,8 +129,8 @@ test(no_contacts_inside_is_valid) :-
 
 test(validities_answer_each_check_as_validity) :-
     state(robot(4.1, 2.0, 0.0), [], Inside),
-    state(robot(4.15, 2.35, 0.0), [], Corner),
-    Checks = [check(Inside, ['free-box']), check(Corner, ['free-box']), check(Inside, [])],
+    state(robot(4.5, 1.35, 0.0), [], Far),
+    Checks = [check(Inside, ['free-box']), check(Far, ['free-box']), check(Inside, [])],
     validities(in, Checks, Batch),
     findall(V, ( member(check(S, C), Checks), validity(in, S, C, V) ), One),
     Batch == One,

@@ -1,9 +1,13 @@
 :- module(mregions,
     [ push_direction/1,          % ?Direction
       footprints/3,              % +Scene, +State, -Footprints
+      state_view/3,              % +Scene, +State, -View
       indexed_footprints/2,      % +Footprints, -Indexed
       body_footprint/3,          % +Footprints, +Body, -Footprint
+      near_footprints/4,         % +Footprints, +Body, +Around, -Near
       body_mregions/4,           % +Scene, +Footprints, +Body, -MRegions
+      mregions_among/4,          % +Scene, +Footprint, +Near, -MRegions
+      mregion_reach/3,           % +Scene, +Footprint, -Around
       mregion_polygon/6,         % +Pose, +Size, +Radius, +Direction, -Corners, -Face
       inside_workspace/3         % +Scene, +X, +Y
     ]).
@@ -20,6 +24,13 @@ mRegions along the wall, also when the physics has left it a little inside the w
 States are `state(robot(X, Y, Yaw), Poses)` with Poses a list of `pose(Body, X, Y, Yaw)`; a body
 without a pose stands where the scene put it. Polygons are lists of `[X, Y]` corners,
 counter-clockwise.
+
+The footprints of a state are asked for in three forms, every predicate here taking each: the
+list of all of them (footprints/3), that list indexed (indexed_footprints/2), and a *view*
+(state_view/3): the footprints of the scene's own poses, indexed once per load, with those of
+the bodies the state moves laid over them. A planner's state moves a few of hundreds of bodies,
+and the knowledge of one body asks for its neighbours only: through a view that costs the
+neighbourhood, not the scene.
 */
 
 :- set_prolog_flag(optimise, true).
@@ -94,12 +105,26 @@ footprint(Body, box(XMin, XMax, YMin, YMax), Pose, fp(Body, Pose, Corners, BBox)
 %  or the first that applies of `'axis-not-allowed'`, `'outside-workspace'`, `occupied`; By is
 %  the occupying body or `none`.
 body_mregions(Scene, Footprints, Body, MRegions) :-
-    body_footprint(Footprints, Body, fp(Body, Pose, _, bbox(X0, Y0, X1, Y1))),
+    body_footprint(Footprints, Body, Footprint),
+    mregion_reach(Scene, Footprint, Around),
+    near_footprints(Footprints, Body, Around, Near),
+    mregions_among(Scene, Footprint, Near, MRegions).
+
+%! mregion_reach(+Scene, +Footprint, -Around) is det.
+%  The bounding box of the body of Footprint grown by the mRegions' depth: what holds its
+%  mRegions, so the only bodies that can occupy one are those whose boxes meet it.
+mregion_reach(Scene, fp(_, _, _, bbox(X0, Y0, X1, Y1)), bbox(AX0, AY0, AX1, AY1)) :-
+    robot_radius(Scene, Radius),
+    Depth is 2 * Radius,
+    AX0 is X0-Depth, AY0 is Y0-Depth, AX1 is X1+Depth, AY1 is Y1+Depth.
+
+%! mregions_among(+Scene, +Footprint, +Near:list, -MRegions:list) is det.
+%  The four mRegions, as body_mregions/4 gives them, of the body of Footprint among the
+%  footprints Near (those that may occupy them).
+mregions_among(Scene, fp(Body, Pose, _, _), Near, MRegions) :-
     body_size(Scene, Body, SX, SY),
     robot_radius(Scene, Radius),
     Depth is 2 * Radius,
-    AX0 is X0-Depth, AY0 is Y0-Depth, AX1 is X1+Depth, AY1 is Y1+Depth,
-    near_footprints(Footprints, Body, bbox(AX0, AY0, AX1, AY1), Near),
     pose_frame(Pose, Frame),
     HX is SX / 2, HY is SY / 2,
     push_directions(Directions),
@@ -182,8 +207,72 @@ cell_range(Cell, bbox(X0, Y0, X1, Y1), C0, R0, C1, R1) :-
     C0 is floor(X0 / Cell), R0 is floor(Y0 / Cell),
     C1 is floor(X1 / Cell), R1 is floor(Y1 / Cell).
 
+%! state_view(+Scene, +State, -View) is det.
+%
+%  The footprints of State as a view: the scene's footprints at its own poses (indexed once per
+%  load) and, laid over them, those of the movable bodies State puts elsewhere. A state that moves
+%  more than 64 bodies is seen as its indexed list of footprints, which is then cheaper.
+state_view(Scene, state(_, Poses), View) :-
+    scene_derived(Scene, base_footprints, Base),
+    scene_derived(Scene, layout_by_name, ByName),
+    moved_footprints(Poses, ByName, Numbered),
+    (   length_above(Numbered, 64)
+    ->  footprints(Scene, state(_, Poses), Listed),
+        indexed_footprints(Listed, View)
+    ;   sort(1, @<, Numbered, Moved),            % in the scene's order; a body named twice once
+        pairs_keys_values(Moved, Numbers, Footprints),
+        pairs_keys(Footprints, Bodies),
+        pairs_values(Footprints, Fps),
+        pairs_keys_values(Pairs, Bodies, Numbers),
+        list_to_assoc(Pairs, MovedByName),
+        pairs_keys_values(MovedFps, Numbers, Fps),
+        View = view(Base, MovedByName, MovedFps)
+    ).
+
+%  moved_footprints(+Poses, +ByName, -Numbered): I-(Body-Footprint) for the movable bodies of Poses
+%  at a pose other than their scene's, I their place in the scene's order.
+moved_footprints([], _, []).
+moved_footprints([pose(Body, X, Y, Yaw)|Poses], ByName, Numbered) :-
+    (   get_assoc(Body, ByName, I-loose(Body, Box, ScenePose)),
+        ScenePose \== pose(X, Y, Yaw)
+    ->  footprint(Body, Box, pose(X, Y, Yaw), Footprint),
+        Numbered = [I-(Body-Footprint)|Numbered1]
+    ;   Numbered = Numbered1
+    ),
+    moved_footprints(Poses, ByName, Numbered1).
+
+%  layout_by_name(+Scene, -ByName): the AVL tree Body -> I-Entry of the scene's layout, I the
+%  body's place in it.
+layout_by_name(Scene, ByName) :-
+    scene_derived(Scene, layout, Layout),
+    foldl(numbered_entry, Layout, Pairs, 1, _),
+    list_to_assoc(Pairs, ByName).
+
+numbered_entry(Entry, Name-(I-Entry), I, I1) :-
+    ( Entry = fixed(fp(Name, _, _, _)) -> true ; Entry = loose(Name, _, _) ),
+    I1 is I + 1.
+
+%  base_footprints(+Scene, -Base): the footprints at the scene's poses, indexed, with each
+%  footprint's place in the scene's order: `base(Indexed, Numbered)`, Numbered the I-Footprint
+%  pairs (what a small scene's neighbours are found in).
+base_footprints(Scene, base(Indexed, Numbered)) :-
+    scene_derived(Scene, layout, Layout),
+    state_footprints(Layout, [], Listed),
+    indexed_footprints(Listed, Indexed),
+    numbered_list(Listed, 1, Numbered).
+
+numbered_list([], _, []).
+numbered_list([X|Xs], I, [I-X|Numbered]) :-
+    I1 is I + 1,
+    numbered_list(Xs, I1, Numbered).
+
 %! body_footprint(+Footprints, +Body, -Footprint) is semidet.
-%  Body's footprint, in a list of footprints/3 or its indexed_footprints/2.
+%  Body's footprint, in a list of footprints/3, its indexed_footprints/2 or a state_view/3.
+body_footprint(view(base(Indexed, _), MovedByName, MovedFps), Body, Footprint) :- !,
+    (   get_assoc(Body, MovedByName, I)
+    ->  memberchk(I-Footprint, MovedFps)
+    ;   body_footprint(Indexed, Body, Footprint)
+    ).
 body_footprint(indexed(Array, ByName, _, _, _), Body, Footprint) :- !,
     get_assoc(Body, ByName, I),
     arg(I, Array, Footprint).
@@ -191,17 +280,61 @@ body_footprint(Footprints, Body, Footprint) :-
     Footprint = fp(Body, _, _, _),
     memberchk(Footprint, Footprints).
 
-%  near_footprints(+Footprints, +Body, +Around, -Near): neighbours/4, in a list or an index; in
-%  the order of the list either way.
+%! near_footprints(+Footprints, +Body, +Around, -Near) is det.
+%
+%  The footprints of the bodies other than Body whose bounding boxes meet the box Around (the only
+%  ones that can overlap a region inside it), in the scene's order, in a list of footprints, its
+%  index or a view.
+near_footprints(view(base(Indexed, Numbered), MovedByName, MovedFps), Body, Around, Near) :- !,
+    numbered_near(Indexed, Numbered, Around, Based),
+    not_moved(Based, MovedByName, Kept),
+    meeting(MovedFps, Around, Moved),
+    append(Kept, Moved, Found),
+    keysort(Found, Sorted),
+    pairs_values(Sorted, Candidates),
+    neighbours(Candidates, Body, Around, Near).
 near_footprints(indexed(Array, _, Cell, Grid, Large), Body, Around, Near) :- !,
-    cell_range(Cell, Around, C0, R0, C1, R1),
-    findall(I, ( between(C0, C1, C), between(R0, R1, R),
-                 get_assoc(C/R, Grid, Is), member(I, Is) ), Found, Large),
-    sort(Found, Numbers),
+    indexed_near(indexed(Array, _, Cell, Grid, Large), Around, Numbers),
     foldl(nth_footprint(Array), Numbers, Candidates, []),
     neighbours(Candidates, Body, Around, Near).
 near_footprints(Footprints, Body, Around, Near) :-
     neighbours(Footprints, Body, Around, Near).
+
+not_moved([], _, []).
+not_moved([I-Fp|Numbered], MovedByName, Kept) :-
+    Fp = fp(Body, _, _, _),
+    (   get_assoc(Body, MovedByName, _)
+    ->  Kept = Kept1
+    ;   Kept = [I-Fp|Kept1]
+    ),
+    not_moved(Numbered, MovedByName, Kept1).
+
+meeting([], _, []).
+meeting([I-Fp|Numbered], Around, Meeting) :-
+    Fp = fp(_, _, _, BBox),
+    (   bboxes_overlap(Around, BBox)
+    ->  Meeting = [I-Fp|Meeting1]
+    ;   Meeting = Meeting1
+    ),
+    meeting(Numbered, Around, Meeting1).
+
+%  numbered_near(+Indexed, +Numbered, +Around, -Found): I-Footprint of the scene's footprints
+%  listed where Around is (all of them for a small scene), in the scene's order.
+numbered_near(indexed(Array, ByName, Cell, Grid, Large), _, Around, Found) :- !,
+    indexed_near(indexed(Array, ByName, Cell, Grid, Large), Around, Numbers),
+    foldl(numbered_footprint(Array), Numbers, Found, []).
+numbered_near(_, Numbered, _, Numbered).
+
+%  indexed_near(+Indexed, +Around, -Numbers): the numbers of the footprints listed in the cells
+%  Around meets, and the large ones, ascending.
+indexed_near(indexed(_, _, Cell, Grid, Large), Around, Numbers) :-
+    cell_range(Cell, Around, C0, R0, C1, R1),
+    findall(I, ( between(C0, C1, C), between(R0, R1, R),
+                 get_assoc(C/R, Grid, Is), member(I, Is) ), Found, Large),
+    sort(Found, Numbers).
+
+numbered_footprint(Array, I, [I-Footprint|Tail], Tail) :-
+    arg(I, Array, Footprint).
 
 nth_footprint(Array, I, [Footprint|Tail], Tail) :-
     arg(I, Array, Footprint).

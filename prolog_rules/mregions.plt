@@ -68,4 +68,22 @@ test(fixed_footprints_follow_a_reload, [setup(load_fixture(classes, mr_r)), clea
 test(fixed_bodies_stay_where_the_scene_put_them) :-
     status('wall-box', [pose(wall, 0.5, 0.5, 0.0)], '+x', false, occupied, wall).
 
+test(a_view_gives_what_the_list_gives) :-
+    % the scene's footprints with the state's laid over them, against all of the state's
+    forall(member(Poses, [[], [pose(cart, 4.5, 2.6, 0.0)], [pose('free-box', 2.3, 2.5, 0.3),
+                                                             pose('free-box', 9.0, 9.0, 0.0),
+                                                             pose(wall, 0.5, 0.5, 0.0)],
+                          [pose('wall-box', 2.3, 2.0, 0.0)]]),
+           ( State = state(robot(0.5, 0.5, 0.0), Poses),
+             footprints(mr, State, Listed),
+             state_view(mr, State, View),
+             forall(member(fp(B, _, _, BBox), Listed),
+                    ( body_footprint(View, B, Fp), memberchk(Fp, Listed),
+                      near_footprints(View, B, BBox, Near1), near_footprints(Listed, B, BBox, Near2),
+                      Near1 == Near2,
+                      (   body(mr, B, movable)
+                      ->  body_mregions(mr, View, B, M1), body_mregions(mr, Listed, B, M2), M1 == M2
+                      ;   true
+                      ) )) )).
+
 :- end_tests(mregions).

@@ -2,6 +2,8 @@
     [ obstacle_index/3,        % +Obstacles, +Workspace, -Index
       indexed_obstacles/3,     % +Index, +BBox, -Obstacles
       push_travel/6,           % +Footprint, +Direction, +Index, +Workspace, -Travel, -StoppedBy
+      unit_travel/6,           % +Footprint, +Unit, +Index, +Workspace, -Travel, -StoppedBy
+      swept_bbox/4,            % +BBox, +Unit, +Distance, -Swept
       useful_push/3,           % +Active, +Travel, -Useful
       min_travel/1             % -Metres
     ]).
@@ -125,14 +127,26 @@ row_entries(CX, CX1, CY, Columns, Grid, Found, Rest) :-
 %  the index: an obstacle met within a stretch is in the cells of that stretch, so a contact
 %  found up to a stretch's end is the first, and a push costs the cells up to its contact, not
 %  all the cells to the workspace edge.
-push_travel(fp(_, Pose, Corners, BBox), Direction, Index, Workspace, Travel, StoppedBy) :-
+push_travel(Footprint, Direction, Index, Workspace, Travel, StoppedBy) :-
+    Footprint = fp(_, Pose, _, _),
     pose_frame(Pose, Frame),
     frame_axis(Frame, Direction, Unit),
+    unit_travel(Footprint, Unit, Index, Workspace, Travel, StoppedBy).
+
+%! unit_travel(+Footprint, +Unit, +Index, +Workspace, -Travel, -StoppedBy) is det.
+%  push_travel/6 along the world unit vector Unit = [UX, UY]: how a body pushed along by another
+%  one moves, whatever its own frame.
+unit_travel(fp(_, _, Corners, BBox), Unit, Index, Workspace, Travel, StoppedBy) :-
     contact_slop(Slop),
     exit_distance(Corners, Unit, Workspace, Edge),
     Index = index(_, _, Cell, _, _, _),
     Sweep = sweep(Corners, BBox, Unit, Slop, Index, Edge),
     stretches(Sweep, 0.0, Cell, best(Edge, 0, workspace_edge), best(Travel, _, StoppedBy)).
+
+%! swept_bbox(+BBox, +Unit, +Distance, -Swept) is det.
+%  The bounding box of BBox moved along Unit by any distance from 0 to Distance.
+swept_bbox(BBox, Unit, Distance, Swept) :-
+    stretch_bbox(BBox, Unit, 0.0, Distance, Swept).
 
 stretches(Sweep, From, Stretch, Best0, Best) :-
     Sweep = sweep(Corners, BBox, Unit, Slop, Index, Edge),

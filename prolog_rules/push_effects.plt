@@ -3,9 +3,13 @@
 %  push(+Body, +Poses, +Direction, -Travel, -StoppedBy, -Useful): the effect of pushing Body
 %  along Direction in the state of Poses (the other bodies where the scene put them).
 push(Body, Poses, Direction, Travel, StoppedBy, Useful) :-
+    push(Body, Poses, Direction, Travel, StoppedBy, Useful, _, _).
+
+%  push(..., -Chain, -Force): and the bodies it carries along, with their friction and its own.
+push(Body, Poses, Direction, Travel, StoppedBy, Useful, Chain, Force) :-
     kappa(pe, state(robot(5.0, 1.0, 0.0), Poses), Bodies),
     memberchk(body(Body, _, _, _, MRegions), Bodies),
-    memberchk(mregion(Direction, _, _, _, push(Travel, StoppedBy, Useful)), MRegions).
+    memberchk(mregion(Direction, _, _, _, push(Travel, StoppedBy, Useful, Chain, Force), _), MRegions).
 
 about(Expected, Actual) :- abs(Expected - Actual) < 1.0e-9.
 
@@ -17,9 +21,32 @@ test(stopped_by_a_body_too_heavy_to_push) :-
     push(flush, [], '+x', T, body(heavy), true),         % 6.8 - 5.5
     about(1.3, T).
 
-test(a_movable_body_does_not_stop_a_push) :-
-    push(flush, [], '-x', T, workspace_edge, true),      % crate is pushed along to x = 0
-    about(4.5, T).
+test(a_movable_body_is_pushed_along) :-
+    % flush meets crate after 1.3 m; the two (4.9 N each) are within the robot's 10 N, and crate
+    % reaches the workspace edge 2.8 m later
+    push(flush, [], '-x', T, workspace_edge, true, Chain, F),
+    about(4.1, T),
+    Chain == [crate],
+    about(2 * 0.5 * 1.0 * 9.81, F).
+
+test(a_chain_stops_where_it_needs_more_than_the_robot_can_push) :-
+    % turned, put 0.6 m left of crate, would make three boxes of 4.9 N each: 14.7 N > 10 N
+    push(flush, [pose(turned, 2.0, 2.8, 0.0)], '-x', T, body(turned), true, Chain, F),
+    about(1.9, T),
+    Chain == [crate],
+    about(2 * 0.5 * 1.0 * 9.81, F).
+
+test(a_chain_too_heavy_from_the_start_is_no_push) :-
+    % crate put against flush's left face and turned against crate's: pushing turned +x means
+    % pushing all three at once
+    push(turned, [pose(crate, 4.3, 2.8, 0.0), pose(turned, 3.9, 2.8, 0.0)], '+x', T, body(flush), false, [crate], _),
+    about(0.0, T).
+
+test(a_push_carries_along_what_it_meets_to_where_that_stops) :-
+    % crate meets flush after 1.3 m, flush meets heavy 1.3 m later
+    push(crate, [], '+x', T, body(heavy), true, Chain, _),
+    about(2.6, T),
+    Chain == [flush].
 
 test(into_the_wall_it_rests_against_has_no_travel) :-
     push(flush, [], '+y', T, body(wall), false),
@@ -31,12 +58,12 @@ test(travel_without_an_mregion_is_not_useful) :-
     about(2.6, T).
 
 test(sliding_along_a_wall_it_touches) :-
-    push(crate, [], '+x', T, body(heavy), true),         % along the wall's face, to heavy
+    push(crate, [pose(flush, 5.0, 1.0, 0.0)], '+x', T, body(heavy), true),   % along the wall's face, to heavy
     about(3.6, T).
 
 test(a_little_inside_a_wall_still_slides_along_it) :-
     % 3 mm into the wall, as the physics leaves a box pushed along it: no contact before the edge
-    push(flush, [pose(flush, 5.0, 2.803, 0.0)], '-x', T, workspace_edge, true),
+    push(flush, [pose(flush, 5.0, 2.803, 0.0), pose(crate, 3.0, 1.0, 0.0)], '-x', T, workspace_edge, true),
     about(4.5, T),
     push(flush, [pose(flush, 5.0, 2.803, 0.0)], '+y', 0.0, body(wall), false).
 

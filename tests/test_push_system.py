@@ -132,17 +132,17 @@ def test_inference_only_for_moved_configurations(kb_and_scene):
     rng = np.random.default_rng(1)
     state = system.start().copy()
     state[0:2] = (0.6, 2.5)
-    free = system.propagate(state, (6.0, 0.0), 10)  # nothing moves but the robot
+    free = system.propagate(state, (6.0, 0.0), 10)  # nothing moves but the robot, far from the box
     for s in free.states:
         system.sample_control(rng, s, toward=(3.0, 2.5))
-    assert counting.inferences == 1  # κ of the one body configuration, asked once
+    assert counting.inferences == 0  # no body near enough to push: κ is not asked at all
     state[0:2] = (1.45, 1.2)
     pushed = system.propagate(state, (10.0, 0.0), 6)
     assert pushed.pushes > 0
     for s in pushed.states:
         system.sample_control(rng, s, toward=(3.0, 1.2))
-    moved_configurations = {system.body_key(s) for s in pushed.states}
-    assert counting.inferences == 1 + len(moved_configurations - {system.body_key(free.states[0])})
+    asked = {(system.body_key(s), tuple(system.bodies_near(s, s[:2], 0.4))) for s in pushed.states}
+    assert counting.inferences == len({a for a in asked if a[1]}) > 1  # once per configuration
     before = counting.inferences
     system.sample_control(rng, pushed.states[-1], toward=(3.0, 1.2))
     assert counting.inferences == before  # cached

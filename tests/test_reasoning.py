@@ -155,15 +155,17 @@ def mregion_of(knowledge, body, direction):
 
 
 def test_scenario_a_push_effects(kb, scenario_a):
-    # box-2 sits in its 0.8 m door with 0.1 m to either jamb; pushed along +y it leaves through
-    # the hall and room 4's door (box-3 is pushed along) to the top edge, 10 - 3.3 m
+    # box-2 sits in its 0.8 m door with 0.1 m to either jamb; pushed along +y it crosses the hall
+    # and pushes box-3, in room 4's door, along with it (4.9 N each, within the robot's 10 N)
+    # until box-3 reaches the top edge: 0.4 m before box-2 alone would, 10 - 3.3 m
     bodies = kb.evaluate(scenario_a)
     minus_x = mregion_of(bodies, "box-2", "-x")
     assert minus_x["travel"] == pytest.approx(0.1) and minus_x["stopped_by"] == "r2-top-left"
     assert minus_x["useful"] is False  # its mRegion lies in the other jamb
     plus_y = mregion_of(bodies, "box-2", "+y")
-    assert plus_y["travel"] == pytest.approx(6.7) and plus_y["stopped_by"] is None
-    assert plus_y["useful"] is True
+    assert plus_y["travel"] == pytest.approx(6.3) and plus_y["stopped_by"] is None
+    assert plus_y["useful"] is True and plus_y["chain"] == ["box-3"]
+    assert plus_y["force"] == pytest.approx(2 * 0.5 * 1.0 * 9.81)
     minus_y = mregion_of(bodies, "box-2", "-y")  # into room 2, to its floor at y = 0
     assert minus_y["travel"] == pytest.approx(2.9) and minus_y["useful"] is True
 
@@ -420,9 +422,9 @@ def test_answer_rows_read_by_their_fields_are_the_kappa_terms(kb, scenario_a):
         assert entry.get("immovable", False) == (kind == "immovable")
         assert entry.get("jammed", False) == (kind == "jammed")
         assert len(entry["mregions"]) == len(mregions)
-        for json_mregion, (direction, reason, by, corners, push) in zip(entry["mregions"],
-                                                                        (m.args for m in mregions)):
-            travel, stopped_by, useful = push.args
+        for json_mregion, (direction, reason, by, corners, push, contact) in zip(entry["mregions"],
+                                                                                 (m.args for m in mregions)):
+            travel, stopped_by, useful, chain, force = push.args
             assert json_mregion["direction"] == direction
             assert json_mregion.get("reason", "none") == reason
             assert json_mregion.get("by", "none") == by
@@ -431,6 +433,8 @@ def test_answer_rows_read_by_their_fields_are_the_kappa_terms(kb, scenario_a):
             assert json_mregion["stopped_by"] == (None if stopped_by == "workspace_edge"
                                                   else stopped_by.args[0])
             assert json_mregion["useful"] == (useful == "true")
+            assert (json_mregion["chain"], json_mregion["force"]) == (list(chain), force)
+            assert json_mregion["contact"] == (contact == "true")
 
 
 # --- the rules' boundaries: a test on each side of each ------------------------------------------

@@ -58,8 +58,10 @@ def render(result) -> str:
         pushes = ", ".join(body["push_directions"]) or "none"
         lost = [f"{m['direction']} {m['reason']}" + (f" by {m['by']}" if "by" in m else "")
                 for m in body["mregions"] if not m["active"]]
+        touch = [m["direction"] for m in body["mregions"] if m["contact"]]
         lines.append(f"  {name:<{width}}  {body['class']}  push {pushes}"
-                     + (f"  ({'; '.join(lost)})" if lost else ""))
+                     + (f"  ({'; '.join(lost)})" if lost else "")
+                     + (f"  touch {', '.join(touch) or 'none'}" if touch != body["push_directions"] else ""))
         lines.append(f"  {'':<{width}}  travel {', '.join(_travel(m) for m in body['mregions'])}")
     if fixed:
         lines.append(f"  fixed: {', '.join(fixed)}")
@@ -67,11 +69,13 @@ def render(result) -> str:
 
 
 def _travel(mregion: dict) -> str:
-    """A push's effect: how far it carries the body, what stops it, whether the robot can make it."""
+    """A push's effect: how far it carries the body and which bodies along, what stops it,
+    whether the robot can make it."""
     direction = mregion["direction"]
+    along = f" with {', '.join(mregion['chain'])}" if mregion["chain"] else ""
     if mregion["useful"]:
-        return f"{direction} {mregion['travel']:.2f} m"
+        return f"{direction} {mregion['travel']:.2f} m{along}"
     if not mregion["active"]:
-        return f"{direction} {mregion['travel']:.2f} m without an mRegion"
+        return f"{direction} {mregion['travel']:.2f} m{along} without an mRegion"
     stopper = mregion["stopped_by"] or "the workspace edge"
-    return f"{direction} blocked by {stopper}"
+    return f"{direction} blocked by {stopper}{along}"

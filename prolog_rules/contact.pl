@@ -1,0 +1,73 @@
+:- module(contact,
+    [ contact_faces/3,         % +Scene, +Footprint, -Faces
+      contact_allowed/5        % +Scene, +Footprint, +Faces, +X, +Y
+    ]).
+/** <module> Where the robot may touch a movable body: the contact rule of VALIDITYCHECKER
+
+The paper allows contact with a movable body only from its active mRegions, and an mRegion is
+inactive when any other body overlaps it. Among many bodies close together that forbids what the
+physics does: a box whose face-mRegions are occupied by movable neighbours is still pushed, by
+wedging between it and the neighbour, by pushing the neighbour along (a chain), or corner first,
+which also turns it. Knowledge should prune only what it can prove useless or impossible.
+
+So here the robot may touch a movable body from the mRegion of each of its *contact faces*: the
+push directions whose axis the body allows (abstract knowledge K: a cart is pushed along its
+length only), whose mRegion lies inside the workspace, and which no body occupies that no push
+can move (fixed, too heavy or jammed: the robot cannot stand there, and a push that way has
+nowhere to go). Movable occupants do not count. Between two adjacent contact faces, the corner
+square of the same depth is allowed too: a push there is a push along both. This departs from the
+paper's rule only where movable bodies occupy an mRegion (the paper forbids, this allows) and at
+corners (the paper forbids, this allows between two faces it allows); the mRegions, their
+activity and the classes of κ stay the paper's (mregions.pl, classification.pl).
+
+Contact faces depend on the body's pose and on the bodies that never move: not on the other
+movable bodies, so a validity check needs the touched body's pose alone.
+*/
+
+:- set_prolog_flag(optimise, true).
+
+:- use_module(library(lists)).
+:- use_module(scene_kb).
+:- use_module(mregions).
+:- use_module(classification).
+:- use_module(push_effects).
+:- use_module(rectangles).
+
+%! contact_faces(+Scene, +Footprint, -Faces:list) is det.
+%
+%  The contact faces (push directions, in the order of mregions:push_direction/1) of the movable
+%  body of Footprint `fp(Body, Pose, Corners, BBox)` at its pose: see the module header.
+contact_faces(Scene, Footprint, Faces) :-
+    mregion_reach(Scene, Footprint, Around),
+    travel_obstacles(Scene, Index),
+    indexed_obstacles(Index, Around, Static),
+    mregions_among(Scene, Footprint, Static, MRegions),
+    findall(D, member(mregion(D, _, true, _, _), MRegions), Faces).
+
+%! contact_allowed(+Scene, +Footprint, +Faces, +X, +Y) is semidet.
+%
+%  The robot's reference point (X, Y) lies where the body of Footprint may be touched from, given
+%  its contact faces Faces: within the mRegions' depth (2 radius) of the body, beside a face in
+%  Faces, or beside a corner between two faces in Faces (boundaries within rectangles:eps/1).
+contact_allowed(Scene, fp(Body, pose(BX, BY, Yaw), _, _), Faces, X, Y) :-
+    body_size(Scene, Body, SX, SY),
+    robot_radius(Scene, Radius),
+    eps(E),
+    C is cos(Yaw), S is sin(Yaw),
+    DX is X - BX, DY is Y - BY,
+    LX is C*DX + S*DY, LY is C*DY - S*DX,
+    HX is SX / 2, HY is SY / 2, Depth is 2 * Radius,
+    abs(LX) =< HX + Depth + E,
+    abs(LY) =< HY + Depth + E,
+    side(LX, HX, E, '+x', '-x', FaceX),
+    side(LY, HY, E, '+y', '-y', FaceY),
+    \+ ( FaceX == none, FaceY == none ),
+    ( FaceX == none -> true ; memberchk(FaceX, Faces) ),
+    ( FaceY == none -> true ; memberchk(FaceY, Faces) ).
+
+%  side(+L, +H, +E, +Low, +High, -Face): the push direction of the face the point at L (body
+%  frame, along one axis) stands beside: Low beyond the body's low side (a push toward +), High
+%  beyond its high side, `none` between.
+side(L, H, E, Low, _, Low) :- L < -H - E, !.
+side(L, H, E, _, High, High) :- L > H + E, !.
+side(_, _, _, _, _, none).
