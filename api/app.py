@@ -22,7 +22,7 @@ from flask_smorest import Api
 from api import admission, automaton, bodies, extensions, health, page, plans, query, reasoning, scenes
 from api.auth import check_token
 from api.problems import PROBLEM_MIME, Problem, register_error_handlers
-from api.schemas import ProblemSchema, SchemaRules, exclusive_bounds, object_sizes, variants_property
+from api.schemas import ProblemSchema, SchemaRules, exclusive_bounds, nullable_nested, object_sizes, variants_property
 from api.store import default_data_dir
 from kb.version import __version__
 
@@ -79,7 +79,7 @@ def create_app(config: dict | None = None) -> Flask:
     api = ProblemApi(app, spec_kwargs={"extra_plugins": [SchemaRules()]})
     bodies.register(app, api)
     admission.register(app, app.config["HEAVY_REQUESTS"])
-    for attribute in (exclusive_bounds, object_sizes, variants_property):
+    for attribute in (exclusive_bounds, object_sizes, variants_property, nullable_nested):
         api.ma_plugin.converter.add_attribute_function(attribute)
     app.json.sort_keys = False
     for module in (health, scenes, reasoning, automaton, query, plans):

@@ -9,14 +9,17 @@ from api.bodies import Blueprint
 from api.extensions import get_jobs, get_knowledge
 from api.auth import requires_token
 from api.problems import Problem
-from api.schemas import FORMULA_RULES, PlanCreated, PlanJob, PlanRequest
+from api.schemas import FORMULA_RULES, PlanCreated, PlanJob, PlanRequest, Trajectory
 from kb import ltl
 from planner_backend.model_error import check_scene
 
 blp = Blueprint("plans", __name__, url_prefix="/v1/plans", description="plan jobs (Algorithm 3)")
 
-FILES = {"picture": ("plan.png", "image/png"), "animation": ("plan.gif", "image/gif"),
-         "trajectory": ("trajectory.json", "application/json")}
+#: A job's files: name, media type and schema in the OpenAPI document (the pictures are bytes,
+#: the trajectory a JSON object that a generated client reads as one).
+BINARY = {"type": "string", "format": "binary"}
+FILES = {"picture": ("plan.png", "image/png", BINARY), "animation": ("plan.gif", "image/gif", BINARY),
+         "trajectory": ("trajectory.json", "application/json", Trajectory)}
 
 
 @blp.route("", methods=["POST"])
@@ -56,7 +59,7 @@ def plan_cancel(job_id):
 
 
 def _download(kind):
-    name, mimetype = FILES[kind]
+    name, mimetype, _ = FILES[kind]
 
     def download(job_id):
         return send_file(get_jobs().file(job_id, name), mimetype=mimetype)
@@ -66,7 +69,7 @@ def _download(kind):
     return download
 
 
-for _kind, (_name, _mimetype) in FILES.items():
+for _kind, (_name, _mimetype, _schema) in FILES.items():
     blp.route(f"/<job_id:job_id>/{_kind}", methods=["GET"])(
-        blp.doc(responses={"200": {"description": _name, "content": {_mimetype: {"schema": {
-            "type": "string", "format": "binary"}}}}})(_download(_kind)))
+        blp.doc(responses={"200": {"description": _name, "content": {_mimetype: {"schema": _schema}}}})(
+            _download(_kind)))

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import marshmallow as ma
 from apispec import BasePlugin
+from apispec.ext.marshmallow import MarshmallowPlugin
 from marshmallow import fields, validate
 
 from kb.limits import (MAX_BODIES, MAX_FORMULA_LENGTH, MAX_MAGNITUDE, MAX_NAME_LENGTH,
@@ -123,10 +124,28 @@ class Variants(fields.Field):
 
 
 def variants_property(converter, field, **kwargs) -> dict:
-    """apispec attribute function: a Variants field is `oneOf` its schemas (each a component)."""
+    """apispec attribute function: a Variants field is `oneOf` its schemas (each a component),
+    those with more required fields first. Generated clients (openapi-python-client) try the
+    schemas of a `oneOf` in turn and keep the first that reads the value, and a fixed body's
+    schema reads a movable body too, dropping its mass and friction: a boolean (`movable`) cannot
+    be OpenAPI's discriminator, and such generators do not check a boolean's `enum`."""
     if not isinstance(field, Variants):
         return {}
-    return {"oneOf": [converter.resolve_nested_schema(schema) for schema in field.schemas.values()]}
+    schemas = sorted(field.schemas.values(), key=lambda s: -sum(f.required for f in s.fields.values()))
+    return {"oneOf": [converter.resolve_nested_schema(schema) for schema in schemas]}
+
+
+def nullable_nested(converter, field, ret, **kwargs) -> dict:
+    """apispec attribute function: a Nested field that may be null is `allOf` its schema and
+    `nullable`, OpenAPI 3.0's way to say "this schema or null". apispec writes it as `anyOf` an
+    object that may be null and the schema, and generated clients read every object as the
+    first, an empty model, never as the schema."""
+    any_of = ret.get("anyOf")
+    loose = {"type": "object", "nullable": True}
+    if not isinstance(field, fields.Nested) or not field.allow_none or not any_of or loose not in any_of:
+        return {}
+    ret.pop("anyOf")
+    return {"allOf": [schema for schema in any_of if schema != loose], "nullable": True}
 
 
 def object_sizes(converter, field, ret, **kwargs) -> dict:
@@ -139,12 +158,22 @@ def object_sizes(converter, field, ret, **kwargs) -> dict:
 
 
 class SchemaRules(BasePlugin):
-    """apispec plugin: a schema's `OPENAPI` attribute, what it says across its fields (which
-    fields cannot say: "exactly one of scene_id and scene"), added to its component."""
+    """apispec plugin: a schema that reads either of several shapes (its `SHAPES`, schemas, as
+    EvaluateRequest reads "exactly one of scene_id and scene", which its fields cannot say) is
+    documented as `oneOf` those shapes, each a component, instead of as its own fields: a client
+    generated from the document then has a named, typed request for each shape."""
+
+    def init_spec(self, spec):
+        self.spec = spec
 
     def schema_helper(self, name, definition, **kwargs):
         schema = kwargs.get("schema")
-        return dict(getattr(schema if isinstance(schema, type) else type(schema), "OPENAPI", {}))
+        shapes = getattr(schema if isinstance(schema, type) else type(schema), "SHAPES", ())
+        if not shapes:
+            return None
+        converter = next(plugin.converter for plugin in self.spec.plugins if isinstance(plugin, MarshmallowPlugin))
+        definition.clear()
+        return {"oneOf": [converter.resolve_nested_schema(shape) for shape in shapes]}
 
 
 def exclusive_bounds(converter, field, **kwargs) -> dict:
@@ -370,12 +399,40 @@ def quick_check(value) -> dict | None:
     return {"state": state, "contacts": list(contacts)}
 
 
-class EvaluateRequest(ma.Schema):
-    OPENAPI = {"oneOf": [{"required": ["scene_id"]}, {"required": ["scene"]}]}
+def evaluated_scene_id(**kw):
+    return scene_name(metadata={"description": "a stored scene", "example": "scenario-a"}, **kw)
 
-    scene_id = scene_name(metadata={"description": "a stored scene", "example": "scenario-a"})
-    scene = fields.Nested(SceneSchema, metadata={"description": "or the scene itself (not stored)"})
-    formula = formula_text(metadata={"description": "defaults to the scene's formula"})
+
+def evaluated_scene(**kw):
+    return fields.Nested(SceneSchema, metadata={"description": "the scene itself (not stored)"}, **kw)
+
+
+def evaluated_formula():
+    return formula_text(metadata={"description": "defaults to the scene's formula"})
+
+
+class EvaluateStoredScene(ma.Schema):
+    """Evaluate a stored scene."""
+
+    scene_id = evaluated_scene_id(required=True)
+    formula = evaluated_formula()
+
+
+class EvaluateSentScene(ma.Schema):
+    """Evaluate a scene sent along (not stored)."""
+
+    scene = evaluated_scene(required=True)
+    formula = evaluated_formula()
+
+
+class EvaluateRequest(ma.Schema):
+    """What POST /v1/evaluate reads: one of its two shapes, as which it is documented."""
+
+    SHAPES = (EvaluateStoredScene, EvaluateSentScene)
+
+    scene_id = evaluated_scene_id()
+    scene = evaluated_scene()
+    formula = evaluated_formula()
 
     @ma.validates_schema
     def one_scene(self, data, **kwargs):
@@ -442,7 +499,8 @@ class BodyKnowledge(Answer):
 
 
 class EvaluateAnswer(Answer):
-    formula = fields.String(required=True)
+    formula = fields.String(required=True, allow_none=True, metadata={
+        "description": "φ normalised; null when neither the request nor the scene gives one"})
     feasible = fields.Boolean(required=True)
     simplified = fields.String(required=True, allow_none=True)
     nonvalid = fields.List(fields.Nested(Nonvalid), required=True)
@@ -451,6 +509,7 @@ class EvaluateAnswer(Answer):
 
 class Change(Answer):
     body = fields.String(required=True)
+    from_ = fields.String(data_key="from", required=True)
     to = fields.String(required=True)
     activated = fields.List(fields.String())
     deactivated = fields.List(fields.String())
@@ -525,6 +584,30 @@ class PlanRequest(ma.Schema):
 
 class PlanCreated(Answer):
     id = fields.String(required=True)
+
+
+def number_lists(**kw):
+    """A list of lists of numbers: poses, controls."""
+    return fields.List(fields.List(fields.Float()), **kw)
+
+
+class Trajectory(Answer):
+    """A solved plan's trajectory.json (docs/CONTRACT.md, section 3): a control is applied for its
+    number of steps of `dt` seconds; `robot`, each body's list and `pushing` have one entry per
+    state of the certifying replay, the initial state first."""
+
+    scene = fields.String(required=True)
+    formula = fields.String(required=True, metadata={"description": "φ"})
+    simplified = fields.String(required=True, metadata={"description": "ψ"})
+    dt = fields.Float(required=True, metadata={"description": "seconds of one step"})
+    controls = number_lists(required=True, metadata={"description": "[fx, fy] of a sphere, [v, ω] of a car"})
+    steps = fields.List(fields.Integer(), required=True, metadata={"description": "steps of `dt` per control"})
+    durations = fields.List(fields.Float(), required=True, metadata={"description": "seconds"})
+    robot = number_lists(required=True, metadata={"description": "[x, y, yaw] in each state"})
+    bodies = fields.Dict(keys=fields.String(), values=number_lists(), required=True,
+                         metadata={"description": "movable body -> [x, y, yaw] in each state"})
+    pushing = fields.List(fields.Boolean(), required=True, metadata={
+        "description": "whether a movable body moved on the step into each state"})
 
 
 class PlanJob(Answer):

@@ -23,8 +23,8 @@ def test_openapi_document_lists_every_resource(client):
     post = spec["paths"]["/v1/scenes"]["post"]
     assert {"application/json", "application/rdf+xml"} <= set(post["requestBody"]["content"])
     assert post["security"] == [{"bearerAuth": []}]
-    evaluate = spec["components"]["schemas"]["EvaluateRequest"]
-    assert evaluate["additionalProperties"] is False
+    schemas = spec["components"]["schemas"]
+    assert schemas["EvaluateStoredScene"]["additionalProperties"] is schemas["EvaluateSentScene"]["additionalProperties"] is False
 
 
 @pytest.mark.parametrize("method, path, status", [
@@ -290,7 +290,8 @@ def test_openapi_states_the_bounds_the_schemas_check(client):
     assert sphere["radius"]["exclusiveMinimum"] is True and "exclusiveMinimum" not in car["radius"]
     assert "max_force" in schemas["SphereRobot"]["required"] and "max_force" not in schemas["CarRobot"]["required"]
     scene = schemas["Scene"]["properties"]
-    assert {v["$ref"].rsplit("/", 1)[1] for v in scene["bodies"]["items"]["oneOf"]} == {"FixedBody", "MovableBody"}
+    # the schema with more required fields first: generated clients take the first that reads a body
+    assert [v["$ref"].rsplit("/", 1)[1] for v in scene["bodies"]["items"]["oneOf"]] == ["MovableBody", "FixedBody"]
     assert scene["bodies"]["maxItems"] == MAX_BODIES
     assert schemas["FixedBody"]["properties"]["movable"]["enum"] == [False]
     assert {"mass", "friction"} <= set(schemas["MovableBody"]["required"])
@@ -298,7 +299,9 @@ def test_openapi_states_the_bounds_the_schemas_check(client):
     name = schemas["Region"]["properties"]["name"]
     assert re.match(name["pattern"], "p1") and not re.match(name["pattern"], "and") and name["maxLength"] == MAX_NAME_LENGTH
     assert schemas["State"]["properties"]["bodies"]["maxProperties"] == MAX_BODIES
-    assert schemas["EvaluateRequest"]["oneOf"] == [{"required": ["scene_id"]}, {"required": ["scene"]}]
+    shapes = [s["$ref"].rsplit("/", 1)[1] for s in schemas["EvaluateRequest"]["oneOf"]]
+    assert shapes == ["EvaluateStoredScene", "EvaluateSentScene"] and set(schemas["EvaluateRequest"]) == {"oneOf"}
+    assert [schemas[shape]["required"] for shape in shapes] == [["scene_id"], ["scene"]]
     (scene_id,) = spec["paths"]["/v1/scenes/{scene_id}"]["parameters"]
     assert scene_id["schema"]["maxLength"] == MAX_NAME_LENGTH
     assert "regions overlap" in spec["paths"]["/v1/scenes"]["post"]["description"]
