@@ -139,7 +139,7 @@ def test_a_generated_client_stores_evaluates_infers_and_plans(service, generated
 
     inference = endpoint("reasoning", "post_v1_inference").sync
     validity = endpoint("reasoning", "post_v1_validity").sync
-    cases = [  # A: the robot beside box-1 in its channel; B: box-1 pushed under box-2
+    cases = [  # A: the robot at box-1 in its channel, then at a wall too; B: box-1 pushed under box-2
         ("scenario-a", {"robot": [1.5, 2.6, 0.0], "bodies": {"box-1": [1.5, 2.0, 0.0]}}, ["box-1"]),
         ("scenario-a", {"robot": [1.5, 2.6, 0.0]}, ["r1-channel-left", "box-1"]),
         ("scenario-b", {"robot": [4.4, 4.0, 0.0], "bodies": {"box-1": [5.0, 4.0, 0.0]}}, ["box-1"]),
