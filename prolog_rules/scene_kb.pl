@@ -3,6 +3,7 @@
       load_scene/3,            % +Scene, +Text, +Format
       assert_scene/2,          % +Scene, +Facts
       load_scene_graph/3,      % +Scene, +Text, +Format
+      ensure_ontology/0,
       graph_facts/2,           % +Scene, -Facts
       unload_scene/1,          % +Scene
       scene_loaded/2,          % ?Scene, ?Generation
@@ -23,7 +24,8 @@
 /** <module> Scene access: the only module that reads the semweb store
 
 A scene (RDF/XML or N-Triples written by OntologyFormulation) is loaded into its own named
-graph, the project ontology (ontologies/ontoplan.owl) once into the graph `ontoplan`. On load, the
+graph, the project ontology (ontologies/ontoplan.owl) once into the graph `ontoplan` and its
+alignment with DUL and SOMA (ontologies/ontoplan-dul.owl) into `ontoplan_dul`. On load, the
 scene's individuals are read once into facts indexed by the scene's graph name (graph_facts/2),
 because the planner asks for the same numbers thousands of times per second and must not pay RDF
 lookups for each. What other modules derive from those facts alone (kinds of the bodies, fixed
@@ -58,9 +60,13 @@ fragments. Kinds: `fixed` (op:FixedBody) or `movable` (op:MovableBody).
     body/3, body_size/4, body_scene_pose/5, body_mass/3, body_friction/3, body_push_axis/3,
     region/2, scene_loaded/2, derived_/4.
 
+%  ontology_file(Graph, File): the project ontology, and its alignment with DUL and SOMA (whose
+%  subclass axioms the rules do not read; /v1/query's terms do).
 :- prolog_load_context(directory, Dir),
-   directory_file_path(Dir, '../ontologies/ontoplan.owl', File),
-   asserta(ontology_file(File)).
+   forall(member(Graph-Name, [ontoplan-'ontoplan.owl', ontoplan_dul-'ontoplan-dul.owl']),
+          ( directory_file_path(Dir, '../ontologies', Folder),
+            directory_file_path(Folder, Name, File),
+            assertz(ontology_file(Graph, File)) )).
 
 %! load_scene(+Scene:atom, +RdfXml:string) is det.
 %
@@ -222,13 +228,19 @@ not_rdf(error(resource_error(R), C)) :- !,
 not_rdf(E) :-
     bad_scene("not RDF/XML: ~p", [E]).
 
+%! ensure_ontology is det.
+%
+%  The ontologies (ontology_file/2) in their graphs, each loaded once: before the first scene, and
+%  for goals that read the store before any scene is loaded.
 ensure_ontology :-
-    rdf_graph(ontoplan), !.
-ensure_ontology :-
-    ontology_file(File),
+    forall(ontology_file(Graph, File), ensure_ontology(Graph, File)).
+
+ensure_ontology(Graph, _) :-
+    rdf_graph(Graph), !.
+ensure_ontology(Graph, File) :-
     exists_file(File), !,
-    rdf_load(File, [graph(ontoplan), silent(true)]).
-ensure_ontology.
+    rdf_load(File, [graph(Graph), silent(true)]).
+ensure_ontology(_, _).
 
 bad_scene(Format, Args) :-
     format(string(Message), Format, Args),

@@ -1,6 +1,8 @@
 """The ontology K (ontologies/ontoplan.owl): the fixed vocabulary, documented for Protégé, and it
 loads in rdflib, in SWI-Prolog's semweb store and in owlready2, where HermiT finds it (and a
-formulated scene) consistent; load-save through owlready2 keeps the graph."""
+formulated scene) consistent; load-save through owlready2 keeps the graph. Its alignment with DUL
+and SOMA (ontologies/ontoplan-dul.owl): subclass and subproperty axioms only, every class and
+property of K mapped, resolved by the catalog, and consistent under HermiT beside K and a scene."""
 
 import re
 import shutil
@@ -22,6 +24,10 @@ RDFS = Namespace("http://www.w3.org/2000/01/rdf-schema#")
 OWL = Namespace("http://www.w3.org/2002/07/owl#")
 XSD = Namespace("http://www.w3.org/2001/XMLSchema#")
 ONTOLOGY = ONTOLOGIES / "ontoplan.owl"
+ALIGNMENT = ONTOLOGIES / "ontoplan-dul.owl"
+ALIGNMENT_IRI = "http://www.ontoplan.org/ontology/ontoplan-dul.owl"
+DUL = Namespace("http://www.ontologydesignpatterns.org/ont/dul/DUL.owl#")
+SOMA = Namespace("http://www.ease-crc.org/ont/SOMA.owl#")
 
 CLASSES = ["Scene", "Workspace", "RigidBody", "FixedBody", "MovableBody", "FreelyMovableBody",
            "ConstraintOrientedMovableBody", "Robot", "SphereRobot", "CarRobot", "PropositionalRegion",
@@ -122,6 +128,54 @@ def test_version(k):
 def test_catalog_resolves_the_ontology_iri():
     text = (ONTOLOGIES / "catalog-v001.xml").read_text()
     assert f'name="{ONTOLOGY_IRI}" uri="ontoplan.owl"' in text
+    assert f'name="{ALIGNMENT_IRI}" uri="ontoplan-dul.owl"' in text
+
+
+# --- the alignment with DUL and SOMA -------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def alignment():
+    return Graph().parse(ALIGNMENT, format="xml")
+
+
+def upper(term) -> bool:
+    return str(term).startswith((str(DUL), str(SOMA)))
+
+
+def test_alignment_is_subclass_and_subproperty_axioms_only(alignment, k):
+    annotations = {RDFS.label, RDFS.comment, RDFS.isDefinedBy, OWL.versionInfo}
+    declarations = {OWL.Class, OWL.ObjectProperty, OWL.DatatypeProperty}
+    ontology = URIRef(ALIGNMENT_IRI)
+    assert set(alignment.objects(ontology, OWL.imports)) == {URIRef(ONTOLOGY_IRI)}
+    for s, p, o in alignment:
+        if s == ontology:
+            assert p in annotations | {RDF.type, OWL.imports}, p
+        elif p == RDF.type:
+            assert o in declarations, (s, o)
+        elif p in (RDFS.subClassOf, RDFS.subPropertyOf):
+            assert isinstance(o, URIRef) and upper(o), (s, o)   # onto DUL/SOMA, never the reverse
+        else:
+            assert p == RDFS.isDefinedBy and upper(s), (s, p)
+    # nothing new in op:, and every declaration is of the kind ontoplan.owl declares it
+    for s, kind in alignment.subject_objects(RDF.type):
+        if str(s).startswith(str(OP)):
+            assert (s, RDF.type, kind) in k, s
+        elif kind != OWL.Ontology:
+            assert upper(s), s
+
+
+def test_alignment_maps_every_class_and_property(alignment, k):
+    top_classes = {c for c in k.subjects(RDF.type, OWL.Class) if isinstance(c, URIRef)
+                   and not any(str(s).startswith(str(OP)) for s in k.objects(c, RDFS.subClassOf))}
+    properties = set(k.subjects(RDF.type, OWL.ObjectProperty)) | set(k.subjects(RDF.type, OWL.DatatypeProperty))
+    assert len(top_classes) == 9 and len(properties) == 33
+    for entity, sub in [*((c, RDFS.subClassOf) for c in top_classes), *((p, RDFS.subPropertyOf) for p in properties)]:
+        assert [o for o in alignment.objects(entity, sub) if upper(o)], f"{entity} is not mapped"
+    assert (OP.RigidBody, RDFS.subClassOf, DUL.PhysicalObject) in alignment
+    # the upper entities' own hierarchy, up to dul:Entity for every class named
+    for c in {o for o in alignment.objects(None, RDFS.subClassOf) if upper(o)}:
+        assert DUL.Entity in set(alignment.transitive_objects(c, RDFS.subClassOf)), c
 
 
 # --- SWI-Prolog's semweb store -----------------------------------------------------------------
@@ -205,6 +259,21 @@ def test_hermit_rejects_a_body_both_fixed_and_movable(owlready):
     with pytest.raises(owlready2.OwlReadyInconsistentOntologyError):
         with scene:
             owlready2.sync_reasoner_hermit(world, debug=0)
+
+
+@needs_java
+def test_hermit_finds_the_alignment_consistent_with_ontology_and_scene(owlready):
+    owlready2, folder, _ = owlready
+    world = owlready2.World()
+    scene = world.get_ontology(f"file://{folder}/scene.owl").load()
+    aligned = world.get_ontology(f"file://{ALIGNMENT}").load()
+    assert [o.base_iri for o in aligned.imported_ontologies] == [ONTOLOGY_IRI + "#"]
+    with scene:
+        owlready2.sync_reasoner_hermit(world, infer_property_values=False, debug=0)
+    assert list(world.inconsistent_classes()) == []
+    dul = world.get_namespace(str(DUL))
+    bodies = {i.name for i in world.get_ontology(ONTOLOGY_IRI + "#").RigidBody.instances()}
+    assert len(bodies) == 16 and bodies | {"robot"} == {i.name for i in dul.PhysicalObject.instances()}
 
 
 @pytest.mark.parametrize("which", ["ontology", "scene"])
