@@ -9,8 +9,10 @@ two gates:
 
   1. a whitelist walk: every goal in it, through the control constructs and the few meta
      predicates listed in meta_spec/1, must be a pure built-in (pure_builtin/2) or one of the
-     knowledge base's documented read predicates (offered_predicate/3); module-qualified goals and
-     variables as goals are refused. Offered predicates are qualified with their module here;
+     knowledge base's documented read predicates (offered_predicate/3), KnowRob's read terms of
+     api/query_lang.pl among them; module-qualified goals and variables as goals are refused.
+     Offered predicates are qualified with their module here, and the prefixed names in their
+     arguments expanded as their rdf_meta/1 declarations ask (query_lang:rdf_meta_expanded/3);
   2. library(sandbox)'s safe_goal/1 on the qualified goal, with the offered predicates declared
      safe primitives (their bodies are the rule base's, not the caller's).
 
@@ -27,6 +29,7 @@ engine (which serializes every request) for long. Answers are returned as one JS
 :- use_module(library(solution_sequences)).
 :- use_module(library(http/json)).
 :- use_module(library(semweb/rdf_db), [rdf/3, rdf_has/3, rdf_reachable/3]).
+:- use_module(query_lang, [during/2, rdf_meta_expanded/3]).
 
 :- multifile sandbox:safe_primitive/1.
 
@@ -73,14 +76,26 @@ offered(ltl, satisfies, 2, "satisfies(+Trace, +Formula): finite-trace semantics"
 offered(rdf_db, rdf, 3, "rdf(?S, ?P, ?O): a triple of the semweb store (scenes and ontology)").
 offered(rdf_db, rdf_has, 3, "rdf_has(?S, ?P, ?O): rdf/3 with sub-properties").
 offered(rdf_db, rdf_reachable, 3, "rdf_reachable(?S, +P, ?O): transitive closure of P").
+offered(rdf_prefixes, rdf_global_id, 2, "rdf_global_id(?Prefixed, ?IRI): op:'Robot' and its IRI, either way").
+%  KnowRob's read terms (api/query_lang.pl).
+offered(query_lang, triple, 3, "triple(?S, ?P, ?O): KnowRob's triple/3, with sub-properties, and super-classes of a given class").
+offered(query_lang, holds, 3, "holds(?S, ?P, ?O): KnowRob's holds/3, triple/3 here").
+offered(query_lang, instance_of, 2, "instance_of(?I, ?Class): rdf:type, a given class matching every class below it").
+offered(query_lang, subclass_of, 2, "subclass_of(?Class, ?Super): rdfs:subClassOf, a given super-class matching every class below it").
+offered(query_lang, subproperty_of, 2, "subproperty_of(?P, ?Super): rdfs:subPropertyOf, likewise").
+offered(query_lang, is_a, 2, "is_a(+Resource, ?Type): instance_of/2, subclass_of/2 or subproperty_of/2, as fits Resource").
+offered(query_lang, during, 2, "Statement during State: Statement with the classes the rule base infers in State (op:FreelyMovableBody, op:ConstraintOrientedMovableBody)").
 
-%  The offered predicates (those loaded) are safe primitives for the sandbox, one clause each.
+%  The offered predicates (those loaded) are safe primitives for the sandbox, one clause each,
+%  except those that call a goal of the query (during/2), which the sandbox checks through their
+%  safe_meta/2 declaration.
 %  Load this module after the rule base (prolog_rules/ontoplan.pl).
 term_expansion(declare_offered_safe, Clauses) :-
     findall(sandbox:safe_primitive(Module:Head),
             ( offered(Module, Name, Arity, _),
               functor(Head, Name, Arity),
-              predicate_property(Module:Head, visible)
+              predicate_property(Module:Head, visible),
+              \+ sandbox:safe_meta(Module:Head, _)
             ),
             Clauses).
 declare_offered_safe.
@@ -125,6 +140,7 @@ meta_spec(offset(?, 0)).
 meta_spec(distinct(0)).
 meta_spec(distinct(?, 0)).
 meta_spec(order_by(?, 0)).
+meta_spec(during(0, ?)).
 
 %! run_query(+GoalText:string, +Presets:list, +Limit:integer, +Seconds:float, -Result) is det.
 %
@@ -173,7 +189,8 @@ syntax_result(E, syntax_error(Message, 0)) :-
 
 %! checked(+Goal, +Bindings, -Runnable) is det.
 %
-%  Goal with every offered predicate qualified by its module; throws refused(Culprit, Why) at the
+%  Goal with every offered predicate qualified by its module, the prefixed names in its arguments
+%  expanded as its rdf_meta/1 declaration asks; throws refused(Culprit, Why) at the
 %  first goal that is neither offered, a pure built-in nor an allowed meta goal (Culprit its text,
 %  with the variable names of the query).
 refuse(Culprit, Bindings, Why) :-
@@ -200,10 +217,11 @@ checked(Goal, Bindings, Runnable) :-
     Spec =.. [Name|Kinds],
     maplist(checked_argument(Bindings), Kinds, Args, RunArgs),
     Runnable =.. [Name|RunArgs].
-checked(Goal, _, Module:Goal) :-
+checked(Goal, _, Module:Expanded) :-
     functor(Goal, Name, Arity),
     offered(Module, Name, Arity, _),
-    !.
+    !,
+    rdf_meta_expanded(Module, Goal, Expanded).
 checked(Goal, _, Goal) :-
     functor(Goal, Name, Arity),
     pure_builtin(Name, Arity),

@@ -98,6 +98,49 @@ test(errors_are_reported) :-
     run_query("atom_length(X, Y)", [], 1, 1.0, failed(Message)),
     sub_string(Message, _, _, _, "instantiated").
 
+test(prefixed_names_expanded_in_every_argument) :-
+    run_query("rdf(S, rdf:type, op:'FixedBody')", [], 10, 2.0, answers(Json, false)),
+    parsed(Json, [json(['S'=Wall])], []),
+    sub_atom(Wall, _, _, 0, '#wall'),
+    run_query("rdf_has(S, rdf:type, op:'FixedBody'), rdf_reachable(op:'FixedBody', rdfs:subClassOf, dul:'PhysicalObject')",
+              [], 10, 2.0, answers(Has, false)),
+    parsed(Has, [json(['S'=Wall])], []).
+
+test(knowrob_terms_are_offered, [forall(member(G-N, [
+        "instance_of(B, dul:'PhysicalObject')"-7,
+        "triple(S, dul:isSettingFor, B)"-10,
+        "holds(B, op:mass, >(5.0) -> M)"-1,
+        "subclass_of(C, op:'MovableBody')"-2,
+        "subproperty_of(op:hasBody, P)"-1,
+        "is_a(op:'PlusX', dul:'Region')"-1,
+        "initial_state(Scene, S0), instance_of(B, op:'FreelyMovableBody') during S0"-1,
+        "rdf_global_id(P:L, 'http://www.ontoplan.org/ontology/ontoplan.owl#Robot')"-1]))]) :-
+    run_query(G, ['Scene'-q_fixture], 100, 2.0, answers(Json, false)),
+    parsed(Json, Answers, []),
+    length(Answers, N).
+
+test(knowrob_terms_listed) :-
+    forall(member(Name/Arity, [triple/3, holds/3, instance_of/2, subclass_of/2, subproperty_of/2,
+                               is_a/2, during/2, rdf_global_id/2]),
+           offered_predicate(Name, Arity, _)).
+
+test(during_checks_its_statement, [forall(member(G-C, [
+        "shell(ls) during state(robot(0, 0, 0), [])"-"shell/1",
+        "(instance_of(B, C), assert(x)) during state(robot(0, 0, 0), [])"-"assert/1",
+        "member(G, [shell(ls)]), (call(G) during state(robot(0, 0, 0), []))"-"G",
+        "instance_of(B, C) during S, call(S)"-"S"]))]) :-
+    run_query(G, [], 1, 1.0, refused(Culprit, _)),
+    atom_string(C, Culprit).
+
+test(the_sandbox_checks_what_during_calls, [error(permission_error(call, sandboxed, _), _)]) :-
+    api_query:sandbox_checked(query_lang:during(shell(ls), state(robot(0, 0, 0), []))).
+
+test(knowrob_writes_refused, [forall(member(G-C, ["tell(f)"-"tell/1",
+                                                   "rdf_assert(a, b, c)"-"rdf_assert/3",
+                                                   "kb_project(instance_of(a, b))"-"kb_project/1"]))]) :-
+    run_query(G, [], 1, 1.0, refused(Culprit, _)),
+    atom_string(C, Culprit).
+
 test(non_ascii_answers_are_escaped, [nondet]) :-
     answers("atom_codes(A, [233, 128512])", 1, Json, false),
     \+ ( string_code(_, Json, C), C > 127 ),

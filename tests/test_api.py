@@ -156,13 +156,15 @@ def test_query_answers_syntax_errors_and_time_limit(client, scene_doc, auth):
     assert {"body", "body_kind", "nonvalid", "kappa", "rdf_has"} <= names
 
 
-def test_query_plunit_suite():
-    """api/query.plt, the Prolog side of the query endpoint, in its own swipl."""
+@pytest.mark.parametrize("suite", ["query.plt", "query_lang.plt"])
+def test_query_plunit_suite(suite):
+    """api/query.plt and api/query_lang.plt, the Prolog side of the query endpoint (the sandbox,
+    KnowRob's terms), each in its own swipl."""
     import subprocess
     from pathlib import Path
 
-    suite = Path(__file__).resolve().parent.parent / "api" / "query.plt"
-    done = subprocess.run(["swipl", "-g", "run_tests, halt(0)", "-t", "halt(1)", str(suite)],
+    path = Path(__file__).resolve().parent.parent / "api" / suite
+    done = subprocess.run(["swipl", "-g", "run_tests, halt(0)", "-t", "halt(1)", str(path)],
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stdout + done.stderr
 
