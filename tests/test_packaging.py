@@ -26,7 +26,7 @@ def test_wheel_carries_the_rules_and_an_install_of_it_evaluates(tmp_path):
     names = set(zipfile.ZipFile(wheel).namelist())
     for rules in (ROOT / "prolog_rules").glob("*.pl"):
         assert f"prolog_rules/{rules.name}" in names
-    assert {"ontologies/ontoplan.owl", "api/query.pl"} <= names
+    assert {"ontologies/ontoplan.owl", "ontologies/ontoplan-dul.owl", "api/query.pl", "api/query_lang.pl"} <= names
     assert {f"api/static/{p.relative_to(STATIC)}" for p in STATIC.rglob("*") if p.is_file()} <= names
 
     target = tmp_path / "site"
