@@ -14,7 +14,8 @@ two gates:
      Offered predicates are qualified with their module here, and the prefixed names in their
      arguments expanded as their rdf_meta/1 declarations ask (query_lang:rdf_meta_expanded/3);
   2. library(sandbox)'s safe_goal/1 on the qualified goal, with the offered predicates declared
-     safe primitives (their bodies are the rule base's, not the caller's).
+     safe primitives (their bodies are the rule base's, not the caller's), or, those that call a
+     goal of the query (during/2), safe meta-predicates whose goal the sandbox checks.
 
 It then runs under call_with_time_limit/2, for at most Limit answers, with a lower stack limit,
 so that no goal can write files, run programs, change the database or the network, or keep the

@@ -104,7 +104,10 @@ test(prefixed_names_expanded_in_every_argument) :-
     sub_atom(Wall, _, _, 0, '#wall'),
     run_query("rdf_has(S, rdf:type, op:'FixedBody'), rdf_reachable(op:'FixedBody', rdfs:subClassOf, dul:'PhysicalObject')",
               [], 10, 2.0, answers(Has, false)),
-    parsed(Has, [json(['S'=Wall])], []).
+    parsed(Has, [json(['S'=Wall])], []),
+    run_query("rdf(S, op:mass, literal(type(xsd:double, '10.0')))", [], 10, 2.0, answers(Typed, false)),
+    parsed(Typed, [json(['S'=Heavy])], []),
+    sub_atom(Heavy, _, _, 0, '#heavy-box').
 
 test(knowrob_terms_are_offered, [forall(member(G-N, [
         "instance_of(B, dul:'PhysicalObject')"-7,
