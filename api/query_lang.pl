@@ -159,7 +159,9 @@ state_types(State, Types) :-
             Types).
 
 must_be_state(State) :-
-    (   State = state(robot(X, Y, Yaw), Poses),
+    (   var(State)
+    ->  instantiation_error(State)
+    ;   State = state(robot(X, Y, Yaw), Poses),
         maplist(number, [X, Y, Yaw]),
         is_list(Poses),
         forall(member(Pose, Poses),

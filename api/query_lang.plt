@@ -92,6 +92,9 @@ test(a_state_of_another_shape_is_a_domain_error,
      [error(domain_error(_, state(robot(0, 0), [])))]) :-
     instance_of(_, _) during state(robot(0, 0), []).
 
+test(a_state_not_given_is_an_instantiation_error, [error(instantiation_error)]) :-
+    instance_of(_, _) during _.
+
 test(sub_properties_answer_for_a_property) :-
     findall(O, triple(_, dul:isSettingFor, O), Set),
     names(Set, Names),
