@@ -17,34 +17,11 @@ import threading
 import time
 from contextlib import contextmanager
 from ctypes import POINTER, c_char_p, c_double, c_int, c_int64, c_size_t, c_void_p, byref
-from dataclasses import dataclass
 from pathlib import Path
 
 from kb.errors import ReasoningTimeout
 from kb.paths import PROLOG_RULES
-
-
-@dataclass(frozen=True, slots=True)
-class Compound:
-    """A Prolog compound term name(args...)."""
-
-    name: str
-    args: tuple
-
-    def __init__(self, name: str, *args):
-        object.__setattr__(self, "name", name)
-        object.__setattr__(self, "args", tuple(args))
-
-    def __repr__(self):
-        return f"{self.name}({', '.join(map(repr, self.args))})"
-
-
-class PString(str):
-    """A Python str to be passed as a Prolog string (plain `str` becomes an atom)."""
-
-
-class Var:
-    """An output argument: a fresh Prolog variable whose binding `once`/`all` returns."""
+from kb.terms import Compound, PString, Var  # noqa: F401  (the terms of every goal, re-exported)
 
 
 class PrologError(Exception):

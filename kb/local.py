@@ -238,6 +238,10 @@ class LocalKnowledgeBase:
         (verdicts,) = self._ask("inference", "validities", scene_id, terms, Var())
         return [_validity_json(v) for v in verdicts]
 
+    def normal_form(self, formula: str, propositions: Sequence[str] | None = None) -> tuple:
+        """kb.ltl's normal form of `formula` (prolog_rules/ltl.pl), remembered by kb.ltl."""
+        return ltl.normalize(formula, propositions)
+
     # --- beyond the protocol ------------------------------------------------------------------
 
     def scene(self, scene_id: str) -> Scene:

@@ -12,7 +12,10 @@ The syntax is Spot's (as `ltl2tgba` reads it) for the contract's operators, plus
 of unary operator letters and a proposition (`GFp1`) reads as the operators applied to it.
 
 The reasoning on formulas (negation normal form, co-safety, simplification, trace satisfaction)
-lives in the Prolog module `prolog_rules/ltl.pl`; `normalize` calls it.
+lives in the Prolog module `prolog_rules/ltl.pl`; `normalize` calls it. SWI-Prolog is loaded when
+a formula is first reasoned about, not when this module is imported: a planner that asks a
+knowledge service for its normal forms (`KnowledgeBase.normal_form`) parses and prints formulas
+without it.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from __future__ import annotations
 import re
 from functools import lru_cache
 
-from kb.engine import Compound, Var, get_engine
+from kb.terms import Compound, Var
 from kb.errors import BadInput, FormulaError, LimitExceeded
 from kb.limits import (MAX_FORMULA_DEPTH, MAX_FORMULA_LENGTH, MAX_NORMAL_FORM_SIZE, MAX_REGIONS,
                        check_length, shown)
@@ -334,6 +337,13 @@ def propositions(ast: tuple) -> set[str]:
 # --- normalisation (through Prolog) ----------------------------------------------------------
 
 
+def _engine():
+    """The process's SWI-Prolog (kb/engine.py), started by the first call."""
+    from kb.engine import get_engine
+
+    return get_engine()
+
+
 def normalize(text: str, known_props=None) -> tuple:
     """Parse `text`, check its propositions against `known_props` (when given) and its co-safety,
     and return its negation normal form. Raises FormulaError naming the position in `text` of an
@@ -357,7 +367,7 @@ def _normalize(text: str, known_props: frozenset | None) -> tuple:
                     names += f", … ({len(known)} in all)"
                 raise FormulaError(f"unknown proposition {node[1]!r} at position {offset} (the "
                                    f"scene's regions: {names})", offset, text)
-    engine = get_engine()
+    engine = _engine()
     term = to_term(ast)
     (verdict,) = engine.once("ltl", "cosafe", term, Var())
     if verdict != "ok":
@@ -369,13 +379,13 @@ def _normalize(text: str, known_props: frozenset | None) -> tuple:
 def satisfies(trace, ast: tuple) -> bool:
     """Whether `trace` (region names, "" for none) satisfies the formula `ast` under the
     finite-trace semantics (Prolog `ltl:satisfies/2`; consecutive repeats collapse)."""
-    return get_engine().once("ltl", "satisfies", list(trace), to_term(ast)) is not None
+    return _engine().once("ltl", "satisfies", list(trace), to_term(ast)) is not None
 
 
 def simplify(ast: tuple, nonvalid) -> tuple | None:
     """The paper's simplification (Prolog `ltl:simplify/3`) of the NNF `ast` for the nonvalid
     propositions; None when the formula is infeasible."""
-    (psi,) = get_engine().once("ltl", "simplify", to_term(ast), sorted(nonvalid), Var())
+    (psi,) = _engine().once("ltl", "simplify", to_term(ast), sorted(nonvalid), Var())
     return None if psi == "null" else from_term(psi)
 
 

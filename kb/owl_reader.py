@@ -166,7 +166,11 @@ class _Reader:
 
 
 def _rdflib_triples(text: str, source: str) -> list:
-    from rdflib import BNode, Graph, Literal
+    try:
+        from rdflib import BNode, Graph, Literal
+    except ImportError:  # a planner-only install (pyproject.toml's extra `planner`)
+        raise OntologyError("reading an OWL file needs rdflib, which this install lacks (pip install "
+                            "'ontoplan[knowledge]'); give the scene as YAML or JSON", source) from None
 
     # rdflib logs a literal it cannot convert (`"heavy"^^xsd:double`) as a warning with its
     # traceback; the reader below reports such a value itself, naming individual and property

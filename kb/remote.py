@@ -14,6 +14,10 @@ them the same way.
     kb = RemoteKnowledgeBase("http://127.0.0.1:8000", timeout=10)
     sid = kb.load(scene)                 # stores the scene unless the service has it already
     kb.evaluate(sid)["simplified"]
+    kb.normal_form("F (p1 & F p2)")      # ('eventually', ('and', ('prop', 'p1'), ...)): no Prolog here
+
+It needs nothing of the knowledge stack (no pyswip, rdflib or SWI-Prolog): a planner with it
+asks the service for every answer of the rule base, normal forms included.
 """
 
 from __future__ import annotations
@@ -34,6 +38,9 @@ TOKEN_ENV = "ONTOPLAN_API_TOKEN"
 #: The environment variable that sets the default read timeout (seconds).
 TIMEOUT_ENV = "ONTOPLAN_KB_TIMEOUT"
 _ERRORS = {"bad-scene": SceneError, "bad-ontology": OntologyError}
+#: Normal forms remembered per client (a formula's never changes): a planner asks for those of
+#: φ and ψ again at every re-plan and certification.
+NORMAL_FORMS_KEPT = 256
 
 
 def _timeout_from_environment() -> float:
@@ -49,13 +56,20 @@ def _timeout_from_environment() -> float:
     return timeout
 
 
+def _ast(value) -> tuple:
+    """A kb.ltl AST from its JSON (nested arrays): tuples all the way down."""
+    return tuple(_ast(part) if isinstance(part, list) else part for part in value)
+
+
 class RemoteKnowledgeBase:
     """The knowledge service at `url`. `timeout` bounds waiting for an answer (default
     `$ONTOPLAN_KB_TIMEOUT`, else 30 s), `connect_timeout` waiting for a connection; `token`
-    (default `$ONTOPLAN_API_TOKEN`) is needed only to store a scene the service does not hold."""
+    (default `$ONTOPLAN_API_TOKEN`) is needed only to store a scene the service does not hold;
+    with `store_scenes` false a scene the service holds otherwise is refused instead (a plan
+    job's worker must not replace the scene it was given)."""
 
     def __init__(self, url: str, timeout: float | None = None, *, connect_timeout: float = 3.0,
-                 token: str | None = None):
+                 token: str | None = None, store_scenes: bool = True):
         self.url = url.rstrip("/")
         try:  # urlsplit and its port refuse a bad IPv6 literal, a port not a number or past 65535
             parts = urlsplit(self.url)
@@ -73,6 +87,8 @@ class RemoteKnowledgeBase:
         self.token = token if token is not None else os.environ.get(TOKEN_ENV)
         self._connection: http.client.HTTPConnection | None = None
         self._lock = threading.Lock()  # one request at a time on the one connection
+        self.store_scenes = store_scenes
+        self._normal_forms: dict[tuple, tuple] = {}
         self.query_count = 0
 
     # --- the KnowledgeBase protocol -----------------------------------------------------------
@@ -82,6 +98,9 @@ class RemoteKnowledgeBase:
         found = self._request("GET", f"/v1/scenes/{scene.name}", missing_ok=True)
         if found is not None and found == scene.to_dict():
             return scene.name
+        if not self.store_scenes:
+            held = "no scene" if found is None else "another scene than the one to plan (replaced since?)"
+            raise BadInput(f"the service at {self.url} holds {held} under {scene.name!r}", "scene_id")
         return self._request("PUT", f"/v1/scenes/{scene.name}", payload=scene.to_dict())["id"]
 
     def evaluate(self, scene_id: str, formula: str | None = None) -> dict:
@@ -104,6 +123,17 @@ class RemoteKnowledgeBase:
         body = {"scene_id": scene_id,
                 "checks": [{"state": state, "contacts": list(contacts)} for state, contacts in checks]}
         return self._request("POST", "/v1/validity/batch", payload=body)["results"]
+
+    def normal_form(self, formula: str, propositions: Sequence[str] | None = None) -> tuple:
+        key = (formula, None if propositions is None else tuple(propositions))
+        if key not in self._normal_forms:
+            body = {"formula": formula}
+            if propositions is not None:
+                body["propositions"] = list(propositions)
+            if len(self._normal_forms) >= NORMAL_FORMS_KEPT:
+                self._normal_forms.pop(next(iter(self._normal_forms)))
+            self._normal_forms[key] = _ast(self._request("POST", "/v1/normal-form", payload=body)["ast"])
+        return self._normal_forms[key]
 
     # --- HTTP -----------------------------------------------------------------------------------
 

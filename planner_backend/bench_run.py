@@ -50,6 +50,7 @@ class RunSpec:
     time_limit: float
     memory_limit_mb: float | None = None
     grace: float = DEFAULT_GRACE
+    kb_url: str | None = None  # the knowledge service to ask (None: the run's own rule base)
 
     @property
     def scene_name(self) -> str:
@@ -141,9 +142,14 @@ def child_main(result_path: str) -> int:
     from kb.scene import scene_from_dict
     from planner_backend.plan import run_plan
 
+    kb = None
+    if spec.kb_url is not None:
+        from kb.remote import RemoteKnowledgeBase
+
+        kb = RemoteKnowledgeBase(spec.kb_url)
     samples: list[tuple[float, int | None]] = []
     plan = run_plan(scene_from_dict(spec.scene, spec.scene_name), seed=spec.seed,
-                    time_limit=spec.time_limit,
+                    time_limit=spec.time_limit, kb=kb,
                     progress=lambda p: samples.append((p.get("elapsed"), p.get("tree_size"))),
                     **CONFIGS[spec.config])
     memory_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # Linux: kilobytes

@@ -60,10 +60,11 @@ def summarize(records: list[dict], scenes: list[str], configs: list[str]) -> lis
 
 
 def campaign_specs(scenes: list[dict], configs: list[str], runs: int, time_limit: float, seed: int,
-                   memory_limit_mb: float | None = None, grace: float = DEFAULT_GRACE) -> list[RunSpec]:
+                   memory_limit_mb: float | None = None, grace: float = DEFAULT_GRACE,
+                   kb_url: str | None = None) -> list[RunSpec]:
     """Every scene x configuration x run; run i has seed `seed + i` in every configuration (paired
     comparisons), and runs are interleaved so that partial results cover every configuration."""
-    return [RunSpec(scene, config, i, seed + i, time_limit, memory_limit_mb, grace)
+    return [RunSpec(scene, config, i, seed + i, time_limit, memory_limit_mb, grace, kb_url)
             for i in range(runs) for scene in scenes for config in configs]
 
 
@@ -113,15 +114,16 @@ def run_campaign(scenes: list[dict], *, configs: Iterable[str] = DEFAULT_CONFIGS
                  time_limit: float = 60.0, out_dir: str | Path = "out/bench",
                  workers: int | None = None, scheduler: str | None = None, seed: int = 1,
                  memory_limit_mb: float | None = None, grace: float = DEFAULT_GRACE,
-                 progress_stream: TextIO | None = sys.stderr) -> dict:
+                 kb_url: str | None = None, progress_stream: TextIO | None = sys.stderr) -> dict:
     """Benchmark `scenes` (scene documents) and write the logs, database, plot and summary into
-    `out_dir`; returns the contract's JSON summary."""
+    `out_dir`; returns the contract's JSON summary. With `kb_url` every run asks the knowledge
+    service there instead of its own rule base."""
     configs = list(configs)
     validate_campaign(scenes, configs, runs, time_limit, workers, seed)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     machine = machine_description()
-    specs = campaign_specs(scenes, configs, runs, time_limit, seed, memory_limit_mb, grace)
+    specs = campaign_specs(scenes, configs, runs, time_limit, seed, memory_limit_mb, grace, kb_url)
     started_at, started = datetime.now().astimezone(), time.monotonic()
     records = run_specs(specs, workers=workers, scheduler=scheduler,
                         on_record=ProgressDisplay(len(specs), progress_stream))

@@ -5,7 +5,8 @@ the sphere, a new car), with the same segmentation the planner propagated them i
 pure, so a true solution reproduces itself exactly. The replay checks only what no knowledge can
 excuse (touching a fixed body, leaving the workspace); the trace of the replayed reference points
 (regions of the scene's polygons, consecutive repeats collapsed) must then be accepted by the
-automaton of the original formula φ, not of its simplification ψ.
+automaton of the original formula φ, not of its simplification ψ, whose normal form the
+knowledge base gives (in-process, or the service of a planner on another machine).
 """
 
 from __future__ import annotations
@@ -15,9 +16,9 @@ from typing import Sequence
 import numpy as np
 import shapely
 
-from kb import ltl
 from kb.scene import Scene
 from planner_backend.automaton import build_automaton
+from planner_backend.system import KnowledgeBase, knowledge_base
 
 
 def replay_system(scene: Scene):
@@ -49,29 +50,31 @@ def collapse(letters: Sequence[str]) -> list[str]:
     return trace
 
 
-def accepts(formula: str, scene: Scene, trace: Sequence[str]) -> bool:
+def accepts(formula: str, scene: Scene, trace: Sequence[str], kb: KnowledgeBase | None = None) -> bool:
     """Whether the automaton of `formula` over all region letters accepts `trace`."""
-    return build_automaton(ltl.normalize(formula), scene.proposition_names).accepts(trace)
+    return build_automaton(knowledge_base(kb).normal_form(formula), scene.proposition_names).accepts(trace)
 
 
 def certify(scene: Scene, controls: Sequence, steps: Sequence[int], formula: str,
-            system=None, trace_prefix: Sequence[str] = ()) -> tuple[bool, list[str], list]:
+            system=None, trace_prefix: Sequence[str] = (),
+            kb: KnowledgeBase | None = None) -> tuple[bool, list[str], list]:
     """Replay `controls[i]` for `steps[i]` steps from E_init; return `(certified, trace, states)`,
     `states` being E_init and every replayed step (up to where the replay became invalid).
     With `trace_prefix` (the letters read before E_init, its own region last) the formula is
-    judged on the prefix followed by the replay's trace; `trace` is the replay's."""
+    judged on the prefix followed by the replay's trace; `trace` is the replay's. `kb` gives the
+    formula's normal form (default: the in-process knowledge base)."""
     if len(controls) != len(steps):
         raise ValueError("one step count per control is needed")
     owned = system is None
     system = replay_system(scene) if owned else system
     try:
-        return _replay(scene, controls, steps, formula, system, trace_prefix)
+        return _replay(scene, controls, steps, formula, system, trace_prefix, kb)
     finally:
         if owned and hasattr(system, "close"):
             system.close()
 
 
-def _replay(scene, controls, steps, formula, system, trace_prefix):
+def _replay(scene, controls, steps, formula, system, trace_prefix, kb):
     state = system.start()
     states = [state]
     complete = True
@@ -83,4 +86,4 @@ def _replay(scene, controls, steps, formula, system, trace_prefix):
             break
         state = result.states[-1]
     trace = collapse(region_letters(scene, [system.position(s) for s in states]))
-    return complete and accepts(formula, scene, collapse([*trace_prefix, *trace])), trace, states
+    return complete and accepts(formula, scene, collapse([*trace_prefix, *trace]), kb), trace, states

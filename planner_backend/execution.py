@@ -50,13 +50,13 @@ from typing import Callable, Sequence
 import numpy as np
 import shapely
 
-from kb import ltl
 from kb.errors import BadInput, LimitExceeded
 from kb.limits import MAX_PLAN_STEPS
 from kb.scene import Scene
 from planner_backend.automaton import build_automaton
 from planner_backend.physics import BODY_FIELDS, ROBOT_FIELDS, WALL_THICKNESS
 from planner_backend.push_system import PushSystem
+from planner_backend.system import knowledge_base
 
 #: Deviation (m) from the reference beyond which the rest of the plan is checked.
 TOLERANCE = 0.02
@@ -216,7 +216,7 @@ class Executor:
         self.time_limit = time_limit
         self.max_replans = max_replans
         self.tolerance = tolerance
-        self.automaton = build_automaton(ltl.normalize(formula), scene.proposition_names)
+        self.automaton = build_automaton(kb.normal_form(formula), scene.proposition_names)
         self.letter = Letters(scene)
         self.halves = np.array([(b.box.size[0] / 2, b.box.size[1] / 2) for b in scene.movable_bodies]).reshape(-1, 2)
         self.reach = np.hypot(self.halves[:, 0], self.halves[:, 1])
@@ -612,9 +612,10 @@ class Plan:
         return Reference.from_segments(self.controls, self.steps, self.states)
 
 
-def plan_from_trajectory(scene: Scene, doc, where: str = "plan") -> Plan:
+def plan_from_trajectory(scene: Scene, doc, where: str = "plan", kb=None) -> Plan:
     """The plan of a `trajectory.json` document (what `ontoplan plan` writes) for `scene`,
-    replayed in it; BadInput naming the field at fault, or when it does not replay to its end."""
+    replayed in it; BadInput naming the field at fault, or when it does not replay to its end.
+    `kb` reads its formula (default: the in-process knowledge base)."""
     from planner_backend.certify import certify
 
     if not isinstance(doc, dict):
@@ -639,25 +640,26 @@ def plan_from_trajectory(scene: Scene, doc, where: str = "plan") -> Plan:
     if sum(steps) > MAX_PLAN_STEPS:  # replayed below, a step at a time
         raise LimitExceeded(f"a plan of {sum(steps)} steps, more than the {MAX_PLAN_STEPS} allowed",
                             f"{where}.steps", limit=MAX_PLAN_STEPS)
+    kb = knowledge_base(kb)
     try:
-        ltl.normalize(formula, scene.proposition_names)
+        kb.normal_form(formula, scene.proposition_names)
     except BadInput as exc:
         raise BadInput(str(exc), f"{where}.formula") from None
-    _, _, states = certify(scene, controls, steps, formula)
+    _, _, states = certify(scene, controls, steps, formula, kb=kb)
     if len(states) != sum(steps) + 1:
         raise BadInput(f"the plan does not replay in this scene: it stops after {len(states) - 1} of its "
                        f"{sum(steps)} steps (a fixed body touched, or the workspace left)", where)
     return Plan(formula, controls, steps, states)
 
 
-def open_loop_succeeds(world, plan: Plan, system: PushSystem) -> bool:
+def open_loop_succeeds(world, plan: Plan, system: PushSystem, kb=None) -> bool:
     """Whether `plan`, replayed blindly in `world` (acting in `system`), satisfies φ."""
     from planner_backend.certify import certify
 
-    return certify(world.scene, plan.controls, plan.steps, plan.formula, system=system)[0]
+    return certify(world.scene, plan.controls, plan.steps, plan.formula, system=system, kb=kb)[0]
 
 
-def robustness(scene: Scene, plan: Plan, model, worlds: int, seed: int = 0) -> dict:
+def robustness(scene: Scene, plan: Plan, model, worlds: int, seed: int = 0, kb=None) -> dict:
     """The share of `worlds` true worlds (model_error.sample_worlds) in which `plan`, replayed
     open-loop, is still accepted: `plan --robustness`."""
     from planner_backend.model_error import sample_world
@@ -667,7 +669,7 @@ def robustness(scene: Scene, plan: Plan, model, worlds: int, seed: int = 0) -> d
         world = sample_world(scene, model, seed, k)
         system = world.physics()
         try:
-            accepted += open_loop_succeeds(world, plan, system)
+            accepted += open_loop_succeeds(world, plan, system, kb)
         finally:
             system.close()
     return {"worlds": worlds, "accepted": accepted, "fraction": round(accepted / worlds, 4) if worlds else None,
@@ -684,10 +686,7 @@ def execute_in_worlds(scene: Scene, plan: Plan, model, *, worlds: int, seed: int
     `time_median`."""
     from planner_backend.model_error import sample_world
 
-    if kb is None:
-        from kb.local import LocalKnowledgeBase
-
-        kb = LocalKnowledgeBase()
+    kb = knowledge_base(kb)
     executor = Executor(scene, plan.formula, kb, seed=seed, time_limit=time_limit)
     reference = plan.reference()
     records = []
@@ -696,7 +695,7 @@ def execute_in_worlds(scene: Scene, plan: Plan, model, *, worlds: int, seed: int
             world = sample_world(scene, model, seed, k)
             system = world.physics()
             try:
-                blind = open_loop_succeeds(world, plan, system)
+                blind = open_loop_succeeds(world, plan, system, kb)
                 execution = executor.run(world, reference, should_stop, system)
             finally:
                 system.close()
@@ -735,10 +734,11 @@ def under_model_error(scene: Scene, trajectory, model, *, robustness_worlds: int
     import json
     from pathlib import Path
 
-    plan = plan_from_trajectory(scene, json.loads(Path(trajectory).read_text(encoding="utf-8")))
+    kb = knowledge_base(kb)
+    plan = plan_from_trajectory(scene, json.loads(Path(trajectory).read_text(encoding="utf-8")), kb=kb)
     out = {}
     if robustness_worlds:
-        out["robustness"] = robustness(scene, plan, model, robustness_worlds, seed)
+        out["robustness"] = robustness(scene, plan, model, robustness_worlds, seed, kb)
     if worlds:
         out["execution"] = execute_in_worlds(scene, plan, model, worlds=worlds, seed=seed, kb=kb,
                                              time_limit=time_limit, planning_time=planning_time,

@@ -17,10 +17,9 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from kb import ltl
 from kb.errors import BadInput
 from kb.scene import Scene
-from planner_backend.system import KnowledgeBase
+from planner_backend.system import KnowledgeBase, knowledge_base
 
 PLANNERS = ("ltl", "rrt", "kpiece1", "est")
 #: How often the LTL planner aims a control at the lead's next triangle, per robot model, chosen
@@ -153,10 +152,7 @@ def solve_plan(scene: Scene, *, formula: str | None = None, seed: int = 0, time_
     starts from the automaton state they lead to, and certification judges φ on the prefix
     followed by the replay's trace (`trace` is the replay's own)."""
     formula = _check_arguments(scene, formula, planner, time_limit)
-    if kb is None:
-        from kb.local import LocalKnowledgeBase
-
-        kb = LocalKnowledgeBase()
+    kb = knowledge_base(kb)
     scene_id = kb.load(scene)
     evaluation = kb.evaluate(scene_id, formula)
     phi, psi = evaluation["formula"], evaluation["simplified"]
@@ -171,7 +167,7 @@ def solve_plan(scene: Scene, *, formula: str | None = None, seed: int = 0, time_
     from planner_backend.certify import certify
     from planner_backend.decomposition import TriangularDecomposition
 
-    automaton = build_automaton(ltl.normalize(psi), scene.proposition_names)
+    automaton = build_automaton(kb.normal_form(psi), scene.proposition_names)
     if trace_prefix:
         initial = automaton.run(trace_prefix)
         if initial is None:
@@ -201,7 +197,8 @@ def solve_plan(scene: Scene, *, formula: str | None = None, seed: int = 0, time_
     if not result.solved:
         return Solution(out, result, dt=system.dt)
 
-    certified, trace, states = certify(scene, result.controls, result.steps, phi, trace_prefix=trace_prefix)
+    certified, trace, states = certify(scene, result.controls, result.steps, phi, trace_prefix=trace_prefix,
+                                       kb=kb)
     robot, bodies = _robot_and_bodies(scene, states)
     out.update(trace=trace, certified=certified, pushes=int(_pushing_steps(bodies).sum()),
                path_length=round(float(np.hypot(*np.diff(robot[:, :2], axis=0).T).sum()), 4))

@@ -73,6 +73,21 @@ class KnowledgeBase(Protocol):
     def validity_batch(self, scene_id: str, checks: Sequence[tuple[dict, Sequence[str]]]) -> list[dict]:
         """`validity` for each `(state, contacts)`, answered at once (one query, one round trip)."""
 
+    def normal_form(self, formula: str, propositions: Sequence[str] | None = None) -> tuple:
+        """The negation normal form of a co-safe `formula` as a kb.ltl AST (what the automaton is
+        built from); FormulaError naming the position of what breaks co-safety or, with
+        `propositions`, of a proposition not among them."""
+
+
+def knowledge_base(kb: KnowledgeBase | None) -> KnowledgeBase:
+    """`kb`, or when None the in-process knowledge base (which starts SWI-Prolog): the planner
+    asks its knowledge base for everything the rule base knows, so with a service it needs none."""
+    if kb is not None:
+        return kb
+    from kb.local import LocalKnowledgeBase
+
+    return LocalKnowledgeBase()
+
 
 @dataclass
 class PlanStats:

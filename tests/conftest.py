@@ -87,6 +87,67 @@ def server(tmp_path_factory):
         yield proc
 
 
+#: A `sitecustomize` that refuses to import the modules of the knowledge stack (REFUSED), and
+#: at exit appends to the file `$ONTOPLAN_TEST_IMPORT_LOG` every import it refused and whether
+#: SWI-Prolog's library was mapped: a process that must not need them, watched from inside.
+_REFUSING_SITE = """
+import atexit, os, sys
+
+REFUSED = {refused!r}
+attempts = []
+
+
+class RefuseKnowledgeStack:
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] in REFUSED:
+            attempts.append(name)
+            raise ImportError(f"{{name}} is not installed here (a planner-only install)", name=name)
+        return None
+
+
+sys.meta_path.insert(0, RefuseKnowledgeStack())
+
+
+@atexit.register
+def report():
+    with open("/proc/self/maps") as maps:
+        swipl = "libswipl" in maps.read()
+    with open(os.environ["ONTOPLAN_TEST_IMPORT_LOG"], "a") as log:
+        log.write(f"{{os.getpid()}} refused={{sorted(set(attempts))}} swipl={{swipl}}\\n")
+"""
+
+
+def knowledge_stack_modules() -> set[str]:
+    """The top-level modules of the distributions of pyproject.toml's extra `knowledge` (the rule
+    base and the service), which a planner-only install lacks."""
+    import importlib.metadata
+    import re
+    import tomllib
+
+    from kb.paths import ROOT
+
+    def norm(name):
+        return re.sub(r"[-_.]+", "-", name).lower()
+
+    extra = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]["knowledge"]
+    wanted = {norm(re.match(r"[A-Za-z0-9_.-]+", requirement).group()) for requirement in extra}
+    return {module for module, dists in importlib.metadata.packages_distributions().items()
+            if any(norm(d) in wanted for d in dists)}
+
+
+@pytest.fixture
+def without_knowledge_stack(tmp_path):
+    """`(env, log)`: an environment whose Python processes (and their children) cannot import the
+    knowledge stack, and the file where each of them reports at exit what it tried."""
+    site = tmp_path / "refusing-site"
+    site.mkdir()
+    (site / "sitecustomize.py").write_text(_REFUSING_SITE.format(refused=sorted(knowledge_stack_modules())))
+    log = tmp_path / "imports.log"
+    log.write_text("")
+    env = dict(os.environ, PYTHONPATH=str(site), ONTOPLAN_TEST_IMPORT_LOG=str(log))
+    return env, log
+
+
 @pytest.fixture(scope="session")
 def scene_doc():
     """Scenario A as a contract document."""

@@ -8,9 +8,11 @@ from kb.errors import BadInput
 from kb.scene import scene_from_dict
 from kb.scene_files import load_scene
 from ontoplan.commands import check_out_dir
+from ontoplan.commands.plan import remote_knowledge_base
 from planner_backend.bench_run import CONFIGS, DEFAULT_GRACE
 from planner_backend.benchmark import DEFAULT_CONFIGS, run_campaign, validate_campaign
 from planner_backend.scenegen import generated_scene, parse_generate, write_scene
+from planner_backend.system import knowledge_base
 
 
 def register(subparsers):
@@ -38,6 +40,9 @@ def register(subparsers):
     cmd.add_argument("--seed", type=int, default=1, help="seed of run 0; run i uses seed + i (1)")
     cmd.add_argument("--memory-limit", type=float, default=None, metavar="MB",
                      help="address-space limit per run (default: none)")
+    cmd.add_argument("--kb-url", default=None, metavar="URL",
+                     help="every run asks the HTTP knowledge service at URL instead of its own "
+                          "rule base")
     cmd.add_argument("--grace", type=float, default=DEFAULT_GRACE, metavar="S",
                      help="seconds a run may exceed 1.25 x the time limit before it counts as "
                           "hung and is killed (%(default)s)")
@@ -49,15 +54,16 @@ def run(args):
     loaded = [load_scene(path) for path in args.scenes]
     scenes = [scene.to_dict() for scene in loaded]
     generated = [generated_scene(*pair) for spec in args.generate for pair in parse_generate(spec)]
+    kb = knowledge_base(remote_knowledge_base(args.kb_url))
     # every run of a scene beyond a limit would fail alike: refused once, before the campaign
     for i, scene in enumerate(loaded):
-        _check_task(scene, f"SCENE[{i}]")
+        _check_task(scene, f"SCENE[{i}]", kb)
     for doc in generated:
         try:
             scene = scene_from_dict(doc)
         except BadInput as exc:
             raise BadInput(f"the generated scene {doc['name'][:80]!r} is bad input: {exc}", "--generate") from None
-        _check_task(scene, "--generate")
+        _check_task(scene, "--generate", kb)
     configs = [c.strip() for c in args.configs.split(",") if c.strip()]
     validate_campaign(scenes + generated, configs, args.runs, args.time_limit, args.workers, args.seed,
                       grace=args.grace, memory_limit_mb=args.memory_limit)
@@ -67,17 +73,15 @@ def run(args):
     summary = run_campaign(
         scenes + generated, configs=configs, runs=args.runs, time_limit=args.time_limit,
         out_dir=args.out, workers=args.workers, scheduler=args.scheduler, seed=args.seed,
-        memory_limit_mb=args.memory_limit, grace=args.grace)
+        memory_limit_mb=args.memory_limit, grace=args.grace, kb_url=args.kb_url)
     return summary, 0
 
 
-def _check_task(scene, where: str) -> None:
+def _check_task(scene, where: str, kb) -> None:
     """Refuse (BadInput naming `where`) a scene whose task every run would refuse."""
-    from kb import ltl
-
     if scene.formula:
         try:
-            ltl.normalize(scene.formula, scene.proposition_names)
+            kb.normal_form(scene.formula, scene.proposition_names)
         except BadInput as exc:
             raise BadInput(f"the task of scene {scene.name!r} is bad input: {exc}", where) from None
 

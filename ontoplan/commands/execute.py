@@ -17,7 +17,8 @@ from pathlib import Path
 
 from kb.errors import BadInput, LimitExceeded
 from kb.limits import MAX_SCENE_FILE_BYTES, check_seed
-from ontoplan.commands.plan import ProgressLine, add_error_options, describe_error, error_model
+from ontoplan.commands.plan import (ProgressLine, add_error_options, describe_error, error_model,
+                                    remote_knowledge_base)
 
 #: The most worlds one command executes.
 MAX_WORLDS = 10000
@@ -36,6 +37,8 @@ def register(subparsers):
                      help="the task (default: the plan's, or the scene's)")
     cmd.add_argument("--time-limit", type=float, default=60.0, metavar="S",
                      help="planning time limit of the plan and of every re-plan, seconds (60)")
+    cmd.add_argument("--kb-url", default=None, metavar="URL",
+                     help="use the HTTP knowledge service at URL instead of the in-process one")
     cmd.add_argument("--quiet", action="store_true", help="no progress on stderr")
     add_error_options(cmd)
     cmd.set_defaults(run=run)
@@ -43,10 +46,10 @@ def register(subparsers):
 
 
 def run(args):
-    from kb.local import LocalKnowledgeBase
     from kb.scene_files import load_scene
     from planner_backend.execution import execute_in_worlds
     from planner_backend.model_error import check_scene
+    from planner_backend.system import knowledge_base
 
     if not args.time_limit > 0:
         raise BadInput(f"must be > 0, got {args.time_limit}", "--time-limit")
@@ -56,11 +59,11 @@ def run(args):
     model = error_model(args)
     scene = load_scene(args.scene)
     check_scene(scene, "SCENE")
-    kb = LocalKnowledgeBase()
+    kb = knowledge_base(remote_knowledge_base(args.kb_url))
     progress = None if args.quiet else ProgressLine()
     try:
         if args.plan is not None:
-            plan, head, planning_time = _given_plan(scene, args), {"plan": {"given": args.plan}}, 0.0
+            plan, head, planning_time = _given_plan(scene, args, kb), {"plan": {"given": args.plan}}, 0.0
         else:
             plan, head = _new_plan(scene, args, kb, progress)
             if plan is None:
@@ -79,7 +82,7 @@ def run(args):
     return result, 0 if result["succeeded"] == result["worlds"] else 1
 
 
-def _given_plan(scene, args):
+def _given_plan(scene, args, kb):
     from planner_backend.execution import plan_from_trajectory
 
     path = Path(args.plan)
@@ -96,13 +99,13 @@ def _given_plan(scene, args):
         raise BadInput("cannot read a trajectory.json: nested too deep", "--plan") from None
     except (OSError, ValueError) as exc:  # undecodable, not JSON, an integer of over 4300 digits
         raise BadInput(f"cannot read a trajectory.json: {str(exc)[:200]}", "--plan") from None
-    plan = plan_from_trajectory(scene, doc, "--plan")
+    plan = plan_from_trajectory(scene, doc, "--plan", kb)
     if args.formula is not None:
         from dataclasses import replace
 
         from kb import ltl
 
-        plan = replace(plan, formula=ltl.to_text(ltl.normalize(args.formula, scene.proposition_names)))
+        plan = replace(plan, formula=ltl.to_text(kb.normal_form(args.formula, scene.proposition_names)))
     return plan
 
 

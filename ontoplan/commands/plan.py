@@ -101,10 +101,11 @@ class ProgressLine:
             self.stream.flush()
 
 
-def _knowledge_base(url: str | None):
+def remote_knowledge_base(url: str | None):
+    """The knowledge service of `--kb-url`, or None for the in-process knowledge base (which the
+    planner then makes: without the option, and only then, this process starts SWI-Prolog)."""
     if url is None:
-        return None  # run_plan builds the in-process one
-    from kb.errors import BadInput
+        return None
     from kb.remote import RemoteKnowledgeBase  # lazily: only this option needs the HTTP client
 
     try:
@@ -136,10 +137,11 @@ def run(args):
     out_dir = args.out if args.out is not None else f"out/{scene.name}"
     check_out_dir(out_dir, "--out", OUT_FILES)
     progress = None if args.quiet else ProgressLine()
+    kb = remote_knowledge_base(args.kb_url)
     try:
         result = run_plan(scene, formula=args.formula, seed=args.seed, time_limit=args.time_limit,
                           knowledge=not args.no_knowledge, planner=args.planner,
-                          kb=_knowledge_base(args.kb_url), out_dir=out_dir, progress=progress)
+                          kb=kb, out_dir=out_dir, progress=progress)
     finally:
         if progress is not None:
             progress.close()
@@ -147,7 +149,7 @@ def run(args):
         from planner_backend.execution import under_model_error
 
         result.update(under_model_error(scene, result["trajectory"], model, robustness_worlds=args.robustness,
-                                        seed=args.seed))
+                                        seed=args.seed, kb=kb))
     return result, result["exit_code"]
 
 
