@@ -51,8 +51,10 @@ class ProblemApi(Api):
 
 
 def create_app(config: dict | None = None) -> Flask:
-    """The service. Config: `DATA_DIR` (scenes, plan outputs), `API_TOKEN` (None: writes are
-    refused), `PLAN_WORKERS`, `PLAN_QUEUE` (jobs running at once, jobs waiting at most),
+    """The service. Config: `DATA_DIR` (scenes, plan outputs, plan jobs), `API_TOKEN` (None: writes
+    are refused), `PLAN_WORKERS`, `PLAN_QUEUE` (jobs running at once, jobs waiting at most),
+    `DASK_SCHEDULER` (an address: plan jobs run on that Dask cluster, whose workers ask for
+    knowledge at `PUBLIC_URL`, which `ontoplan serve` sets once it listens),
     `REASONING_TIME_LIMIT` (seconds a request's reasoning may take), `HEAVY_REQUESTS` (expensive
     requests without the token answered at once, api/admission.py)."""
     app = Flask("ontoplan")
@@ -61,6 +63,8 @@ def create_app(config: dict | None = None) -> Flask:
         API_TOKEN=None,
         PLAN_WORKERS=1,
         PLAN_QUEUE=4,
+        DASK_SCHEDULER=None,
+        PUBLIC_URL=None,
         REASONING_TIME_LIMIT=10.0,
         HEAVY_REQUESTS=2,
         MAX_CONTENT_LENGTH=MAX_BODY,

@@ -16,9 +16,12 @@ def init_app(app: Flask) -> None:
     """Make the app's Knowledge and PlanJobs over one store in `DATA_DIR`, from its config."""
     store = SceneStore(app.config["DATA_DIR"])
     app.extensions["ontoplan.knowledge"] = Knowledge(store, app.config["REASONING_TIME_LIMIT"])
-    app.extensions["ontoplan.jobs"] = PlanJobs(store, app.config["DATA_DIR"],
-                                               workers=app.config["PLAN_WORKERS"],
-                                               queue=app.config["PLAN_QUEUE"])
+    jobs = PlanJobs(store, app.config["DATA_DIR"], workers=app.config["PLAN_WORKERS"],
+                    queue=app.config["PLAN_QUEUE"], dask_scheduler=app.config["DASK_SCHEDULER"],
+                    token=app.config["API_TOKEN"])
+    if app.config["PUBLIC_URL"] is not None:
+        jobs.serve_at(app.config["PUBLIC_URL"])
+    app.extensions["ontoplan.jobs"] = jobs
 
 
 def get_knowledge() -> Knowledge:

@@ -1,19 +1,27 @@
-"""Plan jobs: `run_plan` in a process of its own per job, behind a bounded queue.
+"""Plan jobs: `planner_backend.plan_job` in a process of its own per job, or as a task of a Dask
+cluster, behind a bounded queue; every job stored on disk.
 
-Each job runs in a fresh process (multiprocessing, spawn: no state shared with the server, its own
-SWI-Prolog and pybullet), so a job that crashes or hangs can never take the service down. The job
-reports progress and its result over a queue; a monitor thread per running job applies them,
-asks the job to stop when it is cancelled (`should_stop`), and terminates it when it does not stop
-within a grace period or outlives its time limit by more than `OVERRUN` seconds. At most
-`workers` jobs run at once and at most `queue` wait; beyond that a submission is refused (429).
-Jobs live in memory, the last `KEEP_FINISHED` finished ones kept: a restart forgets them (their
-files stay under DATA_DIR/plans/).
+The local pool (the default): each job runs in a fresh process (multiprocessing, spawn: no state
+shared with the server, its own SWI-Prolog and pybullet), so a job that crashes or hangs can
+never take the service down, and a job whose service died ends too. The job reports progress and
+its result over a queue; a monitor thread per running job applies them, asks the job to stop when
+it is cancelled (`should_stop`), and terminates it when it does not stop within a grace period or
+outlives its time limit by more than `OVERRUN` seconds. At most `workers` jobs run at once.
+With `dask_scheduler` (`ontoplan serve --dask-scheduler`) the jobs run on that cluster instead
+(api/dask_jobs.py), asking this service for knowledge at `service_url`. Either way at most
+`queue` jobs wait; beyond that a submission is refused (429).
+
+Every job is written to the data directory as it changes (api/job_records.py). When the service
+starts it reads them back: finished jobs as they were, waiting ones wait again in their order,
+and a job that was running when the service stopped is `failed` (`service-restarted`): its
+planning is lost with the process that did it (submit it again). The last KEEP_FINISHED
+finished jobs are kept, the oldest forgotten first (their files stay under DATA_DIR/plans/).
 """
 
 from __future__ import annotations
 
-import json
 import multiprocessing
+import os
 import queue as queue_module
 import threading
 import time
@@ -22,6 +30,7 @@ from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from api.job_records import JobRecords
 from api.problems import Problem, from_ontoplan_error
 
 #: Seconds a job may run beyond its planning time limit (start-up, certification, pictures).
@@ -30,10 +39,10 @@ OVERRUN = 120.0
 CANCEL_GRACE = 3.0
 #: Finished jobs remembered (the oldest are forgotten first; their files stay).
 KEEP_FINISHED = 200
-#: Request fields that ask for executions under model error (not options of `run_plan`), and
-#: the seconds a job may take per world executed beyond its re-plans' time limits.
-EXECUTION_FIELDS = ("robustness", "worlds", "model_error", "pose_error", "actuation_error")
+#: Seconds a job may take per world executed beyond its re-plans' time limits.
 OVERRUN_PER_WORLD = 30.0
+#: Seconds between a job process's looks at whether the service that started it is still there.
+ORPHAN_CHECK = 1.0
 
 
 @dataclass
@@ -50,60 +59,55 @@ class Job:
     started: float | None = None
     finished: float | None = None
     cancel_requested: bool = False
+    worker: str | None = None  # "local", or the address of the Dask worker running it
+    attempts: int = 0  # times it was started (a Dask worker that died hands it back)
+    knowledge_queries: int | None = None  # questions it asked of the knowledge base, when done
 
     def to_dict(self) -> dict:
         return {"id": self.id, "status": self.status, "request": self.request,
                 "progress": self.progress, "plan": self.plan, "error": self.error,
-                "created": self.created, "started": self.started, "finished": self.finished}
+                "created": self.created, "started": self.started, "finished": self.finished,
+                "worker": self.worker, "attempts": self.attempts,
+                "knowledge_queries": self.knowledge_queries}
 
-
-def _plain(value):
-    """JSON for numpy scalars and arrays (progress and plans may carry them)."""
-    if hasattr(value, "tolist"):
-        return value.tolist()
-    raise TypeError(f"not JSON: {type(value).__name__}")
-
-
-def _json_safe(doc):
-    return json.loads(json.dumps(doc, default=_plain))
+    @classmethod
+    def from_record(cls, record: dict, scene: dict | None, plans_dir: Path) -> "Job":
+        """The job of a stored record (api/job_records.py)."""
+        fields = {k: v for k, v in record.items() if k in cls.__dataclass_fields__}
+        return cls(scene=scene, out_dir=plans_dir / record["id"], **fields)
 
 
 def run_job(scene_doc: dict, options: dict, out_dir: str, events, cancel) -> None:
-    """The body of a job's process: plan, sending ("progress", p), then ("done", plan) or
-    ("failed", problem)."""
+    """The body of a job's process: plan with the process's own knowledge base, sending
+    ("progress", p), then ("done", {"plan", "knowledge_queries"}) or ("failed", problem)."""
     from kb.errors import OntoplanError
-    from kb.scene import scene_from_dict
 
+    _end_with_the_service()
     try:
-        from planner_backend.plan import run_plan
+        from kb.local import LocalKnowledgeBase
+        from planner_backend.plan_job import plan_job
 
-        asked = {k: options.pop(k) for k in EXECUTION_FIELDS if k in options}
-        scene = scene_from_dict(scene_doc, "scene")
-        plan = run_plan(scene, out_dir=out_dir, progress=lambda p: events.put(("progress", _json_safe(p))),
-                        should_stop=cancel.is_set, **options)
-        if plan["solved"] and (asked.get("robustness") or asked.get("worlds")):
-            plan.update(_under_model_error(scene, plan, asked, options, events, cancel))
-        events.put(("done", _json_safe(plan)))
+        kb = LocalKnowledgeBase()
+        plan = plan_job(scene_doc, options, out_dir, kb=kb, progress=lambda p: events.put(("progress", p)),
+                        should_stop=cancel.is_set)
+        events.put(("done", {"plan": plan, "knowledge_queries": kb.query_count}))
     except OntoplanError as exc:
         events.put(("failed", from_ontoplan_error(exc).body()))
     except Exception as exc:  # noqa: BLE001 - reported to the client as the job's failure
         events.put(("failed", Problem(500, "plan-crashed", f"{type(exc).__name__}: {exc}").body()))
 
 
-def _under_model_error(scene, plan: dict, asked: dict, options: dict, events, cancel) -> dict:
-    """The plan's `robustness` and `execution` (planner_backend/execution.py), as asked, with the
-    progress of every world executed sent as `{"execution": ...}`."""
-    from planner_backend.execution import under_model_error
-    from planner_backend.model_error import ErrorModel
+def _end_with_the_service() -> None:
+    """End this job process when the service that started it is gone (killed, say): nobody would
+    read its result, and a restarted service has failed its job already."""
+    parent = os.getppid()
 
-    relative = asked.get("model_error", 0.1)
-    model = ErrorModel.checked(mass=relative, friction=relative, pose=asked.get("pose_error", 0.02),
-                               actuation=asked.get("actuation_error", relative))
-    return under_model_error(scene, plan["trajectory"], model, robustness_worlds=asked.get("robustness"),
-                             worlds=asked.get("worlds"), seed=options.get("seed", 0),
-                             time_limit=options.get("time_limit", 60.0), planning_time=plan["planning_time"],
-                             progress=lambda p: events.put(("progress", {"execution": p})),
-                             should_stop=cancel.is_set)
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(ORPHAN_CHECK)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="orphan-watch", daemon=True).start()
 
 
 def job_deadline(request: dict) -> float:
@@ -119,37 +123,77 @@ def job_deadline(request: dict) -> float:
 
 
 class PlanJobs:
-    """The jobs of one service."""
+    """The jobs of one service. `service_url` (set by `ontoplan serve` once it listens) and
+    `token` are what Dask workers ask knowledge with; until the URL is known, jobs for Dask wait."""
 
-    def __init__(self, store, data_dir, *, workers: int = 1, queue: int = 4):
+    def __init__(self, store, data_dir, *, workers: int = 1, queue: int = 4,
+                 dask_scheduler: str | None = None, token: str | None = None):
         self.store = store
         self.dir = Path(data_dir) / "plans"
         self.workers = workers
         self.queue = queue
+        self.token = token
+        self.service_url: str | None = None
         self._jobs: dict[str, Job] = {}
         self._waiting: deque[str] = deque()
         self._running = 0
         self._lock = threading.Lock()
         self._context = multiprocessing.get_context("spawn")
+        Path(data_dir).mkdir(parents=True, exist_ok=True)
+        self.records = JobRecords(Path(data_dir) / "jobs.sqlite3")
+        self.dask = None
+        if dask_scheduler is not None:
+            from api.dask_jobs import DaskJobs
+
+            self.dask = DaskJobs(dask_scheduler, self, cancel_grace=CANCEL_GRACE)
+        self._recover()
+
+    def _recover(self) -> None:
+        """The jobs of the records: see the module docstring."""
+        with self._lock:
+            for record, scene in self.records.all():
+                job = Job.from_record(record, scene, self.dir)
+                self._jobs[job.id] = job
+                if job.status == "running":
+                    self._finish(job, "failed", error=Problem(
+                        500, "service-restarted", "the service stopped while the job was running; "
+                        "submit it again").body())
+                    if self.dask is not None:
+                        self.dask.stop_orphan(job.id)
+                elif job.status == "queued":
+                    self._waiting.append(job.id)
+            self._forget_oldest_finished(KEEP_FINISHED)
+            self._dispatch()
+
+    def serve_at(self, url: str) -> None:
+        """The service's URL for its Dask workers; jobs waiting for it start."""
+        with self._lock:
+            self.service_url = url
+            self._dispatch()
 
     def submit(self, scene, request: dict) -> Job:
         with self._lock:
-            if len(self._waiting) >= self.queue:
-                raise Problem(429, "queue-full", f"{self._running} plan jobs are running and "
-                              f"{len(self._waiting)} waiting, the most this service takes; "
+            waiting = sum(job.status == "queued" for job in self._jobs.values())
+            if waiting >= self.queue:
+                running = sum(job.status == "running" for job in self._jobs.values())
+                raise Problem(429, "queue-full", f"{running} plan jobs are running and "
+                              f"{waiting} waiting, the most this service takes; "
                               "try again later", headers={"Retry-After": "10"})
-            self._forget_oldest_finished()
+            self._forget_oldest_finished(KEEP_FINISHED - 1)
             job_id = uuid.uuid4().hex[:12]
             job = Job(job_id, scene.to_dict(), request, self.dir / job_id)
+            self.records.add(job.to_dict(), job.scene)
             self._jobs[job_id] = job
             self._waiting.append(job_id)
             self._dispatch()
         return job
 
-    def _forget_oldest_finished(self) -> None:
-        finished = [j for j in self._jobs.values() if j.finished is not None]
-        for job in sorted(finished, key=lambda j: j.finished)[:max(0, len(finished) - KEEP_FINISHED + 1)]:
-            del self._jobs[job.id]
+    def _forget_oldest_finished(self, keep: int) -> None:
+        finished = sorted((j for j in self._jobs.values() if j.finished is not None), key=lambda j: j.finished)
+        forgotten = [job.id for job in finished[:max(0, len(finished) - keep)]]
+        self.records.forget(forgotten)
+        for job_id in forgotten:
+            del self._jobs[job_id]
 
     def get(self, job_id: str) -> Job:
         job = self._jobs.get(job_id)
@@ -157,24 +201,64 @@ class PlanJobs:
             raise Problem(404, "unknown-plan", f"no plan job with id {job_id!r}", field="id")
         return job
 
+    def all(self) -> list[Job]:
+        """Every job kept, oldest first."""
+        with self._lock:
+            return sorted(self._jobs.values(), key=lambda j: j.created)
+
+    def running_jobs(self) -> list[Job]:
+        with self._lock:
+            return [job for job in self._jobs.values() if job.status == "running"]
+
+    @staticmethod
+    def deadline(job: Job) -> float:
+        """When a running job counts as overrun (seconds since the epoch)."""
+        return job.started + job_deadline(job.request)
+
     def cancel(self, job_id: str) -> Job:
         with self._lock:
             job = self.get(job_id)
             if job.status == "queued":
-                self._waiting.remove(job_id)
+                if job_id in self._waiting:
+                    self._waiting.remove(job_id)
+                elif self.dask is not None:
+                    self.dask.cancel(job)
                 self._finish(job, "cancelled")
             elif job.status == "running":
                 job.cancel_requested = True
+                if self.dask is not None:
+                    self.dask.stop(job)
         return job
 
     def _finish(self, job: Job, status: str, **result) -> None:
         job.status = status
         job.finished = time.time()
+        job.scene = None  # nothing plans it again
         for key, value in result.items():
             setattr(job, key, value)
+        self.records.update(job.to_dict())
+
+    def _complete(self, job: Job, kind: str, payload) -> None:
+        """End `job` with its outcome, ("done", {"plan", "knowledge_queries"}), ("failed", problem)
+        or ("cancelled", None), unless it has ended already; then start what waits (lock held)."""
+        if job.finished is None:
+            if job.cancel_requested or kind == "cancelled":
+                self._finish(job, "cancelled")
+            elif kind == "done":
+                self._finish(job, "done", plan=self._published(job, payload["plan"]),
+                             knowledge_queries=payload["knowledge_queries"])
+            else:
+                self._finish(job, "failed", error=payload)
+        self._dispatch()
 
     def _dispatch(self) -> None:
-        """Start waiting jobs while fewer than `workers` run (call with the lock held)."""
+        """Start waiting jobs while fewer than `workers` run, or hand them all to Dask (call with
+        the lock held)."""
+        if self.dask is not None:
+            while self._waiting and self.service_url is not None:
+                self.dask.submit(self._jobs[self._waiting.popleft()],
+                                 {"url": self.service_url, "token": self.token})
+            return
         while self._waiting and self._running < self.workers:
             job = self._jobs[self._waiting.popleft()]
             job.out_dir.mkdir(parents=True, exist_ok=True)
@@ -183,13 +267,15 @@ class PlanJobs:
             process = self._context.Process(target=run_job, daemon=True, name=f"plan-{job.id}",
                                             args=(job.scene, options, str(job.out_dir), events, cancel))
             process.start()
-            job.status, job.started = "running", time.time()
+            job.status, job.started, job.worker = "running", time.time(), "local"
+            job.attempts += 1
+            self.records.update(job.to_dict())
             self._running += 1
             threading.Thread(target=self._monitor, args=(job, process, events, cancel),
                              name=f"monitor-{job.id}", daemon=True).start()
 
     def _monitor(self, job: Job, process, events, cancel) -> None:
-        deadline = job.started + job_deadline(job.request)
+        deadline = self.deadline(job)
         cancelled_at = None
         outcome = None
         while outcome is None:
@@ -219,17 +305,50 @@ class PlanJobs:
             process.join(timeout=CANCEL_GRACE)
         if process.is_alive():
             process.kill()
-        kind, payload = outcome
         with self._lock:
-            if job.cancel_requested:
-                self._finish(job, "cancelled")
-            elif kind == "done":
-                self._finish(job, "done", plan=self._published(job, payload))
-            else:
-                self._finish(job, "failed", error=payload)
             self._running -= 1
-            self._dispatch()
+            self._complete(job, *outcome)
         events.close()
+
+    # --- what the Dask workers tell (api/dask_jobs.py) -------------------------------------------
+
+    def _unfinished(self, job_id: str) -> Job | None:
+        job = self._jobs.get(job_id)
+        return job if job is not None and job.finished is None else None
+
+    def job_started(self, job_id: str, worker: str) -> None:
+        with self._lock:
+            job = self._unfinished(job_id)
+            if job is not None:
+                job.status, job.started, job.worker, job.progress = "running", time.time(), worker, None
+                job.attempts += 1
+                self.records.update(job.to_dict())
+
+    def job_progress(self, job_id: str, progress: dict) -> None:
+        with self._lock:
+            job = self._unfinished(job_id)
+            if job is not None and job.status == "running":
+                job.progress = progress
+
+    def job_requeued(self, job_id: str, worker: str | None) -> None:
+        """The worker running the job is gone; the scheduler runs the job again elsewhere."""
+        with self._lock:
+            job = self._unfinished(job_id)
+            if job is not None and job.status == "running" and job.worker == worker:
+                job.status, job.started, job.worker, job.progress = "queued", None, None, None
+                self.records.update(job.to_dict())
+
+    def job_ended(self, job_id: str, kind: str, payload) -> None:
+        with self._lock:
+            job = self._jobs.get(job_id)
+            if job is not None:
+                self._complete(job, kind, payload)
+
+    def close(self) -> None:
+        """Let go of the Dask cluster (the service is stopping; the records need no closing:
+        each change is on disk when it is made)."""
+        if self.dask is not None:
+            self.dask.close()
 
     @staticmethod
     def _published(job: Job, plan: dict) -> dict:

@@ -1,5 +1,6 @@
 """Plan jobs: POST /v1/plans starts one (202), GET shows its status and live progress, then the
-plan JSON; its picture, animation and trajectory are downloads; DELETE cancels."""
+plan JSON; its picture, animation and trajectory are downloads; DELETE cancels; GET /v1/plans
+lists them all (they are kept across restarts, api/jobs.py)."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from api.bodies import Blueprint
 from api.extensions import get_jobs, get_knowledge
 from api.auth import requires_token
 from api.problems import Problem
-from api.schemas import FORMULA_RULES, PlanCreated, PlanJob, PlanRequest
+from api.schemas import FORMULA_RULES, PlanCreated, PlanJob, PlanJobList, PlanRequest
 from kb import ltl
 from planner_backend.model_error import check_scene
 
@@ -38,6 +39,13 @@ def plan_start(body):
             check_scene(scene, asked)
     job = get_jobs().submit(scene, body)
     return {"id": job.id}, 202, {"Location": f"/v1/plans/{job.id}"}
+
+
+@blp.route("", methods=["GET"])
+@blp.response(200, PlanJobList)
+def plan_list():
+    """Every job kept: the waiting, the running and the last finished ones, with their plans."""
+    return {"plans": [job.to_dict() for job in get_jobs().all()]}
 
 
 @blp.route("/<job_id:job_id>", methods=["GET"])

@@ -539,5 +539,18 @@ class PlanJob(Answer):
     plan = fields.Dict(allow_none=True, metadata={"description": "the plan JSON of `ontoplan plan`, when done"})
     error = fields.Nested(ProblemSchema, allow_none=True)
     created = fields.Float(required=True)
-    started = fields.Float(allow_none=True)
+    started = fields.Float(allow_none=True, metadata={"description": "when it last started"})
     finished = fields.Float(allow_none=True)
+    worker = fields.String(allow_none=True, metadata={
+        "description": "where it runs or ran: \"local\" (the service's own processes) or the address "
+                       "of a Dask worker (`serve --dask-scheduler`); null while it waits"})
+    attempts = fields.Integer(metadata={
+        "description": "times it was started: more than one when a Dask worker died running it"})
+    knowledge_queries = fields.Integer(allow_none=True, metadata={
+        "description": "questions it asked of the knowledge base (in-process queries, or the HTTP "
+                       "requests of a Dask worker), when done"})
+
+
+class PlanJobList(Answer):
+    plans = fields.List(fields.Nested(PlanJob), required=True, metadata={
+        "description": "every job kept (the waiting, the running and the last finished ones), oldest first"})

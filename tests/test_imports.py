@@ -82,7 +82,7 @@ def test_the_graph_holds_the_known_edges():
     """The graph is not empty by mistake: edges every reader of the code can see are in it."""
     graph = import_graph()
     assert "kb.engine" in graph["kb.local"]
-    assert "planner_backend.plan" in graph["api.jobs"]  # an import inside a function
+    assert "planner_backend.plan_job" in graph["api.jobs"]  # an import inside a function
     assert "ontoplan.commands" in graph["ontoplan.cli"]
 
 

@@ -32,6 +32,13 @@ def register(subparsers):
     cmd.add_argument("--threads", type=int, default=8, help="waitress worker threads (default 8)")
     cmd.add_argument("--plan-workers", type=int, default=1, help="plan jobs running at once (default 1)")
     cmd.add_argument("--plan-queue", type=int, default=4, help="plan jobs waiting at most (default 4)")
+    cmd.add_argument("--dask-scheduler", default=None, metavar="ADDRESS",
+                     help="run plan jobs on the Dask cluster of this scheduler (tcp://host:8786), "
+                          "whose workers (`dask worker ADDRESS`) ask this service for knowledge; "
+                          "--plan-workers then does not apply (default: a local process pool)")
+    cmd.add_argument("--public-url", default=None, metavar="URL",
+                     help="where the Dask workers reach this service (default: http://HOST:PORT as "
+                          "bound, the machine's name when bound to all addresses)")
     cmd.add_argument("--time-limit", type=float, default=10.0, metavar="S",
                      help="seconds the reasoning of one request may take (default 10)")
     cmd.add_argument("--heavy-requests", type=int, default=None, metavar="N",
@@ -73,9 +80,12 @@ def run(args):
     sys.setswitchinterval(0.001)
     data_dir = args.data_dir or str(default_data_dir())
     check_out_dir(data_dir, "--data-dir")
+    if args.public_url is not None:
+        _check_url(args.public_url, "--public-url")
     try:
         app = create_app({"DATA_DIR": data_dir, "API_TOKEN": token,
                           "PLAN_WORKERS": args.plan_workers, "PLAN_QUEUE": args.plan_queue,
+                          "DASK_SCHEDULER": args.dask_scheduler, "PUBLIC_URL": args.public_url,
                           "REASONING_TIME_LIMIT": args.time_limit, "HEAVY_REQUESTS": heavy})
     except OSError as exc:  # the data directory's folders cannot be made
         raise BadInput(f"cannot use {data_dir!r} for the data: {exc.strerror or exc}", "--data-dir") from None
@@ -91,8 +101,13 @@ def run(args):
                        else "--host") from None
     _answer_waitress_errors_as_problems(server)
     host, port = server.socket.getsockname()[:2]
+    jobs = app.extensions["ontoplan.jobs"]
+    if args.public_url is None:
+        jobs.serve_at(_own_url(host, port))
+    on_dask = f"; plan jobs on Dask at {args.dask_scheduler}, its workers asking {jobs.service_url}" \
+        if args.dask_scheduler else ""
     print(f"ontoplan serve: http://{host}:{port}/ (data in {data_dir}; "
-          f"{'writes need the token' if token else 'no API token: writes are refused'})",
+          f"{'writes need the token' if token else 'no API token: writes are refused'}{on_dask})",
           file=sys.stderr, flush=True)
     # SIGTERM ends the server like Ctrl-C, so that plan processes are stopped on the way out
     signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt))
@@ -102,7 +117,33 @@ def run(args):
         pass
     finally:
         server.close()
+        jobs.close()
     return {"stopped": True, "url": f"http://{host}:{port}/"}, 0
+
+
+def _check_url(url: str, option: str) -> None:
+    from urllib.parse import urlsplit
+
+    try:
+        parts = urlsplit(url)
+        parts.port  # noqa: B018 - refuses a port that is not a number or past 65535
+    except ValueError as exc:
+        raise BadInput(f"expected an http:// or https:// URL, got {url!r} ({exc})", option) from None
+    if parts.scheme not in ("http", "https") or not parts.hostname:
+        raise BadInput(f"expected an http:// or https:// URL, got {url!r}", option)
+
+
+def _own_url(host: str, port: int) -> str:
+    """The service's URL for its Dask workers: the bound address, or the machine's name when it
+    is bound to every address (which no worker can connect to)."""
+    import ipaddress
+    import socket
+
+    if ipaddress.ip_address(host).is_unspecified:
+        host = socket.getfqdn()
+    elif ":" in host:
+        host = f"[{host}]"
+    return f"http://{host}:{port}"
 
 
 def _answer_waitress_errors_as_problems(server) -> None:
