@@ -77,12 +77,13 @@ class Job:
         return cls(scene=scene, out_dir=plans_dir / record["id"], **fields)
 
 
-def run_job(scene_doc: dict, options: dict, out_dir: str, events, cancel) -> None:
+def run_job(scene_doc: dict, options: dict, out_dir: str, events, cancel, service: int) -> None:
     """The body of a job's process: plan with the process's own knowledge base, sending
-    ("progress", p), then ("done", {"plan", "knowledge_queries"}) or ("failed", problem)."""
+    ("progress", p), then ("done", {"plan", "knowledge_queries"}) or ("failed", problem).
+    `service` is the process id of the service that started it."""
     from kb.errors import OntoplanError
 
-    _end_with_the_service()
+    _end_with_the_service(service)
     try:
         from kb.local import LocalKnowledgeBase
         from planner_backend.plan_job import plan_job
@@ -97,13 +98,13 @@ def run_job(scene_doc: dict, options: dict, out_dir: str, events, cancel) -> Non
         events.put(("failed", Problem(500, "plan-crashed", f"{type(exc).__name__}: {exc}").body()))
 
 
-def _end_with_the_service() -> None:
-    """End this job process when the service that started it is gone (killed, say): nobody would
-    read its result, and a restarted service has failed its job already."""
-    parent = os.getppid()
+def _end_with_the_service(service: int) -> None:
+    """End this job process when the service that started it is gone (killed, say, maybe while
+    this process was still starting): nobody would read its result, and a restarted service has
+    failed its job already."""
 
     def watch():
-        while os.getppid() == parent:
+        while os.getppid() == service:
             time.sleep(ORPHAN_CHECK)
         os._exit(1)
 
@@ -265,7 +266,8 @@ class PlanJobs:
             events, cancel = self._context.Queue(), self._context.Event()
             options = {k: v for k, v in job.request.items() if k != "scene_id"}
             process = self._context.Process(target=run_job, daemon=True, name=f"plan-{job.id}",
-                                            args=(job.scene, options, str(job.out_dir), events, cancel))
+                                            args=(job.scene, options, str(job.out_dir), events, cancel,
+                                                  os.getpid()))
             process.start()
             job.status, job.started, job.worker = "running", time.time(), "local"
             job.attempts += 1

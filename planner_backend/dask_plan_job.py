@@ -42,7 +42,7 @@ class StopFlag:
                 if self._event.wait(timeout=STOP_POLL):
                     self._stopped.set()
                     return
-            except Exception:  # noqa: BLE001 - the scheduler is going away: the task ends anyway
+            except (OSError, TimeoutError):  # the scheduler is going away: the task ends anyway
                 self._done.wait(STOP_POLL)
 
     def is_set(self) -> bool:
@@ -58,7 +58,7 @@ def run_on_worker(job_id: str, scene_doc: dict, request: dict, service: dict, to
     `{"url", "token"}`; events on `topic` are `{"job", "started": worker}` first, then
     `{"job", "progress": {...}}`. Errors of the job (bad input, an unreachable service) are raised
     as the kb.errors they are."""
-    from distributed import Event, get_worker
+    from distributed import Event, get_client, get_worker
 
     from kb.remote import RemoteKnowledgeBase
 
@@ -70,7 +70,7 @@ def run_on_worker(job_id: str, scene_doc: dict, request: dict, service: dict, to
     tell(started=worker.address)
     # the job plans the scene it was given: one replaced in the service since is refused
     kb = RemoteKnowledgeBase(service["url"], token=service.get("token"), store_scenes=False)
-    stop = StopFlag(Event(stop_event_name(job_id)))
+    stop = StopFlag(Event(stop_event_name(job_id), client=get_client()))  # the watch's thread has no task context
     try:
         with tempfile.TemporaryDirectory(prefix=f"ontoplan-plan-{job_id}-") as out_dir:
             plan = plan_job(scene_doc, request, out_dir, kb=kb, progress=lambda p: tell(progress=p),

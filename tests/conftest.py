@@ -57,7 +57,7 @@ class ServerProcess:
             try:
                 if requests.get(f"{self.url}/health", timeout=2).status_code == 200:
                     return self
-            except requests.ConnectionError:
+            except (requests.ConnectionError, requests.Timeout):  # not listening, or slow to start
                 pass
             time.sleep(0.2)
         self.stop()
@@ -135,17 +135,22 @@ def knowledge_stack_modules() -> set[str]:
             if any(norm(d) in wanted for d in dists)}
 
 
-@pytest.fixture
-def without_knowledge_stack(tmp_path):
+def refusing_environment(folder: Path) -> tuple[dict, Path]:
     """`(env, log)`: an environment whose Python processes (and their children) cannot import the
-    knowledge stack, and the file where each of them reports at exit what it tried."""
-    site = tmp_path / "refusing-site"
+    knowledge stack, and the file where each of them reports at exit what it tried (its files in
+    `folder`)."""
+    site = folder / "refusing-site"
     site.mkdir()
     (site / "sitecustomize.py").write_text(_REFUSING_SITE.format(refused=sorted(knowledge_stack_modules())))
-    log = tmp_path / "imports.log"
+    log = folder / "imports.log"
     log.write_text("")
-    env = dict(os.environ, PYTHONPATH=str(site), ONTOPLAN_TEST_IMPORT_LOG=str(log))
-    return env, log
+    return dict(os.environ, PYTHONPATH=str(site), ONTOPLAN_TEST_IMPORT_LOG=str(log)), log
+
+
+@pytest.fixture
+def without_knowledge_stack(tmp_path):
+    """`refusing_environment` for one test."""
+    return refusing_environment(tmp_path)
 
 
 @pytest.fixture(scope="session")
