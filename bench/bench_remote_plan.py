@@ -7,7 +7,8 @@ Starts one `ontoplan serve` on a free loopback port, then plans every seed twice
 remote, alternating which goes first, each as its own `ontoplan plan` process. The planner is
 deterministic for a seed, so identical knowledge answers give identical plans: every pair is
 checked for the same trace, tree size, iterations, pushes and knowledge queries. Reports the
-planning-time ratio remote / in-process per seed and its median.
+planning-time ratio remote / in-process per seed and its median, and the same of the commands'
+wall times (start-up, SWI-Prolog's for the in-process one, certification and pictures included).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -31,16 +33,18 @@ SAME = ("solved", "trace", "tree_size", "iterations", "pushes", "kb_queries", "c
 
 
 def plan(scene: str, seed: int, kb_url: str | None) -> dict:
-    """One `ontoplan plan --json` process; its plan JSON."""
+    """One `ontoplan plan --json` process; its plan JSON, with the process's `wall` seconds."""
     command = [str(Path(sys.executable).parent / "ontoplan"), "plan", scene, "--seed", str(seed),
                "--json", "--quiet"]
     if kb_url:
         command += ["--kb-url", kb_url]
+    started = time.monotonic()
     done = subprocess.run(command, capture_output=True, text=True, cwd=ROOT,
                           env=dict(os.environ, ONTOPLAN_API_TOKEN=TOKEN))
+    wall = time.monotonic() - started
     if done.returncode not in (0, 1):
         raise RuntimeError(f"ontoplan plan failed ({done.returncode}): {done.stderr[-2000:]}")
-    return json.loads(done.stdout)
+    return {**json.loads(done.stdout), "wall": wall}
 
 
 def seeds(text: str) -> list[int]:
@@ -68,6 +72,8 @@ def main(argv=None) -> int:
                 differ = [k for k in SAME if local.get(k) != remote.get(k)]
                 rows.append({"seed": seed, "local_s": local["planning_time"], "remote_s": remote["planning_time"],
                              "ratio": remote["planning_time"] / local["planning_time"],
+                             "local_wall_s": local["wall"], "remote_wall_s": remote["wall"],
+                             "wall_ratio": remote["wall"] / local["wall"],
                              "kb_queries": local["kb_queries"], "identical": not differ, "differ": differ})
         finally:
             server.terminate()
@@ -77,6 +83,9 @@ def main(argv=None) -> int:
     result = {"scene": args.scene, "rows": rows, "median_ratio": ratio,
               "median_local_s": statistics.median(r["local_s"] for r in rows),
               "median_remote_s": statistics.median(r["remote_s"] for r in rows),
+              "median_wall_ratio": statistics.median(r["wall_ratio"] for r in rows),
+              "median_local_wall_s": statistics.median(r["local_wall_s"] for r in rows),
+              "median_remote_wall_s": statistics.median(r["remote_wall_s"] for r in rows),
               "all_identical": all(r["identical"] for r in rows), "target_ratio": TARGET_RATIO,
               "load_average": os.getloadavg()[0]}
     if args.json:
@@ -85,11 +94,14 @@ def main(argv=None) -> int:
         print(f"{args.scene}: in-process vs --kb-url, one `ontoplan plan` process each")
         for r in rows:
             print(f"  seed {r['seed']:3d}  in-process {r['local_s']:.3f} s  remote {r['remote_s']:.3f} s  "
-                  f"ratio {r['ratio']:.2f}  kb queries {r['kb_queries']}  "
+                  f"ratio {r['ratio']:.2f}  wall {r['local_wall_s']:.2f} / {r['remote_wall_s']:.2f} s "
+                  f"ratio {r['wall_ratio']:.2f}  kb queries {r['kb_queries']}  "
                   f"{'identical' if r['identical'] else 'DIFFER: ' + ', '.join(r['differ'])}")
         verdict = "met" if ratio <= TARGET_RATIO else "MISSED"
         print(f"median ratio {ratio:.2f} (target <= {TARGET_RATIO}: {verdict}); medians in-process "
-              f"{result['median_local_s']:.3f} s, remote {result['median_remote_s']:.3f} s; "
+              f"{result['median_local_s']:.3f} s, remote {result['median_remote_s']:.3f} s; median wall "
+              f"ratio {result['median_wall_ratio']:.2f} ({result['median_local_wall_s']:.2f} / "
+              f"{result['median_remote_wall_s']:.2f} s); "
               f"answers {'identical' if result['all_identical'] else 'DIFFER'}")
     return 0 if result["all_identical"] else 1
 
