@@ -152,7 +152,10 @@ class DaskJobs:
         from distributed.scheduler import KilledWorker
 
         if future.cancelled():
-            return "cancelled", None
+            if job_id in self._stopping:
+                return "cancelled", None
+            return "failed", Problem(500, "task-dropped", "the Dask cluster dropped the job's task (its "
+                                     "scheduler restarted, or someone cancelled it there)").body()
         error = future.exception()
         if error is None:
             result = future.result()

@@ -44,7 +44,11 @@ def run_specs(specs: list[RunSpec], *, workers: int | None = None, scheduler: st
 def _run_on_dask(specs, workers, scheduler, arrived):
     """The runs as Dask tasks. Interrupted, the campaign closes its client (and its LocalCluster);
     runs already started end by their own time limit."""
-    from distributed import Client, LocalCluster, as_completed as dask_completed
+    try:
+        from distributed import Client, LocalCluster, as_completed as dask_completed
+    except ImportError:  # an install without the extra `dask`
+        raise BadInput("runs on Dask need Dask's distributed (pip install 'ontoplan[dask]')",
+                       "--scheduler") from None
 
     if scheduler == "local":
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
