@@ -190,7 +190,8 @@ class PlanJobs:
         return job
 
     def _forget_oldest_finished(self, keep: int) -> None:
-        finished = sorted((j for j in self._jobs.values() if j.finished is not None), key=lambda j: j.finished)
+        finished = sorted((j for j in self._jobs.values() if j.finished is not None),
+                          key=lambda j: j.finished)
         forgotten = [job.id for job in finished[:max(0, len(finished) - keep)]]
         self.records.forget(forgotten)
         for job_id in forgotten:

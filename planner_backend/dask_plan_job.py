@@ -70,7 +70,8 @@ def run_on_worker(job_id: str, scene_doc: dict, request: dict, service: dict, to
     tell(started=worker.address)
     # the job plans the scene it was given: one replaced in the service since is refused
     kb = RemoteKnowledgeBase(service["url"], token=service.get("token"), store_scenes=False)
-    stop = StopFlag(Event(stop_event_name(job_id), client=get_client()))  # the watch's thread has no task context
+    # the client named: the thread that watches the event runs outside the task's context
+    stop = StopFlag(Event(stop_event_name(job_id), client=get_client()))
     try:
         with tempfile.TemporaryDirectory(prefix=f"ontoplan-plan-{job_id}-") as out_dir:
             plan = plan_job(scene_doc, request, out_dir, kb=kb, progress=lambda p: tell(progress=p),

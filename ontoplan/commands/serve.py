@@ -26,7 +26,8 @@ def register(subparsers):
     cmd.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1)")
     cmd.add_argument("--port", type=int, default=8000, help="port (default 8000; 0 picks a free one)")
     cmd.add_argument("--data-dir", default=None, metavar="DIR",
-                     help="where scenes and plan outputs are kept (default $XDG_DATA_HOME/ontoplan)")
+                     help="where scenes, plan jobs and their outputs are kept "
+                          "(default $XDG_DATA_HOME/ontoplan)")
     cmd.add_argument("--token-file", default=None, metavar="F",
                      help="file holding the API token (default: $ONTOPLAN_API_TOKEN)")
     cmd.add_argument("--threads", type=int, default=8, help="waitress worker threads (default 8)")
