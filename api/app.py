@@ -19,7 +19,8 @@ from http import HTTPStatus
 from flask import Flask, request
 from flask_smorest import Api
 
-from api import admission, automaton, bodies, extensions, health, page, plans, query, reasoning, scenes
+from api import (admission, automaton, bodies, extensions, health, normal_form, page, plans, query, reasoning,
+                 scenes)
 from api.auth import check_token
 from api.problems import PROBLEM_MIME, Problem, register_error_handlers
 from api.schemas import ProblemSchema, SchemaRules, exclusive_bounds, nullable_nested, object_sizes, variants_property
@@ -50,8 +51,10 @@ class ProblemApi(Api):
 
 
 def create_app(config: dict | None = None) -> Flask:
-    """The service. Config: `DATA_DIR` (scenes, plan outputs), `API_TOKEN` (None: writes are
-    refused), `PLAN_WORKERS`, `PLAN_QUEUE` (jobs running at once, jobs waiting at most),
+    """The service. Config: `DATA_DIR` (scenes, plan outputs, plan jobs), `API_TOKEN` (None: writes
+    are refused), `PLAN_WORKERS`, `PLAN_QUEUE` (jobs running at once, jobs waiting at most),
+    `DASK_SCHEDULER` (an address: plan jobs run on that Dask cluster, whose workers ask for
+    knowledge at `PUBLIC_URL`, which `ontoplan serve` sets once it listens),
     `REASONING_TIME_LIMIT` (seconds a request's reasoning may take), `HEAVY_REQUESTS` (expensive
     requests without the token answered at once, api/admission.py)."""
     app = Flask("ontoplan")
@@ -60,6 +63,8 @@ def create_app(config: dict | None = None) -> Flask:
         API_TOKEN=None,
         PLAN_WORKERS=1,
         PLAN_QUEUE=4,
+        DASK_SCHEDULER=None,
+        PUBLIC_URL=None,
         REASONING_TIME_LIMIT=10.0,
         HEAVY_REQUESTS=2,
         MAX_CONTENT_LENGTH=MAX_BODY,
@@ -82,7 +87,7 @@ def create_app(config: dict | None = None) -> Flask:
     for attribute in (exclusive_bounds, object_sizes, variants_property, nullable_nested):
         api.ma_plugin.converter.add_attribute_function(attribute)
     app.json.sort_keys = False
-    for module in (health, scenes, reasoning, automaton, query, plans):
+    for module in (health, scenes, reasoning, automaton, normal_form, query, plans):
         api.register_blueprint(module.blp)
     app.register_blueprint(page.blp)
 
