@@ -1,5 +1,6 @@
 """Plan jobs: POST /v1/plans starts one (202), GET shows its status and live progress, then the
-plan JSON; its picture, animation and trajectory are downloads; DELETE cancels."""
+plan JSON; its picture, animation and trajectory are downloads; DELETE cancels; GET /v1/plans
+lists them all (they are kept across restarts, api/jobs.py)."""
 
 from __future__ import annotations
 
@@ -9,14 +10,17 @@ from api.bodies import Blueprint
 from api.extensions import get_jobs, get_knowledge
 from api.auth import requires_token
 from api.problems import Problem
-from api.schemas import FORMULA_RULES, PlanCreated, PlanJob, PlanRequest
+from api.schemas import FORMULA_RULES, PlanCreated, PlanJob, PlanJobList, PlanRequest, Trajectory
 from kb import ltl
 from planner_backend.model_error import check_scene
 
 blp = Blueprint("plans", __name__, url_prefix="/v1/plans", description="plan jobs (Algorithm 3)")
 
-FILES = {"picture": ("plan.png", "image/png"), "animation": ("plan.gif", "image/gif"),
-         "trajectory": ("trajectory.json", "application/json")}
+#: A job's files: name, media type and schema in the OpenAPI document (the pictures are bytes,
+#: the trajectory a JSON object that a generated client reads as one).
+BINARY = {"type": "string", "format": "binary"}
+FILES = {"picture": ("plan.png", "image/png", BINARY), "animation": ("plan.gif", "image/gif", BINARY),
+         "trajectory": ("trajectory.json", "application/json", Trajectory)}
 
 
 @blp.route("", methods=["POST"])
@@ -40,6 +44,13 @@ def plan_start(body):
     return {"id": job.id}, 202, {"Location": f"/v1/plans/{job.id}"}
 
 
+@blp.route("", methods=["GET"])
+@blp.response(200, PlanJobList)
+def plan_list():
+    """Every job kept: the waiting, the running and the last finished ones, with their plans."""
+    return {"plans": [job.to_dict() for job in get_jobs().all()]}
+
+
 @blp.route("/<job_id:job_id>", methods=["GET"])
 @blp.response(200, PlanJob)
 def plan_status(job_id):
@@ -56,7 +67,7 @@ def plan_cancel(job_id):
 
 
 def _download(kind):
-    name, mimetype = FILES[kind]
+    name, mimetype, _ = FILES[kind]
 
     def download(job_id):
         return send_file(get_jobs().file(job_id, name), mimetype=mimetype)
@@ -66,7 +77,7 @@ def _download(kind):
     return download
 
 
-for _kind, (_name, _mimetype) in FILES.items():
+for _kind, (_name, _mimetype, _schema) in FILES.items():
     blp.route(f"/<job_id:job_id>/{_kind}", methods=["GET"])(
-        blp.doc(responses={"200": {"description": _name, "content": {_mimetype: {"schema": {
-            "type": "string", "format": "binary"}}}}})(_download(_kind)))
+        blp.doc(responses={"200": {"description": _name, "content": {_mimetype: {"schema": _schema}}}})(
+            _download(_kind)))
