@@ -37,7 +37,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner_backend.navigation import GridNavigator
+from planner_backend.drive import Drive, movables_near
+from planner_backend.navigation import WINDOW, GridNavigator
+from planner_backend.path_following import PathFollower
+from planner_backend.planar import (clearing_distance, distance_to, overlap_intervals, path_length, push_axis,
+                                    rectangle)
 
 #: How often an expansion tries a manoeuvre (a push, a way round or a move) instead of a plain
 #: control.
@@ -51,13 +55,7 @@ STAND_OFF = 0.04
 STAND_CLEARANCE = 0.03
 #: Distance (m) past the least clearing translation that a push aims for, at least.
 CLEARANCE = 0.05
-#: Depth (m) of overlap with a lead triangle below which a body does not block it.
-SLOP = 0.005
-#: Tolerances (m) for reaching a waypoint, and the standing point.
-WAYPOINT_TOLERANCE = 0.04
-STAND_TOLERANCE = 0.03
-#: Cruising and pushing speeds as fractions of the robot's speed bound.
-CRUISE = 0.8
+#: The pushing speed as a fraction of the robot's speed bound.
 PUSH_SPEED = 0.6
 #: Gap (m) between the robot and the face below which the robot pushes the body.
 CONTACT = 0.005
@@ -75,7 +73,6 @@ DETOUR = 2.0
 #: cos 45°: a push carries a body along the lead when it points this close to the lead's way.
 CARRY_ALIGNMENT = math.cos(math.pi / 4)
 
-_DIRECTIONS = {"+x": (1.0, 0.0), "-x": (-1.0, 0.0), "+y": (0.0, 1.0), "-y": (0.0, -1.0)}
 
 
 @dataclass(frozen=True)
@@ -88,64 +85,6 @@ class Body:
     half: tuple[float, float]
     friction_force: float
     mass: float
-
-
-def rectangle(pose, half) -> np.ndarray:
-    """The (4, 2) corners, counter-clockwise, of a box of half sizes `half` at `pose` (x, y, yaw)."""
-    x, y, yaw = pose
-    c, s = math.cos(yaw), math.sin(yaw)
-    hx, hy = half
-    local = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
-    return local @ np.array([[c, s], [-s, c]]) + (x, y)
-
-
-def push_axis(yaw: float, direction: str) -> np.ndarray:
-    """The world unit vector of a push `direction` of a body at `yaw`."""
-    dx, dy = _DIRECTIONS[direction]
-    c, s = math.cos(yaw), math.sin(yaw)
-    return np.array([c * dx - s * dy, s * dx + c * dy])
-
-
-def _axes(polygon: np.ndarray) -> np.ndarray:
-    edges = np.roll(polygon, -1, axis=0) - polygon
-    normals = np.column_stack([-edges[:, 1], edges[:, 0]])
-    return normals / np.linalg.norm(normals, axis=1, keepdims=True)
-
-
-def overlap_intervals(rect: np.ndarray, unit: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """(m, 2): for each triangle, the translations s along `unit` for which `rect` + s·unit
-    overlaps it by more than SLOP (an empty interval, low >= high, when never): separating axes
-    of the moving rectangle against each triangle."""
-    m = len(triangles)
-    low, high = np.full(m, -np.inf), np.full(m, np.inf)
-    rect_axes = _axes(rect)
-    tri_edges = np.roll(triangles, -1, axis=1) - triangles
-    tri_axes = np.stack([-tri_edges[..., 1], tri_edges[..., 0]], axis=-1)
-    tri_axes /= np.linalg.norm(tri_axes, axis=-1, keepdims=True)
-    axes = np.concatenate([np.broadcast_to(rect_axes, (m, 4, 2)), tri_axes], axis=1)  # (m, 7, 2)
-    a = np.einsum("mkd,pd->mkp", axes, rect)
-    b = np.einsum("mkd,mpd->mkp", axes, triangles)
-    a_min, a_max, b_min, b_max = a.min(-1), a.max(-1), b.min(-1), b.max(-1)
-    v = axes @ unit  # (m, 7)
-    moving = np.abs(v) > 1e-12
-    static_overlap = (a_min < b_max - SLOP) & (b_min < a_max - SLOP)
-    never = (~moving & ~static_overlap).any(axis=1)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        enter = np.where(moving, (b_min + SLOP - a_max) / v, -np.inf)
-        leave = np.where(moving, (b_max - SLOP - a_min) / v, np.inf)
-    lo = np.where(moving, np.minimum(enter, leave), -np.inf).max(axis=1)
-    hi = np.where(moving, np.maximum(enter, leave), np.inf).min(axis=1)
-    low, high = np.where(never, 0.0, lo), np.where(never, 0.0, hi)
-    return np.column_stack([low, high])
-
-
-def clearing_distance(rect: np.ndarray, unit: np.ndarray, triangles: np.ndarray) -> float:
-    """The least s >= 0 for which `rect` + s·unit overlaps none of `triangles`."""
-    s = 0.0
-    for low, high in sorted(map(tuple, overlap_intervals(rect, unit, triangles))):
-        if low < high and low <= s < high:
-            s = high
-    return s
 
 
 class PushManoeuvres:
@@ -164,6 +103,10 @@ class PushManoeuvres:
                             scene.friction_force(b), b.mass)
                        for k, b in enumerate(scene.movable_bodies)]
         self.pushable = [b for b in self.bodies if b.name in set(pushable)]
+        self.pushable_index = {b.index for b in self.pushable}
+        self._pushable_rows = np.array([b.index for b in self.pushable], dtype=int)
+        self._pushable_reach = np.array([math.hypot(*b.half) for b in self.pushable])
+        self._reach = np.array([math.hypot(*b.half) for b in self.bodies])
         self.navigator = GridNavigator(scene.workspace, fixed_rectangles, self.radius)
         #: the manoeuvres tried, by what they were for: a push by (body, its pose, passage), a
         #: move by (passage, goal). One that did what it meant to is not tried again for the
@@ -176,13 +119,14 @@ class PushManoeuvres:
         control this time, or no manoeuvre is to be had (see `_push`, `_around` and `_move`)."""
         if draw and rng.random() >= self.probability:
             return None
-        poses = self.system.body_poses(state)
+        poses = self.system.poses(state)
         robot = np.asarray(state[:2], dtype=float)
         blocked, nearest = self.first_blocked(poses, passage)
-        if nearest is not None and _distance_to(nearest[1], robot) <= REACH:
+        if nearest is not None and distance_to(nearest[1], robot) <= REACH:
             return (self._around(state, robot, poses, passage, blocked)
+                    or self._drive(state, robot, passage)
                     or self._push(rng, state, robot, poses, *nearest, passage[blocked:]))
-        return self._move(state, robot, passage, blocked)
+        return self._move(state, robot, passage, blocked) or self._drive(state, robot, passage)
 
     def first_blocked(self, poses, passage) -> tuple[int, tuple | None]:
         """The index of the first triangle of `passage` that a pushable body overlaps (the
@@ -190,12 +134,11 @@ class PushManoeuvres:
         triangles = self.triangles[passage]
         low_corner, high_corner = triangles.min(axis=(0, 1)), triangles.max(axis=(0, 1))
         blocked, nearest = len(passage), None
-        for body in self.pushable:
-            x, y, _ = poses[body.index]
-            reach = math.hypot(*body.half)
-            if (x + reach < low_corner[0] or x - reach > high_corner[0]
-                    or y + reach < low_corner[1] or y - reach > high_corner[1]):
-                continue  # nowhere near the passage
+        xy, reach = poses[self._pushable_rows, :2], self._pushable_reach
+        near = ((xy[:, 0] + reach >= low_corner[0]) & (xy[:, 0] - reach <= high_corner[0])
+                & (xy[:, 1] + reach >= low_corner[1]) & (xy[:, 1] - reach <= high_corner[1]))
+        for row in np.nonzero(near)[0].tolist():
+            body = self.pushable[row]
             rect = rectangle(poses[body.index], body.half)
             low, high = overlap_intervals(rect, np.zeros(2), triangles).T
             hit = np.nonzero(low < high)[0]
@@ -245,7 +188,7 @@ class PushManoeuvres:
                 distance = rng.uniform(min(extent, travel), travel)
                 candidates.append((True, approach + distance, direction, stand, offset, distance))
         candidates.sort(key=lambda c: (c[0], c[1]))
-        others = self.rectangles(state)
+        others = self.rectangles_near(state, [robot, *(c[3] for c in candidates)])
         for _, _, direction, stand, offset, distance in candidates:
             path = self.navigator.path(robot, stand, others)
             if path is not None:
@@ -283,16 +226,45 @@ class PushManoeuvres:
         tried = self.tried.setdefault((tuple(passage), round(goal[0], 2), round(goal[1], 2)), [])
         if len(tried) >= ATTEMPTS or any(m is not None and m.done_what_meant for m in tried):
             return None
-        path = self.navigator.path(robot, goal, self.rectangles(state))
-        if path is not None and _length(path) > detour * math.dist(robot, goal):
+        path = self.navigator.path(robot, goal, self.rectangles_near(state, [robot, goal]))
+        if path is not None and path_length(path) > detour * math.dist(robot, goal):
             path = None
         manoeuvre = None if path is None else Manoeuvre(self, path)
         tried.append(manoeuvre)
         return manoeuvre
 
-    def rectangles(self, state) -> list[np.ndarray]:
-        """The rectangles of every movable body in `state`."""
-        return [rectangle(p, b.half) for b, p in zip(self.bodies, self.system.body_poses(state))]
+    def rectangles_near(self, state, points, exclude=None, margin: float = 0.0) -> list[np.ndarray]:
+        """The rectangles of the movable bodies in `state` (but `exclude`) that may lie within
+        the navigator's window around `points`, grown by `margin`."""
+        poses = self.system.poses(state)
+        reach = WINDOW + self.radius + margin
+        low, high = np.min(points, axis=0) - reach, np.max(points, axis=0) + reach
+        xy = poses[:, :2]
+        near = np.nonzero(((xy + self._reach[:, None] >= low) & (xy - self._reach[:, None] <= high)).all(axis=1))[0]
+        return [rectangle(poses[k], self.bodies[k].half) for k in near.tolist() if k != exclude]
+
+    def soft_route(self, state, goal):
+        """A soft path (navigation.soft_path) from the robot in `state` to `goal` through the
+        pushable bodies there, and its price; None when there is none."""
+        robot = np.asarray(state[:2], dtype=float)
+        return self.navigator.soft_path(robot, goal, movables_near(self, state, [robot, goal]))
+
+    def _drive(self, state, robot, passage):
+        """A drive (planner_backend/drive.py) along `passage` to the farthest of its triangles
+        within ONWARD of the robot, pushing aside what is in the way; tried once per passage and
+        goal once done, ATTEMPTS times at most. None when there is no way."""
+        centroids = self.triangles[passage].mean(axis=1)
+        near = np.nonzero(np.hypot(*(centroids - robot).T) <= ONWARD)[0]
+        if len(near) == 0 or near[-1] == 0:
+            return None
+        goal = centroids[near[-1]]
+        tried = self.tried.setdefault(("drive", tuple(passage), round(goal[0], 2), round(goal[1], 2)), [])
+        if len(tried) >= ATTEMPTS or any(m is not None and m.done_what_meant for m in tried):
+            return None
+        found = self.soft_route(state, goal)
+        drive = None if found is None else Drive(self, state, goal, found[0])
+        tried.append(drive)
+        return drive
 
     def _standing_point(self, state, pose, body: Body, direction: str):
         """Where the robot stands to push, STAND_OFF beyond touching the face behind the push, and
@@ -304,11 +276,11 @@ class PushManoeuvres:
         unit = push_axis(pose[2], direction)
         normal = np.array([-unit[1], unit[0]])
         behind = np.asarray(pose[:2]) - unit * (extent + self.radius + STAND_OFF)
-        near = [r for b, r in zip(self.bodies, self.rectangles(state)) if b is not body]
+        near = self.rectangles_near(state, [behind], exclude=body.index)
         near += self.navigator.fixed_near(behind, self.radius + half_face + STAND_CLEARANCE)
         for offset in _offsets(half_face):
             point = behind + normal * offset
-            if all(_distance_to(r, point) >= self.radius + STAND_CLEARANCE for r in near):
+            if all(distance_to(r, point) >= self.radius + STAND_CLEARANCE for r in near):
                 return point, offset
         return None
 
@@ -341,29 +313,7 @@ def _offsets(half_face: float, step: float = 0.02):
         k += 1
 
 
-def _length(path) -> float:
-    return sum(math.dist(a, b) for a, b in zip(path, path[1:]))
-
-
-def _straightness(robot, waypoints) -> float:
-    """(1 + cos θ) / 2 of the turn θ the path makes at its next waypoint: 1 straight on, 0 back."""
-    a, b = waypoints[0] - robot, waypoints[1] - waypoints[0]
-    norms = float(np.hypot(*a)) * float(np.hypot(*b))
-    return 1.0 if norms < 1e-12 else (1.0 + float(a @ b) / norms) / 2
-
-
-def _distance_to(rect: np.ndarray, point: np.ndarray) -> float:
-    """Distance from `point` to the rectangle `rect` (0 inside)."""
-    centre = rect.mean(axis=0)
-    u, v = rect[1] - rect[0], rect[3] - rect[0]
-    lu, lv = float(np.hypot(*u)), float(np.hypot(*v))
-    d = point - centre
-    du = abs(float(d @ u)) / lu - lu / 2
-    dv = abs(float(d @ v)) / lv - lv / 2
-    return float(np.hypot(max(du, 0.0), max(dv, 0.0)))
-
-
-class Manoeuvre:
+class Manoeuvre(PathFollower):
     """A manoeuvre as a closed-loop controller: `next_control(state)` is the force for the next
     step from the state reached, or None when the manoeuvre is over. Phases: approach (follow
     `path`; for a move, that is all), push (until the body has moved the push's distance along
@@ -373,22 +323,17 @@ class Manoeuvre:
     path to its end."""
 
     def __init__(self, guide: PushManoeuvres, path, push: Push | None = None, passage=()):
+        super().__init__(guide.system, path)
         self.guide = guide
-        self.system = system = guide.system
+        system = self.system
         self.push = push
         self.passage = passage
         self.phase = "approach"
         self.origin = None  # where the body was, and which way it was pushed, when the push began
         self.progress = []  # the body's progress along the push, per push step
         self.done_what_meant = False
-        self.steps_left = self._steps_for(path)
         if push is not None:
             self.steps_left += int(2 * push.distance / (PUSH_SPEED * system.max_speed * system.dt))
-        self.waypoints = [np.asarray(p, dtype=float) for p in path[1:]]
-
-    def _steps_for(self, path) -> int:
-        """A bound on the steps to follow `path`: twice its length at cruising speed, and some."""
-        return int(2 * _length(path) / (CRUISE * self.system.max_speed * self.system.dt)) + 20
 
     def next_control(self, state):
         self.steps_left -= 1
@@ -422,55 +367,18 @@ class Manoeuvre:
         """The path of a move on through the passage from where the push left the bodies, first
         backing off the face the robot pushed (touching it, it may only move within the mRegion)."""
         guide = self.guide
-        blocked, _ = guide.first_blocked(self.system.body_poses(state), self.passage)
+        blocked, _ = guide.first_blocked(self.system.poses(state), self.passage)
         goal = guide.goal_along(robot, self.passage, blocked)
         if goal is None:
             return None
         _, first_unit = self.origin
         back = robot - first_unit * STAND_OFF
-        path = guide.navigator.path(back, goal, guide.rectangles(state))
+        path = guide.navigator.path(back, goal, guide.rectangles_near(state, [back, goal]))
         return None if path is None else [robot] + path
-
-    def _force(self, mass, desired, velocity, feed=0.0, unit=None):
-        """The force that brings the velocity to `desired` in one step, plus `feed` newtons along
-        `unit`, within the robot's bound."""
-        force = mass * (desired - velocity) / self.system.dt
-        if unit is not None:
-            force = force + feed * unit
-        norm = float(np.hypot(*force))
-        bound = self.system.max_force
-        if norm > bound:
-            force = force * (bound / norm)
-        return (float(force[0]), float(force[1]))
-
-    def _along_path(self, robot, velocity):
-        """The force toward the next waypoint (braking to stop at the last), or None there."""
-        system = self.system
-        while self.waypoints:
-            last = len(self.waypoints) == 1
-            gap = float(np.hypot(*(self.waypoints[0] - robot)))
-            slow = float(np.hypot(*velocity)) <= 0.1 * system.max_speed
-            if gap > (STAND_TOLERANCE if last else WAYPOINT_TOLERANCE) or (last and not slow):
-                break
-            self.waypoints.pop(0)
-        if not self.waypoints:
-            return None
-        heading = self.waypoints[0] - robot
-        gap = float(np.hypot(*heading))
-        remaining = gap + _length(self.waypoints)
-        brake = 0.5 * system.max_force / system.robot_mass
-        cruise = CRUISE * system.max_speed
-        corner = cruise * _straightness(robot, self.waypoints) if len(self.waypoints) > 1 else 0.0
-        # braking in time to stop at the end and to turn at the next corner, and never further in
-        # one step than half the way left
-        speed = min(cruise, math.sqrt(2 * brake * remaining), math.sqrt(corner ** 2 + 2 * brake * gap),
-                    0.5 * remaining / system.dt)
-        desired = heading / gap * speed if gap > 1e-9 else np.zeros(2)
-        return self._force(system.robot_mass, desired, velocity)
 
     def _push(self, state, robot, velocity):
         system, push = self.system, self.push
-        x, y, yaw = system.body_poses(state)[push.body.index]
+        x, y, yaw = system.poses(state)[push.body.index].tolist()
         centre = np.array([x, y])
         unit = push_axis(yaw, push.direction)
         if self.origin is None:

@@ -1,4 +1,5 @@
-"""Paths for the robot's centre through free space: how a push manoeuvre reaches its mRegion.
+"""Paths for the robot's centre: how a push manoeuvre reaches its mRegion, and how a drive
+goes through clutter.
 
 A push manoeuvre (planner_backend/manoeuvres.py) must bring the robot to where it stands to push,
 often on the far side of the body from where the robot is. The way there is planned here, on a
@@ -8,11 +9,19 @@ room for the robot are nodes of an 8-connected graph whose edges cost their leng
 clearance is small (so paths keep off walls where they can), scipy's Dijkstra finds the path and
 line-of-sight pruning leaves its corners. The planner's own validity checking still judges every
 step; a grid path only says where to steer.
+
+`soft_path` also goes *through* movable bodies, at a price: a minimum-constraint-removal path
+(Hauser 2014) on the grid, where a cell from which the robot's disc overlaps a movable body costs
+what moving the body out of the way costs there (how far it must go, times its friction against
+the robot's force) and is closed where the knowledge says the body cannot go that far that way,
+or may not be touched from there (Movable). Gaps narrower than the robot between light boxes
+are then a passage at the price of wedging them apart, a heavy chain is not.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
@@ -29,6 +38,26 @@ COMFORT = 0.15
 PENALTY = 2.0
 #: How far around the start and the goal the window reaches (m).
 WINDOW = 1.0
+#: Clearance beyond the radius (m) a soft path keeps from movable bodies before it pays for them.
+SOFT_MARGIN = 0.03
+#: What a cell costs per unit of pushing (effort times depth in robot diameters), in lengths.
+PUSH_PRICE = 4.0
+
+_SIDES = {(-1, "x"): "+x", (1, "x"): "-x", (-1, "y"): "+y", (1, "y"): "-y"}
+
+
+@dataclass(frozen=True)
+class Movable:
+    """A movable body as a soft path sees it: its rectangle (corners counter-clockwise, the first
+    the body frame's (-x, -y) corner), and by push direction of its own frame (`+x`: the push of a
+    robot beside its -x face) whether the robot may touch it from there (`contact`), how far the
+    push can carry it (`travel`, m) and the friction to overcome then, over the robot's force
+    (`effort`): what κ says of its mRegions."""
+
+    rect: np.ndarray
+    contact: dict
+    travel: dict
+    effort: dict
 
 _STEPS = ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1))
 
@@ -52,20 +81,7 @@ class GridNavigator:
         reached within the window around them."""
         res, radius = self.resolution, self.radius
         (sx, sy), (gx, gy) = start, goal
-        x0, y0, x1, y1 = self.workspace
-        reach = WINDOW + radius
-        wx0, wy0 = max(x0, min(sx, gx) - reach), max(y0, min(sy, gy) - reach)
-        wx1, wy1 = min(x1, max(sx, gx) + reach), min(y1, max(sy, gy) + reach)
-        nx, ny = max(1, math.ceil((wx1 - wx0) / res)), max(1, math.ceil((wy1 - wy0) / res))
-        xs = wx0 + (np.arange(nx) + 0.5) * res
-        ys = wy0 + (np.arange(ny) + 0.5) * res
-        occupied = np.zeros((nx + 2, ny + 2), dtype=bool)  # a ring of cells around the window
-        # the ring is wall where the window meets the workspace's edge, open elsewhere
-        occupied[0, :] = wx0 <= x0
-        occupied[-1, :] = wx1 >= x1
-        occupied[:, 0] |= wy0 <= y0
-        occupied[:, -1] |= wy1 >= y1
-        window = (wx0, wy0, wx1, wy1)
+        window, xs, ys, occupied = self._window(start, goal)
         for rect in self._near(window) + [np.asarray(r, dtype=float) for r in movable_rectangles]:
             _rasterise(rect, xs, ys, window, occupied[1:-1, 1:-1])
         clearance = ndimage.distance_transform_edt(~occupied)[1:-1, 1:-1] * res
@@ -81,6 +97,53 @@ class GridNavigator:
                 corners = _prune(points, free, xs, ys, res)
                 return [(sx, sy)] + corners[1:-1] + [(gx, gy)]
         return None
+
+    def soft_path(self, start, goal, movables=(), obstacles=()) -> tuple[list, float] | None:
+        """Waypoints from `start` to `goal` that may cross the `movables` (Movable) at the price
+        of moving them, around the fixed rectangles and `obstacles` (more rectangles), and the
+        price paid on the way (0: a free path); None when there is none within the window."""
+        res, radius = self.resolution, self.radius
+        (sx, sy), (gx, gy) = start, goal
+        grid = self._window(start, goal)
+        (wx0, wy0, wx1, wy1), xs, ys, occupied = grid
+        for rect in self._near((wx0, wy0, wx1, wy1)) + [np.asarray(r, dtype=float) for r in obstacles]:
+            _rasterise(rect, xs, ys, (wx0, wy0, wx1, wy1), occupied[1:-1, 1:-1])
+        clearance = ndimage.distance_transform_edt(~occupied)[1:-1, 1:-1] * res
+        price = np.zeros(clearance.shape)
+        closed = np.zeros(clearance.shape, dtype=bool)
+        for movable in movables:
+            _price(movable, xs, ys, radius + SOFT_MARGIN, 2 * radius, price, closed)
+        free = (clearance >= radius + MARGINS[-1]) & ~closed
+        start_cell = _nearest_free(free, xs, ys, sx, sy, res)
+        goal_cell = _nearest_free(free, xs, ys, gx, gy, res)
+        if start_cell is None or goal_cell is None:
+            return None
+        cells = _grid_path(free, clearance - radius, start_cell, goal_cell, res, PUSH_PRICE * price)
+        if cells is None:
+            return None
+        points = [(float(xs[i]), float(ys[j])) for i, j in cells]
+        paid = float(sum(price[c] for c in cells)) * res
+        corners = _prune(points, free & (price == 0), xs, ys, res, keep=price > 0)
+        return [(sx, sy)] + corners[1:-1] + [(gx, gy)], paid
+
+    def _window(self, start, goal):
+        """The grid over the window around `start` and `goal`: its bounds, cell centres and an
+        occupancy array with a ring of cells around it, wall where the workspace ends."""
+        res, radius = self.resolution, self.radius
+        (sx, sy), (gx, gy) = start, goal
+        x0, y0, x1, y1 = self.workspace
+        reach = WINDOW + radius
+        wx0, wy0 = max(x0, min(sx, gx) - reach), max(y0, min(sy, gy) - reach)
+        wx1, wy1 = min(x1, max(sx, gx) + reach), min(y1, max(sy, gy) + reach)
+        nx, ny = max(1, math.ceil((wx1 - wx0) / res)), max(1, math.ceil((wy1 - wy0) / res))
+        xs = wx0 + (np.arange(nx) + 0.5) * res
+        ys = wy0 + (np.arange(ny) + 0.5) * res
+        occupied = np.zeros((nx + 2, ny + 2), dtype=bool)
+        occupied[0, :] = wx0 <= x0
+        occupied[-1, :] = wx1 >= x1
+        occupied[:, 0] |= wy0 <= y0
+        occupied[:, -1] |= wy1 >= y1
+        return (wx0, wy0, wx1, wy1), xs, ys, occupied
 
     def fixed_near(self, point, distance: float) -> list[np.ndarray]:
         """The fixed rectangles whose bounding boxes come within `distance` of `point`."""
@@ -130,12 +193,15 @@ def _nearest_free(free, xs, ys, x, y, res, search: float = 0.15):
     return int(ii[best] + i0), int(jj[best] + j0)
 
 
-def _grid_path(free, spare, start, goal, res):
-    """Dijkstra over the free cells, 8-connected; edges cost length x (1 + penalty near walls)."""
+def _grid_path(free, spare, start, goal, res, extra=None):
+    """Dijkstra over the free cells, 8-connected; edges cost length x (1 + penalty near walls +
+    `extra`, a cost per cell)."""
     nx, ny = free.shape
     index = np.full(free.shape, -1, dtype=np.int64)
     index[free] = np.arange(int(free.sum()))
     cost = 1.0 + PENALTY * np.clip((COMFORT - spare) / COMFORT, 0.0, 1.0)
+    if extra is not None:
+        cost = cost + extra
     rows, cols, weights = [], [], []
     for di, dj in _STEPS:
         a = free[max(0, -di):nx - max(0, di), max(0, -dj):ny - max(0, dj)]
@@ -172,13 +238,66 @@ def _visible(a, b, free, xs, ys, res) -> bool:
     return bool(free[i, j].all())
 
 
-def _prune(points, free, xs, ys, res):
-    """The path's corners: from each kept point, the farthest later point in sight."""
+def _prune(points, free, xs, ys, res, keep=None):
+    """The path's corners: from each kept point, the farthest later point in sight. Points on
+    cells of `keep` are kept as they are (a soft path's way through bodies is its own)."""
     kept, k = [points[0]], 0
     while k < len(points) - 1:
         far = len(points) - 1
         while far > k + 1 and not _visible(points[k], points[far], free, xs, ys, res):
             far -= 1
+        if keep is not None:
+            for j in range(k + 1, far):
+                if keep[_cell(points[j], xs, ys, res)]:
+                    far = max(j, k + 1)
+                    break
         kept.append(points[far])
         k = far
     return kept
+
+
+def _cell(point, xs, ys, res) -> tuple[int, int]:
+    i = int(np.clip(round((point[0] - xs[0]) / res), 0, len(xs) - 1))
+    j = int(np.clip(round((point[1] - ys[0]) / res), 0, len(ys) - 1))
+    return i, j
+
+
+def _price(movable: Movable, xs, ys, reach: float, diameter: float, price, closed) -> None:
+    """Add to `price` what moving `movable` out of the robot's way costs from each cell whose disc
+    of radius `reach` overlaps it (its effort times how far it must go, in diameters), and close
+    the cells from which the robot may not touch it, or it cannot go so far (its travel)."""
+    rect = np.asarray(movable.rect, dtype=float)
+    centre = rect.mean(axis=0)
+    u, v = rect[1] - rect[0], rect[3] - rect[0]
+    hx, hy = float(np.hypot(*u)) / 2, float(np.hypot(*v)) / 2
+    u, v = u / (2 * hx), v / (2 * hy)
+    low, high = rect.min(axis=0) - reach, rect.max(axis=0) + reach
+    i0, i1 = np.searchsorted(xs, low[0]), np.searchsorted(xs, high[0], side="right")
+    j0, j1 = np.searchsorted(ys, low[1]), np.searchsorted(ys, high[1], side="right")
+    if i0 >= i1 or j0 >= j1:
+        return
+    px, py = np.meshgrid(xs[i0:i1] - centre[0], ys[j0:j1] - centre[1], indexing="ij")
+    lx, ly = px * u[0] + py * u[1], px * v[0] + py * v[1]
+    ex, ey = np.abs(lx) - hx, np.abs(ly) - hy
+    outside = np.hypot(np.maximum(ex, 0.0), np.maximum(ey, 0.0))
+    signed = np.where((ex > 0) | (ey > 0), outside, np.maximum(ex, ey))
+    need = reach - signed  # how far the body must go for the disc to pass
+    touched = need > 0
+    # the faces the robot stands beside (inside the body: the nearest face)
+    side_x = np.where(ex > 0, np.sign(lx), np.where((ex <= 0) & (ey <= 0) & (ex >= ey), np.sign(lx), 0))
+    side_y = np.where(ey > 0, np.sign(ly), np.where((ex <= 0) & (ey <= 0) & (ey > ex), np.sign(ly), 0))
+    allowed = np.ones(need.shape, dtype=bool)
+    room = np.zeros(need.shape)
+    effort = np.zeros(need.shape)
+    for axis, side in (("x", side_x), ("y", side_y)):
+        for sign in (-1, 1):
+            direction = _SIDES[(sign, axis)]
+            here = side == sign
+            allowed &= ~here | movable.contact[direction]
+            better = here & (movable.travel[direction] > room)
+            room = np.where(better, movable.travel[direction], room)
+            effort = np.where(better, movable.effort[direction], effort)
+    blocked = touched & (~allowed | (room < need))
+    cost = np.where(touched & ~blocked, effort * need / diameter, 0.0)
+    price[i0:i1, j0:j1] += cost
+    closed[i0:i1, j0:j1] |= blocked

@@ -40,6 +40,7 @@ import yaml
 
 from kb.errors import BadInput, LimitExceeded
 from kb.limits import MAX_REGIONS
+from planner_backend.clutter_scenes import CLUTTER_FAMILIES, MAX_CLUTTER_SIZE, clutter_scene
 from planner_backend.scene_layout import ROBOT, WALL, Layout, mm, sequence_formula
 
 ROOM = 3.2  # room width and depth, metres
@@ -50,7 +51,10 @@ REGION = 0.7  # side of the square propositional region in each room
 REGION_MARGIN = 0.3  # from the room's back wall
 BOX_PHYSICS = {"mass": 1.0, "friction": 0.5}  # about 4.9 N to slide, below the robot's 10 N
 
-GENERATE_RE = re.compile(r"^([a-z-]+)=(\d+(?:,\d+)*)$")
+GENERATE_RE = re.compile(r"([a-z-]+)=(\d+(?:@\d+)?(?:,\d+(?:@\d+)?)*)")
+#: A generated scene's name: its generator, number and, for a clutter scene of a size of its own,
+#: `-n<size>`.
+SCENE_NAME_RE = re.compile(r"([a-z-]+?)-(\d+)(?:-n(\d+))?")
 
 
 def _fixed(name: str, x0: float, y0: float, x1: float, y1: float) -> dict:
@@ -265,46 +269,62 @@ def nonvalid_scene(variant: int) -> dict:
 #: The families of generated pushing problems (see the module docstring), by name.
 FAMILIES = {"flush": flush_scene, "corridor": corridor_scene, "two-ways": two_ways_scene,
             "series": series_scene, "turned": turned_scene, "nonvalid": nonvalid_scene}
+#: Every family of generated scenes: the pushing problems and clutter (clutter_scenes.py).
+ALL_FAMILIES = {**FAMILIES, **CLUTTER_FAMILIES}
 
 
-def family_scene(family: str, variant: int) -> dict:
-    """Variant `variant` (a non-negative integer) of `family`, a scene document."""
-    if family not in FAMILIES:
-        raise BadInput(f"unknown family {family!r} (known: {', '.join(FAMILIES)})", "family")
+def family_scene(family: str, variant: int, size: int | None = None) -> dict:
+    """Variant `variant` (a non-negative integer) of `family`, a scene document; for a clutter
+    family, of about `size` bodies (by default a size the variant draws)."""
+    if family not in ALL_FAMILIES:
+        raise BadInput(f"unknown family {family!r} (known: {', '.join(ALL_FAMILIES)})", "family")
     if isinstance(variant, bool) or not isinstance(variant, int) or variant < 0:
         raise BadInput(f"expected a non-negative variant number, got {variant!r}", "variant")
+    if family in CLUTTER_FAMILIES:
+        return clutter_scene(family, variant, size)
+    if size is not None:
+        raise BadInput(f"a size is for the clutter families ({', '.join(CLUTTER_FAMILIES)}) only", "size")
     return FAMILIES[family](variant)
 
 
-def parse_generate(spec: str) -> list[tuple[str, int]]:
-    """The scenes of `--generate rooms=4,8,16` (room counts) or `--generate FAMILY=1,2,3`
-    (variants of a family), as (generator, number) pairs."""
-    match = GENERATE_RE.match(spec.strip())
-    known = ("rooms",) + tuple(FAMILIES)
+def parse_generate(spec: str) -> list[tuple[str, int, int | None]]:
+    """The scenes of `--generate rooms=4,8,16` (room counts), `--generate FAMILY=1,2,3` (variants
+    of a family) or, for a clutter family, `--generate clutter=1@400,2` (variant 1 with about 400
+    bodies, variant 2 of the size it draws), as (generator, number, size) triples."""
+    match = GENERATE_RE.fullmatch(spec.strip())
+    known = ("rooms",) + tuple(ALL_FAMILIES)
     if not match or match.group(1) not in known:
         raise BadInput(f"expected GENERATOR=N[,N...] with GENERATOR one of {', '.join(known)}, "
                        f"got {spec!r}", "--generate")
-    kind, numbers = match.group(1), [int(n) for n in match.group(2).split(",")]
+    kind = match.group(1)
+    items = [item.partition("@") for item in match.group(2).split(",")]
+    numbers = [int(n) for n, _, _ in items]
+    sizes = [int(size) if size else None for _, _, size in items]
+    if kind not in CLUTTER_FAMILIES and any(size is not None for size in sizes):
+        raise BadInput(f"N@SIZE is for the clutter families ({', '.join(CLUTTER_FAMILIES)}) only", "--generate")
+    if any(size is not None and not 1 <= size <= MAX_CLUTTER_SIZE for size in sizes):
+        raise LimitExceeded(f"a clutter scene of more than {MAX_CLUTTER_SIZE} bodies, or of none",
+                            "--generate", limit=MAX_CLUTTER_SIZE)
     if kind == "rooms" and any(n < 1 for n in numbers):
         raise BadInput("a scene needs at least one room", "--generate")
     if kind == "rooms" and max(numbers) > MAX_REGIONS:  # a region for each room; refused before it is built
         raise LimitExceeded(f"{max(numbers)} rooms, each a region: more than the {MAX_REGIONS} regions "
                             "a scene may have", "--generate", limit=MAX_REGIONS)
-    return [(kind, n) for n in numbers]
+    return [(kind, n, size) for n, size in zip(numbers, sizes)]
 
 
-def generated_scene(kind: str, number: int) -> dict:
-    """The scene of a `parse_generate` pair."""
-    return rooms_scene(number) if kind == "rooms" else family_scene(kind, number)
+def generated_scene(kind: str, number: int, size: int | None = None) -> dict:
+    """The scene of a `parse_generate` triple."""
+    return rooms_scene(number) if kind == "rooms" else family_scene(kind, number, size)
 
 
 def write_scene(doc: dict, path: str | Path) -> Path:
     """Write a generated scene as YAML with a comment saying where it came from."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    name = doc["name"]
-    kind, _, number = name.rpartition("-")
-    call = f"rooms_scene({number})" if kind == "rooms" else f"family_scene({kind!r}, {number})"
+    kind, number, size = SCENE_NAME_RE.fullmatch(doc["name"]).groups()
+    call = (f"rooms_scene({number})" if kind == "rooms" else
+            f"family_scene({kind!r}, {number}{'' if size is None else f', {size}'})")
     header = (f"# Generated by planner_backend.scenegen.{call}.\n"
               f"# Task: {doc['formula']}\n")
     path.write_text(header + yaml.safe_dump(doc, sort_keys=False, default_flow_style=None), encoding="utf-8")

@@ -240,12 +240,29 @@ grow_chain(Sweep, Members, Force, Bound, BoundBy, Travel, By, All, Total) :-
 
 %  next_member(+Sweep, +Members, +Bound, -Distance, -Footprint): the first movable body, not one
 %  of Members, that a member meets before the chain has travelled Bound, and the chain's travel
-%  then (a member that joined at S and has moved D meets it at S + D).
-next_member(sweep(Scene, Footprints, Unit, _), Members, Bound, Distance, Footprint) :-
+%  then (a member that joined at S and has moved D meets it at S + D). The chain's travel is
+%  searched in stretches, each twice as long as the one before: a body met within a stretch is
+%  the first, and the search costs the bodies near the chain, not all of those its sweep to
+%  Bound would pass.
+next_member(Sweep, Members, Bound, Distance, Footprint) :-
+    chain_stretch(Sweep, Members, Bound, 0.5, Distance, Footprint).
+
+chain_stretch(Sweep, Members, Bound, Stretch, Distance, Footprint) :-
+    To is min(Bound, Stretch),
+    (   member_met(Sweep, Members, To, Found)
+    ->  Found = Distance-Footprint
+    ;   To < Bound,
+        Longer is 2 * Stretch,
+        chain_stretch(Sweep, Members, Bound, Longer, Distance, Footprint)
+    ).
+
+%  member_met(+Sweep, +Members, +To, -Found): Distance-Footprint of the first movable body, not a
+%  member, that a member meets before the chain has travelled To; fails when none does.
+member_met(sweep(Scene, Footprints, Unit, _), Members, To, First) :-
     contact_slop(Slop),
     findall(D-Other,
             ( member(member(fp(B, _, Corners, BBox), Start), Members),
-              Reach is Bound - Start,
+              Reach is To - Start,
               Reach > 0,
               swept_bbox(BBox, Unit, Reach, Swept),
               near_footprints(Footprints, B, Swept, Near),
@@ -255,10 +272,10 @@ next_member(sweep(Scene, Footprints, Unit, _), Members, Bound, Distance, Footpri
               body_kind(Scene, O, movable),
               first_contact(Corners, Unit, OtherCorners, Slop, Contact),
               D is Start + Contact,
-              D < Bound ),
+              D < To ),
             Found),
     Found \== [],
-    keysort(Found, [Distance-Footprint|_]).
+    keysort(Found, [First|_]).
 
 %  pose_travels(+Scene, +Footprint, -Travels): Travel-StoppedBy of each push direction in order,
 %  for the body of Footprint at its pose there.

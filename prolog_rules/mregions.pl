@@ -41,6 +41,7 @@ neighbourhood, not the scene.
 :- use_module(library(pairs)).
 :- use_module(scene_kb).
 :- use_module(rectangles).
+:- use_module(push_effects).
 
 %! push_direction(?Direction) is nondet.
 %  The four push directions in the body frame, in the order answers list them.
@@ -252,14 +253,16 @@ numbered_entry(Entry, Name-(I-Entry), I, I1) :-
     ( Entry = fixed(fp(Name, _, _, _)) -> true ; Entry = loose(Name, _, _) ),
     I1 is I + 1.
 
-%  base_footprints(+Scene, -Base): the footprints at the scene's poses, indexed, with each
-%  footprint's place in the scene's order: `base(Indexed, Numbered)`, Numbered the I-Footprint
-%  pairs (what a small scene's neighbours are found in).
-base_footprints(Scene, base(Indexed, Numbered)) :-
+%  base_footprints(+Scene, -Base): the footprints at the scene's poses, indexed: `base(Index,
+%  Indexed)`, Index the uniform grid of push_effects:obstacle_index/3 over the workspace (what a
+%  neighbourhood is looked up in: a cell found by arg/3) and Indexed the indexed_footprints/2 of
+%  the list (what a body is looked up in by name).
+base_footprints(Scene, base(Index, Indexed)) :-
     scene_derived(Scene, layout, Layout),
     state_footprints(Layout, [], Listed),
     indexed_footprints(Listed, Indexed),
-    numbered_list(Listed, 1, Numbered).
+    workspace(Scene, X0, Y0, X1, Y1),
+    obstacle_index(Listed, bbox(X0, Y0, X1, Y1), Index).
 
 numbered_list([], _, []).
 numbered_list([X|Xs], I, [I-X|Numbered]) :-
@@ -268,7 +271,7 @@ numbered_list([X|Xs], I, [I-X|Numbered]) :-
 
 %! body_footprint(+Footprints, +Body, -Footprint) is semidet.
 %  Body's footprint, in a list of footprints/3, its indexed_footprints/2 or a state_view/3.
-body_footprint(view(base(Indexed, _), MovedByName, MovedFps), Body, Footprint) :- !,
+body_footprint(view(base(_, Indexed), MovedByName, MovedFps), Body, Footprint) :- !,
     (   get_assoc(Body, MovedByName, I)
     ->  memberchk(I-Footprint, MovedFps)
     ;   body_footprint(Indexed, Body, Footprint)
@@ -285,8 +288,8 @@ body_footprint(Footprints, Body, Footprint) :-
 %  The footprints of the bodies other than Body whose bounding boxes meet the box Around (the only
 %  ones that can overlap a region inside it), in the scene's order, in a list of footprints, its
 %  index or a view.
-near_footprints(view(base(Indexed, Numbered), MovedByName, MovedFps), Body, Around, Near) :- !,
-    numbered_near(Indexed, Numbered, Around, Based),
+near_footprints(view(base(Index, _), MovedByName, MovedFps), Body, Around, Near) :- !,
+    numbered_obstacles(Index, Around, Based),
     not_moved(Based, MovedByName, Kept),
     meeting(MovedFps, Around, Moved),
     append(Kept, Moved, Found),
@@ -317,13 +320,6 @@ meeting([I-Fp|Numbered], Around, Meeting) :-
     ;   Meeting = Meeting1
     ),
     meeting(Numbered, Around, Meeting1).
-
-%  numbered_near(+Indexed, +Numbered, +Around, -Found): I-Footprint of the scene's footprints
-%  listed where Around is (all of them for a small scene), in the scene's order.
-numbered_near(indexed(Array, ByName, Cell, Grid, Large), _, Around, Found) :- !,
-    indexed_near(indexed(Array, ByName, Cell, Grid, Large), Around, Numbers),
-    foldl(numbered_footprint(Array), Numbers, Found, []).
-numbered_near(_, Numbered, _, Numbered).
 
 %  indexed_near(+Indexed, +Around, -Numbers): the numbers of the footprints listed in the cells
 %  Around meets, and the large ones, ascending.

@@ -1,6 +1,7 @@
 :- module(push_effects,
     [ obstacle_index/3,        % +Obstacles, +Workspace, -Index
       indexed_obstacles/3,     % +Index, +BBox, -Obstacles
+      numbered_obstacles/3,    % +Index, +BBox, -Numbered
       push_travel/6,           % +Footprint, +Direction, +Index, +Workspace, -Travel, -StoppedBy
       unit_travel/6,           % +Footprint, +Unit, +Index, +Workspace, -Travel, -StoppedBy
       swept_bbox/4,            % +BBox, +Unit, +Distance, -Swept
@@ -89,7 +90,8 @@ indexed_obstacles(Index, BBox, Footprints) :-
     numbered_obstacles(Index, BBox, Numbered),
     pairs_values(Numbered, Footprints).
 
-%  numbered_obstacles(+Index, +BBox, -Numbered): indexed_obstacles/3 as I-Footprint pairs. The
+%! numbered_obstacles(+Index, +BBox, -Numbered) is det.
+%  indexed_obstacles/3 as I-Footprint pairs, I the footprint's place in the indexed list. The
 %  cells' entries are joined as they are, not collected by findall/3, which copied every
 %  footprint it found: a push's sweep across a large scene meets hundreds of them.
 numbered_obstacles(Index, BBox, Numbered) :-

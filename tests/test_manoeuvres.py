@@ -17,8 +17,8 @@ from kb.local import LocalKnowledgeBase
 from kb.scene import scene_from_dict
 from planner_backend.decomposition import TriangularDecomposition
 from planner_backend.guidance import knowledge_guidance
-from planner_backend.manoeuvres import (PUSH_SPEED, SLOP, STAND_CLEARANCE, Manoeuvre, Push,
-                                        clearing_distance, overlap_intervals, push_axis, rectangle)
+from planner_backend.manoeuvres import PUSH_SPEED, STAND_CLEARANCE, Manoeuvre, Push
+from planner_backend.planar import SLOP, clearing_distance, overlap_intervals, push_axis, rectangle
 from planner_backend.navigation import GridNavigator
 from planner_backend.plan import run_plan
 from planner_backend.product_graph import ProductGraph
@@ -155,7 +155,7 @@ def test_a_push_manoeuvre_moves_the_box_as_far_as_meant(door):
     state = system.start()
     body = guide.bodies[0]
     stand, offset = guide._standing_point(state, system.body_poses(state)[0], body, "+x")
-    path = guide.navigator.path(state[:2], stand, guide.rectangles(state))
+    path = guide.navigator.path(state[:2], stand, guide.rectangles_near(state, [state[:2], stand]))
     manoeuvre = Manoeuvre(guide, path, Push(body, "+x", 0.5, offset))
     controls = 0
     while (control := manoeuvre.next_control(state)) is not None:

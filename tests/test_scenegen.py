@@ -69,15 +69,18 @@ def test_written_scene_reads_back(tmp_path, doc):
     assert parse_scene_text(path.read_text()) == scene_from_dict(doc)
 
 
-@pytest.mark.parametrize("spec, pairs", [("rooms=8", [("rooms", 8)]),
-                                         ("rooms=4,8,16", [("rooms", 4), ("rooms", 8), ("rooms", 16)]),
-                                         ("two-ways=0,3", [("two-ways", 0), ("two-ways", 3)])])
-def test_generate_spec(spec, pairs):
-    assert parse_generate(spec) == pairs
-    assert [generated_scene(*p)["name"] for p in pairs] == [f"{k}-{n}" for k, n in pairs]
+@pytest.mark.parametrize("spec, triples, names", [
+    ("rooms=8", [("rooms", 8, None)], ["rooms-8"]),
+    ("rooms=4,8,16", [("rooms", 4, None), ("rooms", 8, None), ("rooms", 16, None)], ["rooms-4", "rooms-8", "rooms-16"]),
+    ("two-ways=0,3", [("two-ways", 0, None), ("two-ways", 3, None)], ["two-ways-0", "two-ways-3"]),
+    ("aisle=2@50,1", [("aisle", 2, 50), ("aisle", 1, None)], ["aisle-2-n50", "aisle-1"])])
+def test_generate_spec(spec, triples, names):
+    assert parse_generate(spec) == triples
+    assert [generated_scene(*t)["name"] for t in triples] == names
 
 
-@pytest.mark.parametrize("spec", ["rooms=", "halls=4", "rooms=0", "rooms=4;8", "corridor=-1"])
+@pytest.mark.parametrize("spec", ["rooms=", "halls=4", "rooms=0", "rooms=4;8", "corridor=-1", "rooms=4@10",
+                                  "flush=1@30", "clutter=1@", "clutter=1@0", "clutter=1@100000"])
 def test_bad_generate_spec_names_the_option(spec):
     with pytest.raises(BadInput, match="--generate"):
         parse_generate(spec)

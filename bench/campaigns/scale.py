@@ -59,7 +59,7 @@ def main():
     parser = campaign_parser(__doc__.splitlines()[0], runs=5, time_limit=300.0, out="out/campaigns/scale")
     parser.add_argument("--rooms", default="4,8,16", help="room counts (%(default)s)")
     args = parser.parse_args()
-    rooms = [n for _, n in parse_generate(f"rooms={args.rooms}")]
+    rooms = [n for _, n, _ in parse_generate(f"rooms={args.rooms}")]
     scenes = [rooms_scene(n) for n in rooms]
     if not args.report_only:
         for doc in scenes:

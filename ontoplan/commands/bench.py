@@ -36,7 +36,9 @@ def register(subparsers):
     cmd.add_argument("--generate", action="append", default=[], metavar="GENERATOR=N[,N...]",
                      help="add generated scenes (written to DIR/scenes/): rooms=N with N blocked "
                           "rooms, or FAMILY=V, variant V of a family of planner_backend.scenegen "
-                          "(flush, corridor, two-ways, series, turned, nonvalid)")
+                          "(flush, corridor, two-ways, series, turned, nonvalid; and clutter: "
+                          "grid-tight, grid-open, clutter, aisle, where V@SIZE gives about SIZE "
+                          "bodies)")
     cmd.add_argument("--seed", type=int, default=1, help="seed of run 0; run i uses seed + i (1)")
     cmd.add_argument("--memory-limit", type=float, default=None, metavar="MB",
                      help="address-space limit per run (default: none)")
@@ -53,7 +55,7 @@ def register(subparsers):
 def run(args):
     loaded = [load_scene(path) for path in args.scenes]
     scenes = [scene.to_dict() for scene in loaded]
-    generated = [generated_scene(*pair) for spec in args.generate for pair in parse_generate(spec)]
+    generated = [generated_scene(*scene) for spec in args.generate for scene in parse_generate(spec)]
     kb = knowledge_base(remote_knowledge_base(args.kb_url))
     # every run of a scene beyond a limit would fail alike: refused once, before the campaign
     for i, scene in enumerate(loaded):
