@@ -15,6 +15,7 @@ from pathlib import Path
 from flask import current_app, request
 
 from api.problems import Problem
+from kb.files import open_regular_file
 
 TOKEN_ENV = "ONTOPLAN_API_TOKEN"
 
@@ -26,7 +27,7 @@ MAX_TOKEN_BYTES = 4096
 def load_token(token_file: str | Path | None = None) -> str | None:
     """The configured token: the first line of `token_file`, else `$ONTOPLAN_API_TOKEN`, else None."""
     if token_file is not None:
-        with Path(token_file).open("rb") as f:  # a line at most: /dev/zero would never end
+        with open_regular_file(token_file) as f:  # a line at most, of a regular file only
             head = f.read(MAX_TOKEN_BYTES + 1)
         line = head.split(b"\n", 1)[0]
         if len(line) > MAX_TOKEN_BYTES:

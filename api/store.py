@@ -12,17 +12,16 @@ import json
 import logging
 import os
 import re
-import stat
-import tempfile
 import threading
 from dataclasses import dataclass
 from pathlib import Path
 
 from kb.errors import BadInput
+from kb.files import atomic_write, read_regular_file
 from kb.limits import MAX_NAME_LENGTH, read_json, shown
 from kb.scene import Scene, scene_from_dict
 
-ID_RE = re.compile(r"^[a-z0-9-]{1,%d}$" % MAX_NAME_LENGTH)
+ID_RE = re.compile(r"[a-z0-9-]{1,%d}" % MAX_NAME_LENGTH)
 log = logging.getLogger("ontoplan.api")
 
 
@@ -44,37 +43,15 @@ def default_data_dir() -> Path:
     return Path(base) / "ontoplan"
 
 
-def atomic_write(path: Path, data: bytes) -> None:
-    """Write `data` to `path` so that readers see the old or the new content, never a part."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as out:
-            out.write(data)
-            out.flush()
-            os.fsync(out.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
-
-
 #: The largest record file read: a scene body and its OWL are at most 4 MiB each as uploaded.
 MAX_RECORD_BYTES = 64 * 1024 * 1024
 
 
 def _read_record(path: Path) -> str:
-    """The text of a record file. What is not a regular file of at most MAX_RECORD_BYTES (a FIFO,
-    whose open would wait for a writer forever, a device that never ends, a directory) raises
-    OSError: opened without waiting, checked on the open file, read to the limit."""
-    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
-    with os.fdopen(fd, "rb") as f:
-        st = os.fstat(f.fileno())
-        if not stat.S_ISREG(st.st_mode):
-            raise OSError(f"{path.name} is not a regular file")
-        data = f.read(MAX_RECORD_BYTES + 1)
-    if len(data) > MAX_RECORD_BYTES:
-        raise OSError(f"{path.name} has more than {MAX_RECORD_BYTES} bytes")
-    return data.decode("utf-8")
+    """The text of a record file; OSError for what is not a regular file of at most
+    MAX_RECORD_BYTES (a FIFO, whose open would wait for a writer forever, a device that never
+    ends, a directory)."""
+    return read_regular_file(path, MAX_RECORD_BYTES).decode("utf-8")
 
 
 def _record(scene_id: str, doc) -> SceneRecord:
@@ -114,7 +91,7 @@ class SceneStore:
         self._parsed: dict[str, tuple[tuple | None, SceneRecord | None]] = {}
 
     def _path(self, scene_id: str) -> Path | None:
-        return self.dir / f"{scene_id}.json" if ID_RE.match(scene_id) else None
+        return self.dir / f"{scene_id}.json" if ID_RE.fullmatch(scene_id) else None
 
     def get(self, scene_id: str) -> SceneRecord | None:
         """The record stored under `scene_id`; None when there is none, or when its file cannot
@@ -171,7 +148,7 @@ class SceneStore:
             doc = {"id": record.id, "revision": record.revision, "source": source,
                    "scene": scene.to_dict(), "owl": owl}
             try:
-                atomic_write(self._path(scene.name), json.dumps(doc, indent=1).encode("utf-8"))
+                atomic_write(self._path(scene.name), json.dumps(doc, indent=1).encode("utf-8"), mode=0o600)
             except IsADirectoryError as exc:
                 raise Unwritable(exc.errno, f"{self._path(scene.name).name} is a directory") from None
             return record, True

@@ -11,25 +11,20 @@ from pathlib import Path
 import yaml
 
 from kb.errors import LimitExceeded, SceneError
+from kb.files import FileTooLarge, read_regular_file
 from kb.limits import MAX_SCENE_FILE_BYTES, read_json, read_yaml
 from kb.owl_reader import scene_from_owl
 from kb.scene import Scene, scene_from_dict
 
 
 def load_scene(path: str | Path) -> Scene:
-    """Read a scene from YAML, JSON or OWL (RDF/XML written by `ontoplan formulate`)."""
+    """Read a scene from YAML, JSON or OWL (RDF/XML written by `ontoplan formulate`): a regular
+    file of at most MAX_SCENE_FILE_BYTES (kb.files: a FIFO or a device is refused, not waited on)."""
     path = Path(path)
     try:
-        size = path.stat().st_size
-        if size > MAX_SCENE_FILE_BYTES:
-            raise LimitExceeded(f"a file of {size} bytes, more than the {MAX_SCENE_FILE_BYTES} a "
-                                "scene file may have", str(path), limit=MAX_SCENE_FILE_BYTES)
-        with path.open("rb") as f:  # a device or a pipe says 0 bytes and never ends: read at most the limit
-            data = f.read(MAX_SCENE_FILE_BYTES + 1)
-        if len(data) > MAX_SCENE_FILE_BYTES:
-            raise LimitExceeded(f"a file of more than the {MAX_SCENE_FILE_BYTES} bytes a scene file "
-                                "may have", str(path), limit=MAX_SCENE_FILE_BYTES)
-        text = data.decode("utf-8")
+        text = read_regular_file(path, MAX_SCENE_FILE_BYTES).decode("utf-8")
+    except FileTooLarge as exc:
+        raise LimitExceeded(str(exc), str(path), limit=exc.limit) from None
     except FileNotFoundError:
         raise SceneError("no such file", str(path)) from None
     except (OSError, UnicodeDecodeError) as exc:

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
 from kb.errors import BadInput, LimitExceeded
+from kb.files import FileTooLarge, read_regular_file
 from kb.limits import MAX_SCENE_FILE_BYTES, check_seed
 from ontoplan.commands.plan import ProgressLine, add_error_options, describe_error, error_model
 
@@ -82,14 +82,10 @@ def run(args):
 def _given_plan(scene, args):
     from planner_backend.execution import plan_from_trajectory
 
-    path = Path(args.plan)
     try:
-        with path.open("rb") as f:  # at most the limit: a device or a pipe never ends
-            data = f.read(MAX_SCENE_FILE_BYTES + 1)
-        if len(data) > MAX_SCENE_FILE_BYTES:
-            raise LimitExceeded(f"a file of more than the {MAX_SCENE_FILE_BYTES} bytes a plan file may "
-                                "have", "--plan", limit=MAX_SCENE_FILE_BYTES)
-        doc = json.loads(data.decode("utf-8"))
+        doc = json.loads(read_regular_file(args.plan, MAX_SCENE_FILE_BYTES).decode("utf-8"))
+    except FileTooLarge as exc:
+        raise LimitExceeded(str(exc), "--plan", limit=exc.limit) from None
     except FileNotFoundError:
         raise BadInput("no such file", "--plan") from None
     except RecursionError:  # json recurses once per level of nesting
