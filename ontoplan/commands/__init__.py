@@ -21,8 +21,9 @@ MODULES = (
 def check_out_dir(path, option: str, files=()) -> None:
     """Refuse (BadInput naming `option`) an output directory that cannot be made: a file is in
     its place, or the nearest folder that exists above it is not a writable directory, or one of
-    the `files` to be written in it is there as something else than a file (a directory).
-    Checked before the work whose results go there, and without creating anything."""
+    the `files` to be written in it is there as something else than a file (a directory, a FIFO,
+    or a symbolic link, through which the file would be written elsewhere). Checked before the
+    work whose results go there, and without creating anything."""
     import os
     from pathlib import Path
 
@@ -30,9 +31,10 @@ def check_out_dir(path, option: str, files=()) -> None:
 
     path = Path(path)
     for name in files:
-        if (path / name).exists() and not (path / name).is_file():
+        target = path / name
+        if target.is_symlink() or (target.exists() and not target.is_file()):
             raise BadInput(f"cannot write {name} in the output directory {str(path)!r}: it is "
-                           "there and not a file", option)
+                           f"there and not a file{' (a symbolic link)' * target.is_symlink()}", option)
     for place in (path, *path.absolute().parents):
         if place.exists():
             if not place.is_dir():
