@@ -2,6 +2,7 @@
 error naming the field or position and the limit) or an answer, never a traceback."""
 
 import json
+import os
 import subprocess
 
 import pytest
@@ -13,8 +14,10 @@ from kb.limits import (MAX_AUTOMATON_STATES, MAX_BODIES, MAX_DOCUMENT_DEPTH, MAX
                        MAX_FORMULA_DEPTH, MAX_FORMULA_LENGTH, MAX_INTEGER_DIGITS, MAX_MAGNITUDE,
                        MAX_NAME_LENGTH, MAX_NORMAL_FORM_SIZE, MAX_PLAN_STEPS, MAX_REGIONS,
                        MAX_ROBUSTNESS_WORLDS, MAX_RUNS, MAX_SCENE_FILE_BYTES)
+from kb.formulation import ONTOLOGY_FILE
 from kb.paths import SCENES
 from kb.scene import scene_from_dict
+from kb.scene_files import load_scene
 from ontoplan.cli import main
 
 SCENARIO_A = str(SCENES / "scenario-a.yaml")
@@ -161,18 +164,41 @@ def test_scenes_beyond_the_size_limits_are_refused(tmp_path, capsys, scene_a):
     assert refused(["evaluate", str(big)], capsys)["limit"] == MAX_SCENE_FILE_BYTES
 
 
-def test_a_file_that_never_ends_is_read_only_to_the_limit(capsys):
-    error = refused(["evaluate", "/dev/zero"], capsys)  # its size says 0 bytes
-    assert error["where"] == "/dev/zero" and error["limit"] == MAX_SCENE_FILE_BYTES
+def test_a_device_is_refused_not_read(capsys):
+    error = refused(["evaluate", "/dev/zero"], capsys, "bad-scene")  # it was read to the limit
+    assert error["where"] == "/dev/zero" and "is a device, not a regular file" in error["message"]
 
 
 @pytest.mark.parametrize("text", ["[" * 100_000 + "]" * 100_000, '{"controls": ' + "9" * 5000 + "}", None],
                          ids=["nested", "digits", "endless"])
 def test_plan_files_that_json_cannot_read_are_refused(tmp_path, capsys, text):
     plan = write(tmp_path, "trajectory.json", text) if text is not None else "/dev/zero"
-    error = refused(["execute", SCENARIO_A, "--plan", plan, "--quiet"], capsys,
-                    "bad-input" if text is not None else "limit-exceeded")
+    error = refused(["execute", SCENARIO_A, "--plan", plan, "--quiet"], capsys, "bad-input")
     assert error["where"] == "--plan"
+
+
+@pytest.fixture
+def fifo(tmp_path):
+    """A FIFO that nothing writes to: opening it to read waited for a writer forever (issue 19)."""
+    path = tmp_path / "f.json"
+    os.mkfifo(path)
+    return str(path)
+
+
+@pytest.mark.parametrize("argv, where", [
+    (["evaluate", "{fifo}"], "{fifo}"),
+    (["plan", "{fifo}", "--quiet"], "{fifo}"),
+    (["formulate", "{fifo}", "-o", "{out}"], "{fifo}"),
+    (["bench", "{fifo}", "--runs", "1", "--out", "{out}"], "{fifo}"),
+    (["execute", SCENARIO_A, "--plan", "{fifo}", "--quiet"], "--plan"),
+    (["serve", "--port", "0", "--token-file", "{fifo}"], "--token-file"),
+], ids=["evaluate", "plan", "formulate", "bench", "execute-plan", "serve-token-file"])
+def test_every_file_the_command_line_reads_is_refused_when_it_is_a_fifo(fifo, tmp_path, argv, where):
+    fill = {"fifo": fifo, "out": str(tmp_path / "out")}
+    done = run(*[a.format(**fill) for a in argv], "--json", timeout=60)  # each hung forever
+    assert done.returncode == 3 and "Traceback" not in done.stderr, done.stderr
+    error = json.loads(done.stdout)["error"]
+    assert error["where"] == where.format(**fill) and "is a FIFO, not a regular file" in error["message"]
 
 
 def test_plan_files_of_more_steps_than_the_limit_are_refused_before_they_are_replayed(tmp_path, capsys):
@@ -347,6 +373,17 @@ def test_plan_refuses_an_output_file_that_is_a_directory_before_planning(tmp_pat
     assert [p.name for p in tmp_path.iterdir()] == [in_the_way]
 
 
+def test_plan_refuses_an_output_file_that_is_a_symbolic_link_before_planning(tmp_path, capsys):
+    victim = tmp_path / "victim.json"
+    victim.write_text("kept")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "trajectory.json").symlink_to(victim)  # the plan was written into the victim
+    error = refused(["plan", SCENARIO_A, "--out", str(out), "--quiet"], capsys, "bad-input")
+    assert error["where"] == "--out" and "symbolic link" in error["message"]
+    assert victim.read_text() == "kept" and [p.name for p in out.iterdir()] == ["trajectory.json"]
+
+
 def test_serve_refuses_a_data_directory_it_cannot_make_without_a_traceback(tmp_path):
     a_file = tmp_path / "a-file"
     a_file.write_text("kept")
@@ -355,3 +392,40 @@ def test_serve_refuses_a_data_directory_it_cannot_make_without_a_traceback(tmp_p
         assert done.returncode == 3 and "Traceback" not in done.stderr
         assert json.loads(done.stdout)["error"]["where"] == "--data-dir"
     assert a_file.read_text() == "kept"
+
+
+# --- formulate's files (issue 19) ---------------------------------------------------------------
+
+
+@pytest.mark.parametrize("link", ["ontoplan.owl", "catalog-v001.xml", "scene.owl"])
+def test_formulate_never_writes_through_a_symbolic_link(tmp_path, capsys, link):
+    victim = tmp_path / "victim.txt"
+    victim.write_text("a file of the user's\n")
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / link).symlink_to(victim)  # the file the link points to was overwritten
+    argv = ["formulate", SCENARIO_A, "-o", str(out / "scene.owl"), "--json"]
+    if link == "ontoplan.owl":  # not the project's ontology: refused unless asked
+        error = refused(argv[:-1], capsys, "bad-input")
+        assert "--force" in error["message"] and (out / link).is_symlink()
+        argv.append("--force")
+    assert main(argv) == 0, capsys.readouterr()
+    assert victim.read_text() == "a file of the user's\n"
+    assert not (out / link).is_symlink() and (out / link).is_file()
+    assert load_scene(str(out / "scene.owl")).name == "scenario-a"
+    assert (out / "ontoplan.owl").read_bytes() == ONTOLOGY_FILE.read_bytes()
+
+
+def test_formulate_keeps_an_edited_ontology_unless_forced(tmp_path):
+    out = tmp_path / "scene.owl"
+    assert run("formulate", SCENARIO_A, "-o", str(out)).returncode == 0
+    ontology = tmp_path / "ontoplan.owl"
+    edited = ontology.read_text().replace("</rdf:RDF>", "<!-- my edit -->\n</rdf:RDF>")
+    ontology.write_text(edited)  # it was replaced without a word
+    done = run("formulate", SCENARIO_A, "-o", str(out), "--json")
+    assert done.returncode == 3 and json.loads(done.stdout)["error"]["where"] == str(out)
+    assert "not the project's ontology" in done.stderr and ontology.read_text() == edited
+    assert run("formulate", SCENARIO_A, "-o", str(out), "--force").returncode == 0
+    assert ontology.read_bytes() == ONTOLOGY_FILE.read_bytes()
+    again = run("formulate", SCENARIO_A, "-o", str(tmp_path / "other.owl"))  # the project's own copy
+    assert again.returncode == 0 and "other.owl" in again.stdout
