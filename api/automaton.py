@@ -13,7 +13,7 @@ from marshmallow import fields, validate
 from api.admission import heavy
 from api.bodies import Blueprint
 from api.problems import Problem
-from api.schemas import FORMULA_RULES, REGION_NAME, Answer, formula_text, scene_name
+from api.schemas import FORMULA_RULES, REGION_NAME, Answer, WholeMatch, formula_text, scene_name
 from kb.limits import MAX_NAME_LENGTH, MAX_REGIONS
 
 blp = Blueprint("automaton", __name__, url_prefix="/v1", description="the task automaton")
@@ -33,7 +33,7 @@ class AutomatonRequest(ma.Schema):
     props = fields.List(scene_name(REGION_NAME), load_default=list, validate=validate.Length(max=MAX_REGIONS),
                         metadata={"description": "letters for regions the formula does not mention "
                                                  "(a scene's region names)"})
-    trace = fields.List(fields.String(validate=[validate.Regexp(TRACE_LETTER),
+    trace = fields.List(fields.String(validate=[WholeMatch(TRACE_LETTER),
                                                 validate.Length(max=MAX_NAME_LENGTH)]),
                         validate=validate.Length(max=MAX_TRACE), metadata={
         "description": "region letters, \"\" for in no region; the answer then has `run` and `accepted`"})

@@ -18,7 +18,7 @@ from marshmallow import fields, validate
 
 from kb.limits import (MAX_BODIES, MAX_FORMULA_LENGTH, MAX_MAGNITUDE, MAX_NAME_LENGTH,
                        MAX_POLYGON_POINTS, MAX_REGIONS, MAX_ROBUSTNESS_WORLDS, MAX_SEED)
-from kb.scene import GRAVITY, LTL_KEYWORDS
+from kb.scene import GRAVITY, LTL_KEYWORDS, NAME_RE
 from kb.state import StateError, finite_number, read_state
 
 #: The largest time limit a plan job may ask for, in seconds.
@@ -34,8 +34,34 @@ SCENE_ID = r"^[a-z0-9-]+$"
 REGION_NAME = r"^(?!(%s)$)[a-z_][a-z0-9_]*$" % "|".join(sorted(LTL_KEYWORDS))
 
 
+class StrictFloat(fields.Float):
+    """A JSON number and nothing else: Float also took numbers written as strings ("0.1")."""
+
+    def _validated(self, value):
+        if type(value) not in (int, float):
+            raise self.make_error("invalid", input=value)
+        return super()._validated(value)
+
+
 def number(**kw):
-    return fields.Float(allow_nan=False, **kw)
+    """A number field of a request: a finite JSON number (not a string, not true or false)."""
+    return StrictFloat(allow_nan=False, **kw)
+
+
+def integer(**kw):
+    """An integer field of a request: a JSON integer (not 1.5, not "3", not true or false)."""
+    return fields.Integer(strict=True, **kw)
+
+
+class WholeMatch(validate.Regexp):
+    """validate.Regexp of the whole value: it calls `re.match`, whose `$` also matches before a
+    final newline, so `"box-1\n"` passed for a name. The pattern in the OpenAPI document keeps
+    its `^...$`, which means the whole value there (ECMA-262)."""
+
+    def __call__(self, value):
+        if self.regex.fullmatch(value) is None:
+            raise ma.ValidationError(self._format_error(value))
+        return value
 
 
 def scene_number(*, low=-MAX_MAGNITUDE, low_inclusive=True, **kw):
@@ -48,7 +74,9 @@ def positive(**kw):
 
 
 def scene_name(pattern: str = SCENE_ID, **kw):
-    return fields.String(validate=[validate.Regexp(pattern), validate.Length(min=1, max=MAX_NAME_LENGTH)], **kw)
+    """A name (of a scene, a body, a region): the whole value matches `pattern`, within the
+    length of a name."""
+    return fields.String(validate=[WholeMatch(pattern), validate.Length(min=1, max=MAX_NAME_LENGTH)], **kw)
 
 
 def formula_text(**kw):
@@ -361,7 +389,7 @@ def quick_check(value) -> dict | None:
         return None
     contacts = value["contacts"]
     if (type(contacts) is not list or len(contacts) > MAX_BODIES
-            or not all(type(c) is str and len(c) <= MAX_NAME_LENGTH for c in contacts)):
+            or not all(type(c) is str and len(c) <= MAX_NAME_LENGTH and NAME_RE.fullmatch(c) for c in contacts)):
         return None
     try:
         state = loaded_state(value["state"])
@@ -388,8 +416,7 @@ class SceneRequest(ma.Schema):
 
 
 def contact_names(**kw):
-    return fields.List(fields.String(validate=validate.Length(max=MAX_NAME_LENGTH)),
-                       validate=validate.Length(max=MAX_BODIES), **kw)
+    return fields.List(scene_name(), validate=validate.Length(max=MAX_BODIES), **kw)
 
 
 class InferenceRequest(SceneRequest):
@@ -483,7 +510,7 @@ class QueryRequest(ma.Schema):
     goal = fields.String(required=True, validate=validate.Length(min=1, max=4000), metadata={
         "description": "a Prolog goal over the offered read predicates, e.g. "
                        "`scene_body(S, B), body_class(S, B, C)`", "example": "member(X, [a, b])"})
-    limit = fields.Integer(strict=True, load_default=100, validate=validate.Range(min=1, max=MAX_QUERY_ANSWERS))
+    limit = integer(load_default=100, validate=validate.Range(min=1, max=MAX_QUERY_ANSWERS))
     time_limit = number(load_default=2.0, validate=validate.Range(min=0.01, max=MAX_QUERY_SECONDS),
                         metadata={"description": "seconds"})
 
@@ -502,16 +529,16 @@ class PlanRequest(ma.Schema):
 
     scene_id = scene_name(required=True)
     formula = formula_text()
-    seed = fields.Integer(strict=True, load_default=0, validate=validate.Range(min=0, max=MAX_SEED))
+    seed = integer(load_default=0, validate=validate.Range(min=0, max=MAX_SEED))
     time_limit = number(load_default=60.0, validate=validate.Range(min=0, max=MAX_PLAN_TIME, min_inclusive=False))
     knowledge = StrictBoolean(load_default=True)
     planner = fields.String(load_default="ltl", validate=validate.OneOf(["ltl", "rrt", "kpiece1", "est"]))
     # execution under model error (planner_backend/model_error.py, execution.py), as `ontoplan
     # plan --robustness` and `ontoplan execute` take it; the plan gets `robustness`, `execution`
-    robustness = fields.Integer(validate=validate.Range(min=1, max=MAX_ROBUSTNESS_WORLDS), metadata={
+    robustness = integer(validate=validate.Range(min=1, max=MAX_ROBUSTNESS_WORLDS), metadata={
         "description": "replay the plan open-loop in this many sampled true worlds; the plan's "
                        "`robustness` says in how many it is still accepted"})
-    worlds = fields.Integer(validate=validate.Range(min=1, max=MAX_EXECUTION_WORLDS), metadata={
+    worlds = integer(validate=validate.Range(min=1, max=MAX_EXECUTION_WORLDS), metadata={
         "description": "execute the plan closed-loop in this many sampled true worlds; the plan's "
                        "`execution` is what `ontoplan execute --json` gives, without its `plan`"})
     model_error = number(validate=validate.Range(min=0, max=0.9), metadata={

@@ -37,9 +37,9 @@ from kb.engine import Compound, PrologError, PString, Var, deadline_suspended, g
 from kb.errors import BadInput, OntologyError
 from kb.formulation import SCENES_BASE
 from kb.geometry import Reachability
-from kb.limits import shown
+from kb.limits import MAX_NAME_LENGTH, shown
 from kb.ntriples_writer import scene_to_ntriples
-from kb.scene import Scene
+from kb.scene import NAME_RE, Scene
 from kb.state import read_state
 
 
@@ -232,8 +232,9 @@ class LocalKnowledgeBase:
             if isinstance(contacts, str) or not isinstance(contacts, (list, tuple)):
                 raise BadInput("expected a list of body names", where)
             for j, name in enumerate(contacts):
-                if not isinstance(name, str):
-                    raise BadInput(f"expected a body name, got {name!r}", f"{where}[{j}]")
+                if not isinstance(name, str) or len(name) > MAX_NAME_LENGTH or not NAME_RE.fullmatch(name):
+                    raise BadInput(f"expected a body name ([a-z0-9-]+, at most {MAX_NAME_LENGTH} "
+                                   f"characters), got {shown(name)}", f"{where}[{j}]")
             terms.append(Compound("check", _state_term(loaded, state), list(contacts)))
         (verdicts,) = self._ask("inference", "validities", scene_id, terms, Var())
         return [_validity_json(v) for v in verdicts]

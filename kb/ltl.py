@@ -60,7 +60,7 @@ _ASCII = {"not": "!", "and": "&", "or": "|", "implies": "->", "iff": "<->", "nex
 
 def is_proposition(word: str) -> bool:
     """Whether `word` can name a proposition (a region): `[a-z_][a-z0-9_]*`, not a keyword."""
-    return bool(PROPOSITION_RE.match(word)) and word not in LTL_KEYWORDS
+    return bool(PROPOSITION_RE.fullmatch(word)) and word not in LTL_KEYWORDS
 
 
 def region_letters(text: str, option: str, *, none_allowed: bool) -> list[str]:
@@ -119,7 +119,7 @@ def _word_tokens(word: str, offset: int, text: str):
     if word in _UNSUPPORTED:
         raise FormulaError(f"operator {word!r} ({_UNSUPPORTED[word]}) at position {offset} is not "
                            "supported", offset, text)
-    if PROPOSITION_RE.match(word):  # a keyword that is not an operator of the contract
+    if PROPOSITION_RE.fullmatch(word):  # a keyword that is not an operator of the contract
         raise FormulaError(f"{word!r} at position {offset} is a keyword, not a proposition",
                            offset, text)
     letters = len(word) - len(word.lstrip(_UNARY_LETTERS))

@@ -21,9 +21,11 @@ from kb.errors import LimitExceeded, SceneError
 from kb.limits import (MAX_BODIES, MAX_FORMULA_LENGTH, MAX_MAGNITUDE, MAX_NAME_LENGTH,
                        MAX_POLYGON_POINTS, MAX_REGIONS, check_length, shown)
 
-NAME_RE = re.compile(r"^[a-z0-9-]+$")
+#: A name (of a scene, a body) is the whole of a text matching NAME_RE (`fullmatch`: `$` of
+#: `re.match` also lets a final newline through).
+NAME_RE = re.compile(r"[a-z0-9-]+")
 #: Region names are LTL propositions: lower-case identifiers that are not operator words.
-PROPOSITION_RE = re.compile(r"^[a-z_][a-z0-9_]*$")
+PROPOSITION_RE = re.compile(r"[a-z_][a-z0-9_]*")
 LTL_KEYWORDS = frozenset({"true", "false", "not", "and", "or", "xor", "implies", "iff"})
 ROBOT_MODELS = ("sphere", "car")
 #: Distances (m) and areas (m²) below these count as zero where positions are checked.
@@ -221,7 +223,7 @@ def _vector(value, n: int, where: str, **kw) -> tuple[float, ...]:
 
 
 def _name(value, where: str, pattern=NAME_RE, what="[a-z0-9-]+") -> str:
-    if not isinstance(value, str) or not pattern.match(value):
+    if not isinstance(value, str) or not pattern.fullmatch(value):
         raise SceneError(f"expected a name matching {what}, got {shown(value)}", where)
     if len(value) > MAX_NAME_LENGTH:
         raise LimitExceeded(f"a name of {len(value)} characters, more than the {MAX_NAME_LENGTH} "
