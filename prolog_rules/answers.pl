@@ -17,16 +17,18 @@ corner pairs made a fifth of the text's cells. row_fields/3 is the one definitio
 fields, which kb/local.py reads to map the rows to the JSON of ARCHITECTURE.md ("Knowledge
 answers"): a body's row is followed by its mRegions' rows, an mRegion's by its corners.
 
-writeq writes a string as JSON only while it holds no control characters: these answers are
-made of numbers, the rules' own words and the scene's names, which kb/scene.py restricts to
-`[a-z0-9-]`. Validity answers quote the body names a client sent, any text, and keep to the
-term path (they are small). The term answers (inference:inference/4, evaluate/3) stay what
+writeq writes a string as JSON only while it holds no control character and no double quote:
+these answers are made of numbers, the rules' own words and the scene's names, which kb/scene.py
+restricts to `[a-z0-9-]`, and json_text/2 writes any other text with json_write/3. Validity
+answers keep to the term path (they are small). The term answers (inference:inference/4, evaluate/3) stay what
 users of `/v1/query` and the plunit suites see; this module only changes how they travel.
 */
 
 :- set_prolog_flag(optimise, true).
 
 :- use_module(library(apply)).
+:- use_module(library(lists)).
+:- use_module(library(http/json), [json_write/3]).
 :- use_module(inference).
 
 %! inference_answer(+Scene, +State, +Previous, -Text:string) is det.
@@ -70,11 +72,32 @@ row_fields(nonvalid, [proposition, reason, detail], none).
 %! json_text(+Json, -Text:string) is det.
 %
 %  Text is the JSON of the JSON-shaped term Json (lists, finite numbers, strings and the atoms
-%  true, false and null): writeq writes such a term as JSON. (kb/local.py refuses a text that
+%  true, false and null). writeq writes such a term as JSON as long as no string holds a
+%  control character (written raw, which JSON forbids) or a double quote (written doubled);
+%  a text in which either may be is written again by json_write/3, which escapes them: one scan
+%  of the text, the slower writer only for such rare answers. (kb/local.py refuses a text that
 %  is not JSON, naming the predicate, so a term of another shape is a clear error, not a wrong
 %  answer.)
 json_text(Json, Text) :-
-    term_string(Json, Text).     % quoted, as writeq
+    term_string(Json, Quoted),     % quoted, as writeq
+    (   plain_json(Quoted)
+    ->  Text = Quoted
+    ;   with_output_to(string(Text), json_write(current_output, Json, [width(0)]))
+    ).
+
+%  plain_json(+Text): Text holds no control character and no "" (a quote in a string, or an
+%  empty string: either way json_write/3 is right). split_string/4 takes its separators as a C
+%  string, which ends at a NUL: that one is looked for on its own.
+plain_json(Text) :-
+    control_characters(Controls),
+    split_string(Text, Controls, "", [_]),
+    string_codes(Nul, [0]),
+    \+ sub_atom_icasechk(Text, _, Nul),
+    \+ sub_atom_icasechk(Text, _, "\"\"").
+
+control_characters(Controls) :-
+    numlist(1, 31, Codes),
+    string_codes(Controls, Codes).
 
 %  The rows, cell by cell in the order of row_fields/3.
 body_json(body(Name, Class, Kind, Directions, MRegions),

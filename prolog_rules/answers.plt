@@ -73,4 +73,13 @@ test(static_answer_is_the_static_kappa_row_by_row) :-
 test(json_text_of_a_json_shaped_term, [true(Text == "[\"a\",1,-2.5,true,null,[]]")]) :-
     json_text(["a", 1, -2.5, true, null, []], Text).
 
+%  writeq wrote a newline in a string raw and a quote doubled: not JSON (issue 19)
+test(json_text_escapes_control_characters_and_quotes,
+     [forall(member(S, ["box-1\n", "a\"b", "x\u0001y\tz", "", "\\", "n\u0000"]))]) :-
+    json_text([S, 1], Text),
+    string_codes(Text, Codes),
+    \+ ( member(C, Codes), C < 32 ),
+    read_json(Text, [Back, 1]),
+    Back == S.
+
 :- end_tests(answers).
