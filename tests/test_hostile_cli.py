@@ -429,3 +429,46 @@ def test_formulate_keeps_an_edited_ontology_unless_forced(tmp_path):
     assert ontology.read_bytes() == ONTOLOGY_FILE.read_bytes()
     again = run("formulate", SCENARIO_A, "-o", str(tmp_path / "other.owl"))  # the project's own copy
     assert again.returncode == 0 and "other.owl" in again.stdout
+
+
+# --- names (issue 19) -------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("suffix", [".json", ".yaml", ".owl"])
+@pytest.mark.parametrize("field", ["name", "bodies[15].name", "regions[0].name"])
+def test_names_ending_in_a_newline_are_refused_in_every_scene_format(tmp_path, scene_a, suffix, field):
+    from kb.rdfxml_writer import scene_to_owl
+
+    if field == "name":
+        scene_a["name"] += "\n"
+    elif field.startswith("bodies"):
+        scene_a["bodies"][15]["name"] += "\n"  # a traceback (the rule base's JSON), exit 1
+    else:
+        scene_a["regions"][0]["name"] += "\n"
+    if suffix == ".owl":  # the newline as a character reference in the literal or the IRI
+        clean = {**scene_a, "name": "scenario-a", "bodies": [dict(b, name=b["name"].strip()) for b in scene_a["bodies"]],
+                 "regions": [dict(r, name=r["name"].strip()) for r in scene_a["regions"]]}
+        text = scene_to_owl(scene_from_dict(clean))
+        text = {"name": text.replace(">scenario-a</op:sceneName>", ">scenario-a&#10;</op:sceneName>"),
+                "bodies[15].name": text.replace("#box-1\"", "#box-1%0A\""),
+                "regions[0].name": text.replace("#p1\"", "#p1%0A\"")}[field]
+    else:
+        text = json.dumps(scene_a) if suffix == ".json" else yaml.safe_dump(scene_a)
+    done = run("evaluate", write(tmp_path, f"scene{suffix}", text), "--json")
+    assert done.returncode == 3 and "Traceback" not in done.stderr, done.stderr
+    error = json.loads(done.stdout)["error"]
+    assert "expected a name matching" in error["message"]
+    if suffix == ".owl" and field != "name":  # the individual is named, its list position its own
+        assert f"individual {'box-1' if 'bodies' in field else 'p1'}%0A (" in error["where"]
+    else:
+        assert error["where"].endswith(field)
+
+
+@pytest.mark.parametrize("argv, where", [
+    (["automaton", "--formula", "F p1", "--props", "p2,p\n3"], "--props item 2"),  # items are stripped
+    (["check-trace", "--formula", "F p1", "--trace", "p1,p1\nx"], "--trace item 2"),
+    (["evaluate", SCENARIO_A, "--formula", "F p1\x01"], "position 4"),
+])
+def test_letters_and_propositions_of_the_command_line_are_whole_names(capsys, argv, where):
+    error = refused(argv, capsys, "bad-formula" if argv[0] == "evaluate" else "bad-input")
+    assert error["where"] == where
