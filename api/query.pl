@@ -16,8 +16,14 @@ two gates:
 
 It then runs under call_with_time_limit/2, for at most Limit answers, with a lower stack limit,
 so that no goal can write files, run programs, change the database or the network, or keep the
-engine (which serializes every request) for long. Answers are returned as one JSON text.
+engine (which serializes every request) for long. What a goal may allocate outside its stacks
+is bounded too: the text built-ins run under text_bounded/1, which refuses to make a text longer
+than query_text_limit/1 and counts the atoms they make (atoms live outside the stacks, and no
+stack limit stops one atom_concat/3 of two atoms of half a gigabyte). Once answered, a query's
+atoms and stacks are given back (reclaim/0). Answers are returned as one JSON text.
 */
+
+:- set_prolog_flag(optimise, true).     % arithmetic compiled: text_bounded/1 runs often
 
 :- use_module(library(sandbox)).
 :- use_module(library(time)).
@@ -28,7 +34,11 @@ engine (which serializes every request) for long. Answers are returned as one JS
 :- use_module(library(http/json)).
 :- use_module(library(semweb/rdf_db), [rdf/3, rdf_has/3, rdf_reachable/3]).
 
-:- multifile sandbox:safe_primitive/1.
+:- multifile sandbox:safe_primitive/1, sandbox:safe_meta_predicate/1.
+:- meta_predicate text_bounded(0).
+
+%  text_bounded/1 runs a text built-in, which the sandbox checks as such.
+sandbox:safe_meta_predicate(api_query:text_bounded/1).
 
 %! offered_predicate(?Name, ?Arity, -Description) is nondet.
 %
@@ -102,6 +112,17 @@ pure_builtin(Name, Arity) :-
         string_to_atom/2, split_string/4, number_string/2, term_string/2
       ]).
 
+%  text_builtin(Name, Arity): the pure built-ins that make atoms or strings from their
+%  arguments, or turn numbers into text; a goal runs them under text_bounded/1.
+text_builtin(Name, Arity) :-
+    memberchk(Name/Arity,
+      [ atom_length/2, atom_concat/3, sub_atom/5, atom_string/2, atom_number/2, atom_codes/2,
+        atom_chars/2, char_code/2, upcase_atom/2, downcase_atom/2, atomic_list_concat/2,
+        atomic_list_concat/3, term_to_atom/2, number_codes/2, string_concat/3, string_length/2,
+        sub_string/5, string_chars/2, string_codes/2, string_to_atom/2, split_string/4,
+        number_string/2, term_string/2
+      ]).
+
 %  meta_spec(Spec): the allowed control constructs and meta predicates, `0` marking the
 %  arguments that are goals (each checked like a goal of its own), `?` the others.
 meta_spec((0, 0)).
@@ -136,8 +157,19 @@ meta_spec(order_by(?, 0)).
 %    - refused(Culprit, Why): the goal calls something not offered (Culprit its text);
 %    - time_limit: it ran longer than Seconds;
 %    - too_large(Max): the answers would be more than Max characters of JSON;
+%    - too_deep(Levels): an answer holds lists nested deeper than Levels;
+%    - resource_limit(What, Most): it needed more than it may have of What: `stack` (bytes),
+%      `text_length` (characters of one text it makes), `atoms` or `atom_text` (atoms made, and
+%      their characters, by the text built-ins; query_atom_limit/2);
 %    - failed(Message): it raised an error (the message text).
 run_query(Text, Presets, Limit, Seconds, Result) :-
+    nb_setval(api_query_made, made(0, 0)),
+    findall(R, query_result(Text, Presets, Limit, Seconds, R), [Result]),
+    reclaim.
+
+%  The result of run_query/5, whose bindings findall/3 then lets go of, so that reclaim/0 finds
+%  nothing of the goal left on the stacks.
+query_result(Text, Presets, Limit, Seconds, Result) :-
     catch(read_goal(Text, Goal, Bindings), E, true),
     ignore(( var(E), maplist(preset(Bindings), Presets) )),
     (   nonvar(E)
@@ -204,10 +236,14 @@ checked(Goal, _, Module:Goal) :-
     functor(Goal, Name, Arity),
     offered(Module, Name, Arity, _),
     !.
-checked(Goal, _, Goal) :-
+checked(Goal, _, Run) :-
     functor(Goal, Name, Arity),
     pure_builtin(Name, Arity),
-    !.
+    !,
+    (   text_builtin(Name, Arity)
+    ->  Run = text_bounded(Goal)
+    ;   Run = Goal
+    ).
 checked(Goal, Bindings, _) :-
     functor(Goal, Name, Arity),
     refuse(Name/Arity, Bindings, "not one of the offered predicates (GET /v1/query/predicates lists them)").
@@ -232,17 +268,45 @@ solve(Goal, Bindings, Limit, Seconds, Result) :-
         ),
         query_answer_limit(Max),
         answer_write_seconds(WriteSeconds),
-        (   catch(call_with_time_limit(WriteSeconds, answers_json(Kept, Max, Json)),
-                  time_limit_exceeded, fail)
+        catch(call_with_time_limit(WriteSeconds, answers_json(Kept, Max, Json)), Why, true),
+        (   var(Why)
         ->  Result = answers(Json, More)
+        ;   Why = answer_too_deep(Levels)
+        ->  Result = too_deep(Levels)
         ;   Result = too_large(Max)
         )
     ;   E == time_limit_exceeded
     ->  Result = time_limit
+    ;   resource_limit(E, What, Most)
+    ->  Result = resource_limit(What, Most)
     ;   message_text(E, Full),
         split_string(Full, "\n", "", [Message|_]),
         Result = failed(Message)
     ).
+
+%  resource_limit(+Error, -What, -Most): Error says the goal needed more than it may have. A
+%  resource error's context holds the goal's frames, whose arguments (a string of a hundred
+%  megabytes) took seconds to make a message of: it is not looked at.
+resource_limit(error(resource_error(What), _), What, Most) :-
+    (   What == stack
+    ->  query_stack_limit(Most)
+    ;   Most = 0
+    ).
+resource_limit(query_limit(What, Most), What, Most).
+
+%! reclaim is det.
+%
+%  Give back what the query just answered made: its atoms, once it made many of them (atom
+%  garbage collection walks the whole atom table; atoms only referenced from the query's
+%  finished stacks are found unreferenced), and the stacks it grew.
+reclaim :-
+    nb_getval(api_query_made, made(Atoms, _)),
+    (   Atoms >= 10000
+    ->  garbage_collect_atoms
+    ;   true
+    ),
+    garbage_collect,
+    trim_stacks.
 
 %! ascii_json(+Json:string, -Ascii:string) is det.
 %
@@ -271,12 +335,16 @@ query_stack_limit(268435456).
 %  made a text the foreign interface could not hand over, and a body no client wants.
 query_answer_limit(1000000).
 
-%! answers_json(+Answers, +Max, -Json:string) is semidet.
+%! answers_json(+Answers, +Max, -Json:string) is det.
 %
-%  The answers as one JSON text of at most about Max characters; fails when it would be longer.
+%  The answers as one JSON text of at most about Max characters; throws answer_too_large when it
+%  would be longer, answer_too_deep(Levels) when lists nest deeper than query_list_depth/1.
 answers_json(Kept, Max, Json) :-
-    catch(maplist(answer_json, Kept, Objects), answer_too_large, fail),
-    json_size_within(Objects, Max, _),
+    maplist(answer_json, Kept, Objects),
+    (   json_size_within(Objects, Max, _)
+    ->  true
+    ;   throw(answer_too_large)
+    ),
     with_output_to(string(Json0), json_write(current_output, Objects, [width(0)])),
     ascii_json(Json0, Json).
 
@@ -341,23 +409,37 @@ binding_json(Name = Value, Name = Json) :-
 %! value_json(+Value, +Depth, -Json) is det.
 %
 %  A Prolog value as a json_write/3 term: atoms and strings as strings, finite numbers, proper
-%  lists (short and shallow) as arrays, unbound as null, anything else as its quoted text.
+%  lists as arrays (whatever their length: the answer's size bounds them), unbound as null,
+%  anything else as its quoted text. Lists nested deeper than query_list_depth/1 throw
+%  answer_too_deep(Levels): the JSON readers of clients recurse once per level.
 value_json(V, _, @(null)) :- var(V), !.
 value_json(V, _, Json) :- integer(V), !, integer_json(V, Json).
 value_json(V, _, V) :- number(V), V =:= V, abs(V) =\= inf, !.
 value_json(V, _, V) :- atom(V), !.
 value_json(V, _, V) :- string(V), !.
 value_json(V, Depth, Json) :-
-    Depth < 8,
     is_list(V),
-    length(V, N), N =< 1000,
     !,
+    query_list_depth(Levels),
+    (   Depth >= Levels
+    ->  throw(answer_too_deep(Levels))
+    ;   true
+    ),
+    query_answer_limit(Max),
+    length(V, N),
+    (   N > Max                 % each item is a character at least
+    ->  throw(answer_too_large)
+    ;   true
+    ),
     Depth1 is Depth + 1,
     maplist(nested_json(Depth1), V, Json).
 value_json(V, _, Text) :-
     query_answer_limit(Max),
-    \+ \+ writable(V, 64, count(0), Max),
-    term_string(V, Text, [quoted(true), max_depth(64)]).
+    \+ \+ written_within(V, Max, answer_too_large),
+    term_string(V, Text, [quoted(true)]).
+
+%  Lists of an answer may nest this deep (a JSON document of the contract may nest 32 levels).
+query_list_depth(32).
 
 %  An integer as a JSON number when a float could hold it (as it always was), else as its
 %  decimal text; one with more digits than an answer may have throws answer_too_large before
@@ -372,39 +454,247 @@ integer_json(I, Text) :-
     ;   number_string(I, Text)
     ).
 
+%  At least as many as the decimal digits (and sign) of I, found from its bits.
+integer_digits(0, 1) :- !.
 integer_digits(I, Digits) :-
     Digits is truncate((msb(abs(I)) + 1) * 0.30103) + 2.
 
-%! writable(+Term, +Depth, !Count, +Max) is det.
+%! written_within(+Term, +Max, +Overflow) is det.
 %
-%  Throws answer_too_large when writing Term to max_depth Depth would write an integer of more
-%  than Max digits, or visit more than Max subterms (each at least a character of the answer).
-%  Count (count(N), updated in place) bounds the walk, which sees every path of a term whose
-%  subterms are shared as the writer does.
-writable(V, Depth, Count, Max) :-
-    arg(1, Count, N0),
-    N is N0 + 1,
-    (   N > Max
-    ->  throw(answer_too_large)
-    ;   nb_setarg(1, Count, N)
+%  Throws Overflow when the quoted text of Term would have more than about Max characters,
+%  before any of it is written: every atomic leaf counted by its length (an integer by its
+%  digits, found from its bits: writing 2**10^8 out takes seconds), every compound by its name
+%  and punctuation. The walk sees every path of a term whose subterms are shared, as the writer
+%  does (X = f(Y, Y), Y = f(Z, Z), ... is written as a tree of 2^depth nodes), and goes down the
+%  last argument without recursion (a list is a chain of them); a cyclic term is measured as
+%  the @(Skeleton, Bindings) its text is.
+written_within(Term, Max, Overflow) :-
+    (   acyclic_term(Term)
+    ->  Finite = Term
+    ;   term_factorized(Term, Skeleton, Bindings),
+        Finite = @(Skeleton, Bindings)
     ),
-    (   integer(V)
-    ->  integer_digits(V, Digits),
-        (   Digits > Max -> throw(answer_too_large) ; true )
-    ;   compound(V), Depth > 0
-    ->  Depth1 is Depth - 1,
-        forall(arg(_, V, A), writable(A, Depth1, Count, Max))
+    written(Finite, count(0), Max, Overflow).
+
+written(V, Count, Max, Overflow) :-
+    own_length(V, N),
+    arg(1, Count, N0),
+    N1 is N0 + N,
+    (   N1 > Max
+    ->  throw(Overflow)
+    ;   nb_setarg(1, Count, N1)
+    ),
+    (   compound(V), compound_name_arity(V, _, Arity), Arity > 0
+    ->  Before is Arity - 1,
+        forall(between(1, Before, I), ( arg(I, V, A), written(A, Count, Max, Overflow) )),
+        arg(Arity, V, Last),
+        written(Last, Count, Max, Overflow)
     ;   true
     ).
+
+%  own_length(+Term, -Characters): what Term's own part of its text takes, at least.
+own_length(V, N) :- var(V), !, N = 6.
+own_length(V, N) :- integer(V), !, integer_digits(V, N).
+own_length(V, N) :- float(V), !, N = 24.
+own_length(V, N) :- atom(V), !, atom_length(V, L), N is L + 2.
+own_length(V, N) :- string(V), !, string_length(V, L), N is L + 2.
+own_length(V, N) :- compound(V), !, compound_name_arity(V, Name, Arity), atom_length(Name, L), N is L + 2 + Arity.
+own_length(_, 25).
 
 nested_json(Depth, Value, Json) :-
     value_json(Value, Depth, Json).
 
+%! text_bounded(:Goal) is nondet.
+%
+%  Goal, a text built-in (text_builtin/2), run when no text it can make is longer than
+%  query_text_limit/1 characters (told from its arguments before it runs: one atom_concat/3 or
+%  atomic_list_concat/2 call cannot be stopped half-way, and an integer of 10^7 digits takes
+%  seconds to turn into text); else it throws query_limit(text_length, Max). The atoms each of
+%  its solutions binds are counted against query_atom_limit/2 (query_limit(atoms, Max),
+%  query_limit(atom_text, Max)): an atom lives outside the stacks, where no stack limit counts it.
+text_bounded(Module:Goal) :-
+    made_length(Goal, Most),
+    query_text_limit(Max),
+    (   Most > Max
+    ->  throw(query_limit(text_length, Max))
+    ;   true
+    ),
+    term_variables(Goal, Outputs),
+    call(Module:Goal),
+    count_atoms(Outputs).
+
+%  A text a query's built-ins make has at most this many characters (as an answer has).
+query_text_limit(1000000).
+
+%  query_atom_limit(-Atoms, -Characters): the atoms a query's text built-ins may make, and
+%  their characters in all.
+query_atom_limit(1000000, 16000000).
+
+%! made_length(+Goal, -Most) is det.
+%
+%  At most how many characters a text made by Goal has, from its bound arguments: their texts
+%  added up (a code or character list one character per item; the parts of atomic_list_concat/2,3
+%  their texts, and a joining separator once per part), a term written by term_to_atom/2 or
+%  term_string/2 as written_within/3 measures it. (One clause per arity, its arguments taken
+%  by arg/3: it runs before every text built-in a query calls.)
+made_length(atomic_list_concat(Parts, Atom), Most) :-
+    !,
+    list_text_length(Parts, _, Joined),
+    text_length(Atom, A),
+    Most is max(Joined, A).
+made_length(atomic_list_concat(Parts, Separator, Atom), Most) :-
+    !,
+    list_text_length(Parts, Items, Joined),
+    text_length(Separator, S),
+    text_length(Atom, A),
+    Most is max(Joined + Items * S, A).
+made_length(term_to_atom(Term, Text), Most) :-
+    !,
+    written_length(Term, Text, Most).
+made_length(term_string(Term, Text), Most) :-
+    !,
+    written_length(Term, Text, Most).
+made_length(Goal, Most) :-
+    functor(Goal, _, Arity),
+    arguments_length(Arity, Goal, Most).
+
+arguments_length(2, Goal, Most) :- !,
+    arg(1, Goal, A), argument_length(A, LA),
+    arg(2, Goal, B), argument_length(B, LB),
+    Most is LA + LB.
+arguments_length(3, Goal, Most) :- !,
+    arg(1, Goal, A), argument_length(A, LA),
+    arg(2, Goal, B), argument_length(B, LB),
+    arg(3, Goal, C), argument_length(C, LC),
+    Most is LA + LB + LC.
+arguments_length(Arity, Goal, Most) :-
+    numlist(1, Arity, Positions),
+    foldl(argument_length_in(Goal), Positions, 0, Most).
+
+argument_length_in(Goal, I, N0, N) :-
+    arg(I, Goal, Arg),
+    argument_length(Arg, L),
+    N is N0 + L.
+
+argument_length(Arg, L) :-
+    (   atom(Arg)
+    ->  atom_length(Arg, L)
+    ;   var(Arg)
+    ->  L = 0
+    ;   is_list(Arg)            % of codes or characters
+    ->  length(Arg, L)
+    ;   text_length(Arg, L)
+    ).
+
+%  written_length(?Term, ?Text, -Most): term_to_atom/2 and term_string/2 write Term when it is
+%  bound (beyond query_text_limit/1 it is not measured further), else read Text.
+written_length(Term, Text, Most) :-
+    query_text_limit(Max),
+    (   nonvar(Term)
+    ->  catch(( written_within(Term, Max, too_long), Written = 0 ), too_long, Written is Max + 1)
+    ;   Written = 0
+    ),
+    text_length(Text, T),
+    Most is max(Written, T).
+
+%  list_text_length(+List, -Items, -Characters): a list's items, and their texts' characters.
+list_text_length(List, Items, Characters) :-
+    (   is_list(List)
+    ->  foldl(item_length, List, 0-0, Items-Characters)
+    ;   Items = 0, Characters = 0
+    ).
+
+item_length(Item, I0-C0, I-C) :-
+    I is I0 + 1,
+    text_length(Item, L),
+    C is C0 + max(L, 1).
+
+%  text_length(+Term, -Characters): the characters of an atomic term's text (an integer's
+%  counted from its bits); 0 for anything else, which a text built-in refuses by itself.
+text_length(T, N) :- atom(T), !, atom_length(T, N).
+text_length(T, N) :- string(T), !, string_length(T, N).
+text_length(T, N) :- integer(T), !, integer_digits(T, N).
+text_length(T, N) :- float(T), !, N = 24.
+text_length(_, 0).
+
+%  count_atoms(+Terms): the atoms in Terms (bindings just made by a text built-in) added to the
+%  query's count (api_query_made, set by run_query/5); query_limit(atoms | atom_text, Max)
+%  once there are more than query_atom_limit/2 allows.
+count_atoms([]) :- !.
+count_atoms(Terms) :-
+    nb_getval(api_query_made, Made),
+    query_atom_limit(MaxAtoms, MaxText),
+    terms_atoms(Terms, Made, MaxAtoms, MaxText).
+
+terms_atoms([], _, _, _).
+terms_atoms([T|Ts], Made, MaxAtoms, MaxText) :-
+    (   atom(T)
+    ->  atom_made(T, Made, MaxAtoms, MaxText)
+    ;   compound(T)
+    ->  term_atoms(T, Made, MaxAtoms, MaxText)
+    ;   true
+    ),
+    terms_atoms(Ts, Made, MaxAtoms, MaxText).
+
+atom_made(Atom, Made, MaxAtoms, MaxText) :-
+    arg(1, Made, A0), arg(2, Made, C0),
+    atom_length(Atom, L),
+    A is A0 + 1, C is C0 + L,
+    (   A > MaxAtoms -> throw(query_limit(atoms, MaxAtoms))
+    ;   C > MaxText -> throw(query_limit(atom_text, MaxText))
+    ;   nb_setarg(1, Made, A), nb_setarg(2, Made, C)
+    ).
+
+term_atoms(T, Made, MaxAtoms, MaxText) :-
+    (   atom(T)
+    ->  atom_made(T, Made, MaxAtoms, MaxText)
+    ;   compound(T), compound_name_arity(T, _, Arity), Arity > 0
+    ->  Before is Arity - 1,           % down the last argument without recursion, as written/4
+        forall(between(1, Before, I), ( arg(I, T, Arg), term_atoms(Arg, Made, MaxAtoms, MaxText) )),
+        arg(Arity, T, Last),
+        term_atoms(Last, Made, MaxAtoms, MaxText)
+    ;   true
+    ).
+
+%  message_text(+Error, -Text): the message of Error, made from a copy of it whose long texts
+%  and deep subterms are cut (an error's context may hold a query's huge terms).
 message_text(E, Text) :-
-    catch(( '$messages':translate_message(E, Lines, []),
+    shown(E, 8, Shown),
+    catch(( '$messages':translate_message(Shown, Lines, []),
             with_output_to(string(Raw), print_message_lines(current_output, '', Lines)),
             split_string(Raw, "", " \n", [Text])
           ), _, fail),
     !.
 message_text(E, Text) :-
     term_string(E, Text, [quoted(true), max_depth(16)]).
+
+%  shown(+Term, +Depth, -Shown): Term with texts over 200 characters cut to their start, and
+%  subterms below Depth (and arguments past the tenth) left out as '...'.
+shown(T, _, T) :- var(T), !.
+shown(T, _, Shown) :-
+    ( atom(T) ; string(T) ),
+    !,
+    (   sub_atom(T, 0, 200, _, Start)
+    ->  atom_concat(Start, '...', Cut),
+        ( string(T) -> atom_string(Cut, Shown) ; Shown = Cut )
+    ;   Shown = T
+    ).
+shown(T, Depth, Shown) :-
+    compound(T),
+    !,
+    (   Depth =< 0
+    ->  Shown = '...'
+    ;   compound_name_arguments(T, Name, Args),
+        length(Args, N),
+        (   N > 10
+        ->  length(Kept, 10), append(Kept, _, Args), append(Kept, ['...'], Args1)
+        ;   Args1 = Args
+        ),
+        Depth1 is Depth - 1,
+        maplist(shown_argument(Depth1), Args1, ShownArgs),
+        compound_name_arguments(Shown, Name, ShownArgs)
+    ).
+shown(T, _, T).
+
+shown_argument(Depth, Argument, Shown) :-
+    shown(Argument, Depth, Shown).

@@ -103,4 +103,35 @@ test(non_ascii_answers_are_escaped, [nondet]) :-
     \+ ( string_code(_, Json, C), C > 127 ),
     sub_string(Json, _, _, _, "\\u00e9\\ud83d\\ude00").
 
+test(long_lists_are_arrays, [nondet]) :-      % they were cut to a text of 64 items
+    answers("numlist(1, 10000, L)", 1, Json, false),
+    parsed(Json, [json(['L'=L])], []),
+    numlist(1, 10000, L).
+
+test(lists_nested_too_deep_are_refused) :-
+    numlist(1, 40, Levels),
+    foldl([_, In, Out]>>format(string(Out), "[~s]", [In]), Levels, "a", Nested),
+    format(string(Goal), "L = ~s", [Nested]),
+    run_query(Goal, [], 1, 2.0, too_deep(32)).
+
+test(texts_beyond_the_limit_are_refused_before_they_are_made,
+     [forall(member(Goal, ["S0 = \"ab\", string_concat(S0, S0, S1), string_concat(S1, S1, S2), atom_string(A, S2), atom_length(A, L), L > 7, atom_concat(A, A, A3), atom_concat(A3, A3, A4), atom_concat(A4, A4, A5), atom_concat(A5, A5, A6), atom_concat(A6, A6, A7), atom_concat(A7, A7, A8), atom_concat(A8, A8, A9), atom_concat(A9, A9, A10), atom_concat(A10, A10, A11), atom_concat(A11, A11, A12), atom_concat(A12, A12, A13), atom_concat(A13, A13, A14), atom_concat(A14, A14, A15), atom_concat(A15, A15, A16), atom_concat(A16, A16, A17), atom_concat(A17, A17, A18), atom_concat(A18, A18, A19), atom_concat(A19, A19, A20)",
+                           "X is 2**100000000, atom_length(X, _)",
+                           "numlist(1, 300000, L), atomic_list_concat(L, ',', _)"]))]) :-
+    run_query(Goal, [], 1, 5.0, resource_limit(text_length, 1000000)).
+
+test(atoms_made_are_counted) :-
+    run_query("findall(0'a, between(1, 900000, _), Cs), atom_codes(A, Cs), sub_atom(A, _, 450000, _, _), fail",
+              [], 1, 10.0, resource_limit(atom_text, 16000000)),
+    nb_setval(api_query_made, made(999999, 0)),
+    api_query:text_bounded(api_query:atom_concat(a, b, _)),
+    catch(api_query:text_bounded(api_query:atom_concat(a, c, _)), Limit, true),
+    Limit == query_limit(atoms, 1000000).
+
+test(running_out_of_stack_is_a_resource_limit_answered_at_once) :-
+    get_time(T0),
+    run_query("L0 = \"ab\", numlist(1, 100000000, L)", [], 1, 10.0, resource_limit(stack, 268435456)),
+    get_time(T1),
+    T1 - T0 < 5.0.
+
 :- end_tests(api_query).

@@ -16,6 +16,12 @@ from kb.engine import PrologError
 
 blp = Blueprint("query", __name__, url_prefix="/v1/query", description="read-only Prolog queries")
 
+#: What a goal ran out of (run_query/5's resource_limit(What, Most)), said with its bound.
+RESOURCES = {"stack": "more than {} bytes of stack",
+             "text_length": "a text (atom or string) of more than {} characters",
+             "atoms": "more than {} atoms made by its text built-ins",
+             "atom_text": "more than {} characters of atoms made by its text built-ins"}
+
 
 class ScopedQueryRequest(QueryRequest):
     scene_id = scene_name(metadata={
@@ -60,6 +66,15 @@ def query(body):
         (most,) = args
         raise Problem(422, "query-answer-too-large", f"the answers would be more than {most} "
                       "characters of JSON; ask for fewer (limit) or smaller values", field="limit")
+    if kind == "too_deep":
+        (levels,) = args
+        raise Problem(422, "query-answer-too-large", f"an answer holds lists nested deeper than "
+                      f"{levels} levels", field="goal", limit=levels)
+    if kind == "resource_limit":
+        what, most = args
+        raise Problem(422, "query-resource-limit", f"the goal was stopped: it needed "
+                      f"{RESOURCES.get(what, 'more {}').format(most or what)}", field="goal",
+                      resource=str(what), limit=most or None)
     if kind == "time_limit":
         raise Problem(422, "query-time-limit", f"the goal ran longer than {body['time_limit']} s "
                       "and was stopped", field="time_limit")
