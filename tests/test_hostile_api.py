@@ -326,3 +326,133 @@ def test_automata_over_many_letters_are_expensive_requests(strict):
     assert "busy" in outcome, "the automaton over many letters never waited for the slot"
     assert problem(outcome["busy"], 503, "busy") and outcome["few"].status_code == 200
     assert requests.post(f"{strict.url}/v1/automaton", json=many, headers=strict.headers, timeout=30).status_code == 200
+
+
+# --- round 3 (issue 19): names, numbers ------------------------------------------------------
+
+NEWLINE_NAMES = ["box-1\n", "box-1\r\n", "box\n-1", "x\u0001", 'a"b']
+
+
+@pytest.mark.parametrize("name", NEWLINE_NAMES)
+def test_a_body_name_with_a_control_character_is_422_without_a_token(server, scene_doc, name):
+    doc = copy.deepcopy(scene_doc)
+    doc["bodies"][-1]["name"] = name  # a final newline passed `^...$`: a 500 from the rule base's JSON
+    r = requests.post(f"{server.url}/v1/evaluate", json={"scene": doc}, timeout=30)
+    assert problem(r, 422)["field"] == "scene.bodies[15].name"
+    doc["bodies"][-1]["name"] = "box-1"
+    doc["regions"][0]["name"] = name.replace("box-1", "p1")
+    r = requests.post(f"{server.url}/v1/evaluate", json={"scene": doc}, timeout=30)
+    assert problem(r, 422)["field"] == "scene.regions[0].name"
+
+
+@pytest.mark.parametrize("content_type", ["application/json", "application/yaml", "application/rdf+xml"])
+def test_a_scene_named_with_a_final_newline_is_not_stored(server, scene_doc, content_type):
+    import yaml
+
+    from kb.rdfxml_writer import scene_to_owl
+    from kb.scene import scene_from_dict
+
+    doc = dict(scene_doc, name="nl\n")  # it was stored as scenes/nl\n.json, then could not be reached
+    text = {"application/json": json.dumps(doc), "application/yaml": yaml.safe_dump(doc),
+            "application/rdf+xml": scene_to_owl(scene_from_dict(dict(scene_doc, name="nl"))).replace(
+                ">nl</op:sceneName>", ">nl&#10;</op:sceneName>")}[content_type]
+    for method, path in (("post", "/v1/scenes"), ("put", "/v1/scenes/nl")):
+        r = getattr(requests, method)(f"{server.url}{path}", data=text.encode(), timeout=30,
+                                      headers={"Content-Type": content_type, **server.headers})
+        assert problem(r, 422)["field"] == ("body: name" if content_type.endswith("xml") else "name"), r.text
+    assert [p.name for p in (server.data_dir / "scenes").glob("nl*")] == []
+    assert "nl" not in [s["id"] for s in requests.get(f"{server.url}/v1/scenes", timeout=10).json()["scenes"]]
+    problem(requests.get(f"{server.url}/v1/scenes/nl%0A", timeout=10), 404, "not-found")
+
+
+@pytest.mark.parametrize("path, body, field", [
+    ("/v1/evaluate", {"scene_id": "scenario-a\n"}, "scene_id"),
+    ("/v1/inference", {"scene_id": "scenario-a\n", "state": {"robot": [1, 1, 0]}}, "scene_id"),
+    ("/v1/validity", {"scene_id": "scenario-a", "state": {"robot": [1, 1, 0]}, "contacts": ["box-1\n"]}, "contacts[0]"),
+    ("/v1/validity/batch", {"scene_id": "scenario-a", "checks": [{"state": {"robot": [1, 1, 0]},
+                                                                   "contacts": ["box-1", 'a"b']}]}, "checks[0].contacts[1]"),
+    ("/v1/automaton", {"formula": "F p1", "props": ["p2\n"]}, "props[0]"),
+    ("/v1/automaton", {"formula": "F p1", "trace": ["p1", "p1\n"]}, "trace[1]"),
+    ("/v1/automaton", {"formula": "F p1", "trace": ["\n"]}, "trace[0]"),
+    ("/v1/query", {"goal": "true", "scene_id": "scenario-a\n"}, "scene_id"),
+    ("/v1/plans", {"scene_id": "scenario-a\n"}, "scene_id"),
+], ids=["evaluate", "inference", "validity", "validity-batch", "props", "trace", "empty-letter", "query", "plans"])
+def test_every_name_or_id_of_a_request_is_held_to_the_whole_pattern(server, stored, path, body, field):
+    assert problem(post(server, path, body), 422)["field"] == field
+
+
+@pytest.mark.parametrize("body, field", [
+    ({"worlds": 1.5}, "worlds"), ({"robustness": 2.9}, "robustness"), ({"worlds": "3"}, "worlds"),
+    ({"robustness": True}, "robustness"), ({"seed": 3.0}, "seed"), ({"model_error": "0.1"}, "model_error"),
+    ({"pose_error": True}, "pose_error"), ({"actuation_error": "0"}, "actuation_error"),
+    ({"time_limit": "5"}, "time_limit"),
+], ids=lambda v: json.dumps(v) if isinstance(v, dict) else v)
+def test_every_number_of_a_plan_request_is_a_json_number_of_its_kind(server, stored, body, field):
+    r = post(server, "/v1/plans", {"scene_id": stored, "time_limit": 1, **body})  # 1.5 was taken as 1
+    assert problem(r, 422, "invalid-request")["field"] == field
+
+
+@pytest.mark.parametrize("body, field", [
+    ({"limit": 1.5}, "limit"), ({"limit": "3"}, "limit"), ({"time_limit": "2"}, "time_limit"),
+    ({"time_limit": False}, "time_limit"),
+])
+def test_every_number_of_a_query_is_a_json_number_of_its_kind(server, body, field):
+    assert problem(post(server, "/v1/query", {"goal": "X = 1", **body}), 422, "invalid-request")["field"] == field
+
+
+def test_numbers_of_an_inline_scene_are_json_numbers(server, scene_doc):
+    doc = copy.deepcopy(scene_doc)
+    doc["robot"]["max_force"] = "10.0"
+    assert problem(post(server, "/v1/evaluate", {"scene": doc}), 422)["field"] == "scene.robot.max_force"
+
+
+# --- round 3 (issue 19): what one query may allocate ----------------------------------------
+
+
+def test_long_lists_come_back_as_arrays(server):
+    r = post(server, "/v1/query", {"goal": "numlist(1, 10000, L)"})  # it was the text "[1,2,…,63|...]"
+    assert r.status_code == 200 and r.json() == {"answers": [{"L": list(range(1, 10001))}], "more": False}
+    deep = "L = " + "[" * 40 + "a" + "]" * 40
+    body = problem(post(server, "/v1/query", {"goal": deep}), 422, "query-answer-too-large")
+    assert body["limit"] == 32 and "nested deeper than 32" in body["detail"]
+    big = problem(post(server, "/v1/query", {"goal": "numlist(1, 2000000, L)", "time_limit": 5}), 422,
+                  "query-answer-too-large")
+    assert big["field"] == "limit"
+
+
+def doubling(predicate: str, start: str, times: int = 40) -> str:
+    return f"S0 = {start}, " + ", ".join(f"{predicate}(S{i - 1}, S{i - 1}, S{i})" for i in range(1, times + 1)) + ", fail"
+
+
+@pytest.mark.parametrize("goal, resource", [
+    (doubling("string_concat", '"ab"'), "text_length"),  # it ran 12.5 s against a 10 s limit
+    (doubling("atom_concat", "ab"), "text_length"),  # 17 s, and 3.5 GB of atoms
+    (doubling("append", "[a, b]"), "stack"),
+    ("X is 2**100000000, atom_length(X, _)", "text_length"),  # 15 s to turn into text
+    ("findall(0'a, between(1, 900000, _), Cs), atom_codes(A, Cs), sub_atom(A, _, 450000, _, _), fail", "atom_text"),
+], ids=["strings", "atoms", "lists", "integer", "atom-text"])
+def test_a_query_that_would_outgrow_its_memory_is_stopped_within_its_time_limit(server, goal, resource):
+    r = post(server, "/v1/query", {"goal": goal, "time_limit": 10})
+    body = problem(r, 422, "query-resource-limit")
+    assert body["resource"] == resource and body["field"] == "goal"
+    assert r.elapsed.total_seconds() < 10 * 1.1
+
+
+def rss_mb(pid: int) -> float:
+    with open(f"/proc/{pid}/status") as status:
+        return next(int(line.split()[1]) for line in status if line.startswith("VmRSS")) / 1024
+
+
+def test_queries_that_make_millions_of_atoms_do_not_keep_the_memory(tmp_path):
+    goal = "findall(A, (between(1, 30000000, I), atom_concat(qa, I, A)), _)"  # 40-70 MB kept per query
+    with ServerProcess(tmp_path, options=("--threads", "2", "--heavy-requests", "1")) as two:
+        def ask():
+            r = post(two, "/v1/query", {"goal": goal, "time_limit": 1.5})
+            assert problem(r, 422, "query-time-limit") and r.elapsed.total_seconds() < 1.5 * 1.1 + 0.2
+        post(two, "/v1/query", {"goal": "true"})  # the query rules are loaded with the first query
+        for _ in range(3):  # each worker thread's stacks and heap at their largest
+            ask()
+        warm = rss_mb(two.process.pid)
+        for _ in range(6):
+            ask()
+        assert rss_mb(two.process.pid) - warm < 30
