@@ -18,7 +18,7 @@ from marshmallow import fields, validate
 
 from kb.limits import (MAX_BODIES, MAX_FORMULA_LENGTH, MAX_MAGNITUDE, MAX_NAME_LENGTH,
                        MAX_POLYGON_POINTS, MAX_REGIONS, MAX_ROBUSTNESS_WORLDS, MAX_SEED)
-from kb.scene import GRAVITY, LTL_KEYWORDS, NAME_RE
+from kb.scene import CONTROL_CHARACTERS, CONTROL_RE, GRAVITY, LTL_KEYWORDS
 from kb.state import StateError, finite_number, read_state
 
 #: The largest time limit a plan job may ask for, in seconds.
@@ -30,6 +30,8 @@ MAX_QUERY_ANSWERS = 1000
 MAX_QUERY_SECONDS = 10.0
 MAX_VALIDITY_CHECKS = 1000
 SCENE_ID = r"^[a-z0-9-]+$"
+#: A contact's name: any text but control characters (kb.scene.CONTROL_RE).
+CONTACT_NAME = f"^[^{CONTROL_CHARACTERS}]*$"
 #: A region's name: an LTL proposition, not one of the keywords.
 REGION_NAME = r"^(?!(%s)$)[a-z_][a-z0-9_]*$" % "|".join(sorted(LTL_KEYWORDS))
 
@@ -389,7 +391,7 @@ def quick_check(value) -> dict | None:
         return None
     contacts = value["contacts"]
     if (type(contacts) is not list or len(contacts) > MAX_BODIES
-            or not all(type(c) is str and len(c) <= MAX_NAME_LENGTH and NAME_RE.fullmatch(c) for c in contacts)):
+            or not all(type(c) is str and len(c) <= MAX_NAME_LENGTH and not CONTROL_RE.search(c) for c in contacts)):
         return None
     try:
         state = loaded_state(value["state"])
@@ -416,7 +418,10 @@ class SceneRequest(ma.Schema):
 
 
 def contact_names(**kw):
-    return fields.List(scene_name(), validate=validate.Length(max=MAX_BODIES), **kw)
+    """Names of the bodies the robot touches: any text but control characters (a name that is
+    not the scene's is an `unknown-body` violation), at most the length of a name."""
+    return fields.List(fields.String(validate=[WholeMatch(CONTACT_NAME), validate.Length(max=MAX_NAME_LENGTH)]),
+                       validate=validate.Length(max=MAX_BODIES), **kw)
 
 
 class InferenceRequest(SceneRequest):

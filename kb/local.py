@@ -39,7 +39,7 @@ from kb.formulation import SCENES_BASE
 from kb.geometry import Reachability
 from kb.limits import MAX_NAME_LENGTH, shown
 from kb.ntriples_writer import scene_to_ntriples
-from kb.scene import NAME_RE, Scene
+from kb.scene import CONTROL_RE, Scene
 from kb.state import read_state
 
 
@@ -232,9 +232,9 @@ class LocalKnowledgeBase:
             if isinstance(contacts, str) or not isinstance(contacts, (list, tuple)):
                 raise BadInput("expected a list of body names", where)
             for j, name in enumerate(contacts):
-                if not isinstance(name, str) or len(name) > MAX_NAME_LENGTH or not NAME_RE.fullmatch(name):
-                    raise BadInput(f"expected a body name ([a-z0-9-]+, at most {MAX_NAME_LENGTH} "
-                                   f"characters), got {shown(name)}", f"{where}[{j}]")
+                if not isinstance(name, str) or len(name) > MAX_NAME_LENGTH or CONTROL_RE.search(name):
+                    raise BadInput(f"expected a body name (at most {MAX_NAME_LENGTH} characters, no "
+                                   f"control character), got {shown(name)}", f"{where}[{j}]")
             terms.append(Compound("check", _state_term(loaded, state), list(contacts)))
         (verdicts,) = self._ask("inference", "validities", scene_id, terms, Var())
         return [_validity_json(v) for v in verdicts]

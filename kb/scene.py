@@ -26,6 +26,10 @@ from kb.limits import (MAX_BODIES, MAX_FORMULA_LENGTH, MAX_MAGNITUDE, MAX_NAME_L
 NAME_RE = re.compile(r"[a-z0-9-]+")
 #: Region names are LTL propositions: lower-case identifiers that are not operator words.
 PROPOSITION_RE = re.compile(r"[a-z_][a-z0-9_]*")
+#: What no name of any kind holds, not even a contact's (any other text names a body or none):
+#: control characters (C0, DEL, C1).
+CONTROL_CHARACTERS = r"\x00-\x1f\x7f-\x9f"
+CONTROL_RE = re.compile(f"[{CONTROL_CHARACTERS}]")
 LTL_KEYWORDS = frozenset({"true", "false", "not", "and", "or", "xor", "implies", "iff"})
 ROBOT_MODELS = ("sphere", "car")
 #: Distances (m) and areas (m²) below these count as zero where positions are checked.
