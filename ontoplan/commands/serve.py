@@ -15,6 +15,9 @@ from ontoplan.commands import check_out_dir
 
 #: Errors of binding that are the port's fault (taken, or privileged), not the host's.
 _PORT_ERRORS = (errno.EADDRINUSE, errno.EACCES)
+#: Connections held open at once: beyond them, a new connection closes the one that has waited
+#: longest for its request to arrive (slow clients cannot keep /health from answering).
+MAX_CONNECTIONS = 100
 #: The most worker threads, plan processes and waiting plan jobs a service may be started with.
 MAX_THREADS = 1024
 MAX_PLAN_WORKERS = 256
@@ -79,17 +82,19 @@ def run(args):
                           "REASONING_TIME_LIMIT": args.time_limit, "HEAVY_REQUESTS": heavy})
     except OSError as exc:  # the data directory's folders cannot be made
         raise BadInput(f"cannot use {data_dir!r} for the data: {exc.strerror or exc}", "--data-dir") from None
-    # waitress buffers bodies up to this size; the app refuses those over MAX_BODY itself, as a
-    # problem+json 413 (waitress's own 413, beyond this, is plain text)
+    # waitress refuses a body over MAX_BODY from its Content-Length, before reading any of it
+    # (it refuses max_request_body_size itself); connection_limit leaves room for the listening
+    # sockets, since the channels shed the longest waiting of them first (_answer_as_the_service)
     try:
         server = create_server(app, host=args.host, port=args.port, threads=args.threads,
-                               max_request_body_size=16 * MAX_BODY, ident="ontoplan")
+                               max_request_body_size=MAX_BODY + 1, connection_limit=MAX_CONNECTIONS + 16,
+                               ident="ontoplan")
     except (OSError, ValueError) as exc:  # an address that does not resolve, a port in use
         reason = getattr(exc, "strerror", None) or str(exc)
         raise BadInput(f"cannot listen on {args.host!r} port {args.port}: {reason}",
                        "--port" if isinstance(exc, OSError) and exc.errno in _PORT_ERRORS
                        else "--host") from None
-    _answer_waitress_errors_as_problems(server)
+    _answer_as_the_service(server)
     host, port = server.socket.getsockname()[:2]
     print(f"ontoplan serve: http://{host}:{port}/ (data in {data_dir}; "
           f"{'writes need the token' if token else 'no API token: writes are refused'})",
@@ -105,17 +110,26 @@ def run(args):
     return {"stopped": True, "url": f"http://{host}:{port}/"}, 0
 
 
-def _answer_waitress_errors_as_problems(server) -> None:
-    """waitress answers what it cannot read itself (a bad request line or chunk, headers over its
-    limit, a body over max_request_body_size, a bad Content-Length) before the app sees it, in
-    text/plain; its channels are made to answer those as application/problem+json like every
-    other error of the service (docs/CONTRACT.md, section 4)."""
+def _answer_as_the_service(server) -> None:
+    """Make waitress's channels (one per connection) behave as the service must:
+
+    - what waitress cannot read itself (a bad request line or chunk, headers over its limit, a
+      body over max_request_body_size, a bad Content-Length) it answers before the app sees it,
+      in text/plain; these are answered as application/problem+json like every other error of
+      the service (docs/CONTRACT.md, section 4);
+    - waitress stops accepting connections once connection_limit are open, so a hundred clients
+      that send a header line every few seconds kept everyone else out, /health too. Here a
+      new connection, once MAX_CONNECTIONS are open, closes the one that has waited longest for
+      its request (a request still arriving, or an idle connection between requests); one
+      whose request is being answered is never closed."""
     import json
+    import time
 
     from waitress.channel import HTTPChannel
     from waitress.server import BaseWSGIServer
     from waitress.task import ErrorTask
 
+    from api.app import MAX_BODY
     from api.problems import PROBLEM_MIME, Problem
 
     kinds = {400: "bad-request", 413: "body-too-large", 431: "header-fields-too-large"}
@@ -123,8 +137,9 @@ def _answer_waitress_errors_as_problems(server) -> None:
     class ProblemErrorTask(ErrorTask):
         def execute(self):
             error = self.request.error
-            problem = Problem(error.code, kinds.get(error.code, "http-error"), str(error.body),
-                              title=error.reason)
+            detail = (f"the body is over {MAX_BODY} bytes, the most a request may send"
+                      if error.code == 413 else str(error.body))
+            problem = Problem(error.code, kinds.get(error.code, "http-error"), detail, title=error.reason)
             body = json.dumps(problem.body()).encode("utf-8")
             self.status = f"{error.code} {error.reason}"
             self.response_headers.append(("Content-Type", PROBLEM_MIME))
@@ -132,9 +147,30 @@ def _answer_waitress_errors_as_problems(server) -> None:
             self.content_length = len(body)
             self.write(body)
 
-    class ProblemChannel(HTTPChannel):
+    class ServiceChannel(HTTPChannel):
         error_task_class = ProblemErrorTask
+        #: when the request it waits for began to arrive (while it is idle: when the last one did,
+        #: or when it was opened)
+        waiting_since = 0.0
+
+        def __init__(self, server, sock, addr, adj, map=None):
+            super().__init__(server, sock, addr, adj, map=map)
+            self.waiting_since = self.creation_time
+            self._shed_one_waiting()
+
+        def received(self, data):
+            if self.request is None and not self.requests:
+                self.waiting_since = time.time()
+            return super().received(data)
+
+        def _shed_one_waiting(self) -> None:
+            channels = [c for c in self._map.values() if isinstance(c, HTTPChannel) and c is not self]
+            if len(channels) < MAX_CONNECTIONS:
+                return
+            waiting = [c for c in channels if not c.requests]  # none of its requests is being answered
+            if waiting:
+                min(waiting, key=lambda c: getattr(c, "waiting_since", c.creation_time)).handle_close()
 
     for listener in (server, *getattr(server, "map", {}).values()):
         if isinstance(listener, BaseWSGIServer):
-            listener.channel_class = ProblemChannel
+            listener.channel_class = ServiceChannel
