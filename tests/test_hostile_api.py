@@ -370,7 +370,7 @@ def test_a_scene_named_with_a_final_newline_is_not_stored(server, scene_doc, con
     ("/v1/inference", {"scene_id": "scenario-a\n", "state": {"robot": [1, 1, 0]}}, "scene_id"),
     ("/v1/validity", {"scene_id": "scenario-a", "state": {"robot": [1, 1, 0]}, "contacts": ["box-1\n"]}, "contacts[0]"),
     ("/v1/validity/batch", {"scene_id": "scenario-a", "checks": [{"state": {"robot": [1, 1, 0]},
-                                                                   "contacts": ["box-1", 'a"b']}]}, "checks[0].contacts[1]"),
+                                                                   "contacts": ["box-1", "x\u0001"]}]}, "checks[0].contacts[1]"),
     ("/v1/automaton", {"formula": "F p1", "props": ["p2\n"]}, "props[0]"),
     ("/v1/automaton", {"formula": "F p1", "trace": ["p1", "p1\n"]}, "trace[1]"),
     ("/v1/automaton", {"formula": "F p1", "trace": ["\n"]}, "trace[0]"),
@@ -379,6 +379,12 @@ def test_a_scene_named_with_a_final_newline_is_not_stored(server, scene_doc, con
 ], ids=["evaluate", "inference", "validity", "validity-batch", "props", "trace", "empty-letter", "query", "plans"])
 def test_every_name_or_id_of_a_request_is_held_to_the_whole_pattern(server, stored, path, body, field):
     assert problem(post(server, path, body), 422)["field"] == field
+
+
+def test_a_contact_that_names_no_body_is_still_a_violation(server, stored):
+    body = {"scene_id": stored, "state": {"robot": [1, 1, 0]}, "contacts": ['a"b', "ünïcode 日本"]}
+    answer = post(server, "/v1/validity", body).json()  # only control characters are refused
+    assert [v["reason"] for v in answer["violations"]] == ["unknown-body"] * 2
 
 
 @pytest.mark.parametrize("body, field", [
@@ -456,3 +462,76 @@ def test_queries_that_make_millions_of_atoms_do_not_keep_the_memory(tmp_path):
         for _ in range(6):
             ask()
         assert rss_mb(two.process.pid) - warm < 30
+
+
+# --- round 3 (issue 19): slow clients, large bodies -------------------------------------------
+
+
+def test_health_answers_while_more_slow_clients_than_connections_hold_theirs(tmp_path):
+    from ontoplan.commands.serve import MAX_CONNECTIONS
+
+    with ServerProcess(tmp_path) as slow:
+        host, port = slow.url.removeprefix("http://").split(":")
+        clients, stop = [], threading.Event()
+        for _ in range(MAX_CONNECTIONS + 50):  # each sends a header line now and then, never the end
+            conn = socket.create_connection((host, int(port)), timeout=10)
+            conn.sendall(b"GET /health HTTP/1.1\r\nHost: x\r\n")
+            clients.append(conn)
+
+        def trickle():
+            while not stop.wait(2):
+                for conn in clients:
+                    try:
+                        conn.sendall(b"X-Slow: 1\r\n")
+                    except OSError:
+                        pass  # closed by the service to let others in
+
+        feeder = threading.Thread(target=trickle, daemon=True)
+        feeder.start()
+        try:
+            for _ in range(5):  # waitress stopped accepting at 100 connections: no answer at all
+                health = requests.get(f"{slow.url}/health", timeout=5)
+                assert health.status_code == 200 and health.elapsed.total_seconds() < 2
+                threading.Event().wait(1)
+        finally:
+            stop.set()
+            feeder.join()
+            for conn in clients:
+                conn.close()
+
+
+def open_descriptors(pid: int, folder) -> list[str]:
+    """The files under `folder` a process holds open (a temporary file is deleted at once, so
+    only /proc sees it)."""
+    found = []
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        try:
+            target = os.readlink(f"/proc/{pid}/fd/{fd}")
+        except OSError:
+            continue
+        if target.startswith(str(folder)):
+            found.append(target)
+    return found
+
+
+def test_a_body_over_the_limit_is_refused_from_its_content_length_before_it_is_read(tmp_path, monkeypatch):
+    from api.app import MAX_BODY
+
+    temporary = tmp_path / "tmp"
+    temporary.mkdir()
+    monkeypatch.setenv("TMPDIR", str(temporary))  # where waitress buffers a large body
+    with ServerProcess(tmp_path) as big:
+        host, port = big.url.removeprefix("http://").split(":")
+        with socket.create_connection((host, int(port)), timeout=10) as conn:
+            conn.sendall(b"POST /v1/scenes HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                         b"Content-Length: %d\r\n\r\n" % (59 * 1024 * 1024))
+            answer = b""  # answered with none of the body sent: waitress read 64 MiB to a temporary file first
+            while chunk := conn.recv(65536):
+                answer += chunk
+            assert open_descriptors(big.process.pid, temporary) == []
+        status, _, rest = answer.partition(b"\r\n")
+        assert status.split()[1] == b"413" and b"Content-Type: application/problem+json" in rest
+        assert json.loads(rest.partition(b"\r\n\r\n")[2])["type"] == "urn:ontoplan:problem:body-too-large"
+        exactly = requests.post(f"{big.url}/v1/evaluate", data=b" " * (MAX_BODY - 2) + b"{}",
+                                headers={"Content-Type": "application/json"}, timeout=30)
+        assert problem(exactly, 422)["field"] == "scene_id"  # a body of the limit is read
