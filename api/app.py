@@ -28,6 +28,12 @@ from kb.version import __version__
 
 #: The largest request body accepted (a scene or an OWL file), in bytes.
 MAX_BODY = 4 * 1024 * 1024
+#: What a browser may do with an answer of the API (the page's files set their own policy): run
+#: nothing, load nothing, be framed nowhere, as a sandboxed document of no origin. An uploaded
+#: OWL served back as application/rdf+xml could otherwise run a script of its literals on the
+#: service's origin, where the page keeps the token.
+DEFENSIVE_HEADERS = {"X-Content-Type-Options": "nosniff",
+                     "Content-Security-Policy": "default-src 'none'; frame-ancestors 'none'; sandbox"}
 
 
 class ProblemApi(Api):
@@ -85,6 +91,14 @@ def create_app(config: dict | None = None) -> Flask:
     for module in (health, scenes, reasoning, automaton, query, plans):
         api.register_blueprint(module.blp)
     app.register_blueprint(page.blp)
+
+    @app.after_request
+    def defend(response):
+        """Every answer says its type is what it says (nosniff) and carries a policy, the
+        API's unless the page set its own."""
+        for name, value in DEFENSIVE_HEADERS.items():
+            response.headers.setdefault(name, value)
+        return response
 
     @app.before_request
     def refuse_unknown_media_types():

@@ -25,7 +25,6 @@ def _send(name: str):
     never run with an older page's modules."""
     response = send_from_directory(STATIC, name, max_age=0)
     response.headers["Content-Security-Policy"] = CONTENT_SECURITY_POLICY
-    response.headers["X-Content-Type-Options"] = "nosniff"
     return response
 
 

@@ -59,7 +59,7 @@ def _download(kind):
     name, mimetype = FILES[kind]
 
     def download(job_id):
-        return send_file(get_jobs().file(job_id, name), mimetype=mimetype)
+        return send_file(get_jobs().file(job_id, name), mimetype=mimetype, as_attachment=True, download_name=name)
 
     download.__name__ = f"plan_{kind}"
     download.__doc__ = f"The job's {name}."

@@ -160,7 +160,8 @@ def ontology_get(scene_id):
         from kb.rdfxml_writer import scene_to_owl
 
         text = scene_to_owl(record.scene)
-    return Response(text, mimetype=OWL_MIME)
+    return Response(text, mimetype=OWL_MIME,  # a file to save, never a document to render
+                    headers={"Content-Disposition": f'attachment; filename="{scene_id}.owl"'})
 
 
 @blp.route("/<scene_id:scene_id>/ontology", methods=["PUT"])

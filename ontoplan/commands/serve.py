@@ -129,7 +129,7 @@ def _answer_as_the_service(server) -> None:
     from waitress.server import BaseWSGIServer
     from waitress.task import ErrorTask
 
-    from api.app import MAX_BODY
+    from api.app import DEFENSIVE_HEADERS, MAX_BODY
     from api.problems import PROBLEM_MIME, Problem
 
     kinds = {400: "bad-request", 413: "body-too-large", 431: "header-fields-too-large"}
@@ -143,6 +143,7 @@ def _answer_as_the_service(server) -> None:
             body = json.dumps(problem.body()).encode("utf-8")
             self.status = f"{error.code} {error.reason}"
             self.response_headers.append(("Content-Type", PROBLEM_MIME))
+            self.response_headers.extend(DEFENSIVE_HEADERS.items())
             self.set_close_on_finish()
             self.content_length = len(body)
             self.write(body)
