@@ -130,7 +130,7 @@ test(atoms_made_are_counted) :-
 
 test(running_out_of_stack_is_a_resource_limit_answered_at_once) :-
     get_time(T0),
-    run_query("L0 = \"ab\", numlist(1, 100000000, L)", [], 1, 10.0, resource_limit(stack, 268435456)),
+    run_query("length(L, 100000000)", [], 1, 10.0, resource_limit(stack, 268435456)),
     get_time(T1),
     T1 - T0 < 5.0.
 

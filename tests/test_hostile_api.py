@@ -535,3 +535,44 @@ def test_a_body_over_the_limit_is_refused_from_its_content_length_before_it_is_r
         exactly = requests.post(f"{big.url}/v1/evaluate", data=b" " * (MAX_BODY - 2) + b"{}",
                                 headers={"Content-Type": "application/json"}, timeout=30)
         assert problem(exactly, 422)["field"] == "scene_id"  # a body of the limit is read
+
+
+# --- round 3 (issue 19): defensive headers ----------------------------------------------------
+
+
+def test_an_uploaded_owl_is_served_back_as_a_file_that_runs_nothing(server, scene_doc):
+    from kb.rdfxml_writer import scene_to_owl
+    from kb.scene import scene_from_dict
+
+    owl = scene_to_owl(scene_from_dict(dict(scene_doc, name="scripted"))).replace(
+        "</rdf:RDF>", '<rdf:Description rdf:about="http://www.ontoplan.org/scenes/scripted.owl">'
+        '<rdfs:comment xmlns:rdfs="http://www.w3.org/2000/01/rdf-schema#" rdf:parseType="Literal">'
+        '<script xmlns="http://www.w3.org/1999/xhtml">alert(localStorage.token)</script></rdfs:comment>'
+        "</rdf:Description></rdf:RDF>")
+    put = requests.put(f"{server.url}/v1/scenes/scripted", data=owl.encode(), timeout=30,
+                       headers={"Content-Type": "application/rdf+xml", **server.headers})
+    assert put.status_code == 201, put.text
+    served = requests.get(f"{server.url}/v1/scenes/scripted/ontology", timeout=10)
+    assert "<script" in served.text  # served verbatim, as Protégé wrote it, but never as a page:
+    assert served.headers["X-Content-Type-Options"] == "nosniff"
+    assert served.headers["Content-Disposition"] == 'attachment; filename="scripted.owl"'
+    policy = served.headers["Content-Security-Policy"]
+    assert "default-src 'none'" in policy and "sandbox" in policy
+    requests.delete(f"{server.url}/v1/scenes/scripted", headers=server.headers, timeout=10)
+
+
+def test_every_answer_carries_the_defensive_headers(server, stored):
+    from api.page import CONTENT_SECURITY_POLICY
+
+    answers = [requests.get(f"{server.url}{path}", timeout=10) for path in
+               ("/health", "/v1/scenes", f"/v1/scenes/{stored}", "/openapi.json", "/v1/nowhere",
+                "/v1/plans/0123456789ab", "/v1/query/predicates")]
+    answers += [post(server, "/v1/evaluate", {"scene_id": stored}), post(server, "/v1/evaluate", "{bad")]
+    headers = [(a.url, a.headers) for a in answers]
+    headers.append(("waitress's own", raw_request(server, b"GARBAGE\r\n\r\n")[1]))
+    for url, said in headers:
+        assert said["X-Content-Type-Options"] == "nosniff", url
+        assert said["Content-Security-Policy"].startswith("default-src 'none'"), url
+    page = requests.get(f"{server.url}/", timeout=10)  # the page keeps its own policy
+    assert page.headers["Content-Security-Policy"] == CONTENT_SECURITY_POLICY
+    assert page.headers["X-Content-Type-Options"] == "nosniff"
