@@ -1,7 +1,7 @@
 """Scenes: stored on disk, read, listed, replaced, deleted; their OWL for Protégé.
 
-A scene is sent as a contract document (JSON, or YAML as `application/yaml`, read as the command
-line reads a scene file) or as the RDF/XML of `ontoplan formulate` (`Content-Type:
+A scene is sent as a contract document (JSON, or YAML as `application/yaml` or one of its older
+names, read as the command line reads a scene file) or as the RDF/XML of `ontoplan formulate` (`Content-Type:
 application/rdf+xml`). Before anything is stored it is parsed (the OWL into a
 scratch rdflib graph), validated and loaded into the rule base; if any step fails the request gets
 a 4xx naming what is wrong and the stored knowledge stays as it was.
@@ -18,17 +18,25 @@ from api.auth import requires_token
 from api.problems import Problem, flatten_messages, problem_response
 from api.schemas import SCENE_RULES, SceneCreated, SceneList, SceneSchema
 from api.store import Unwritable
+from kb import ltl
+from kb.errors import BadInput
 from kb.scene import Scene, scene_from_dict
 
 blp = Blueprint("scenes", __name__, url_prefix="/v1/scenes", description="stored scenes")
 
 OWL_MIME = "application/rdf+xml"
-YAML_MIME = "application/yaml"
+#: YAML's media type (RFC 9512) and the names it went by before, which clients still send.
+YAML_MIMES = ("application/yaml", "application/x-yaml", "text/yaml", "text/x-yaml")
 SCENE_BODY = {"required": True, "content": {
     "application/json": {"schema": SceneSchema},
-    YAML_MIME: {"schema": {"type": "string",
-                           "description": "the scene document as YAML (docs/CONTRACT.md, section 1)"}},
+    **{yaml_mime: {"schema": {"type": "string",
+                              "description": "the scene document as YAML (docs/CONTRACT.md, section 1)"}}
+       for yaml_mime in YAML_MIMES},
     OWL_MIME: {"schema": {"type": "string", "description": "RDF/XML written by `ontoplan formulate`"}}}}
+#: What the service refuses of a scene it is to store, beyond SCENE_RULES.
+STORED_SCENE_RULES = (f"{SCENE_RULES} A scene to store is also refused (422 on `formula`, with the "
+                      "position) when its own task is not a formula of its regions that the service "
+                      "can evaluate (docs/CONTRACT.md, section 2).")
 OWL_BODY = {"required": True, "content": {OWL_MIME: {"schema": {"type": "string"}}}}
 OWL_ANSWER = {"200": {"description": "the scene's OWL (RDF/XML)",
                       "content": {OWL_MIME: {"schema": {"type": "string"}}}}}
@@ -51,7 +59,7 @@ def scene_from_request(expected_id: str | None = None) -> tuple[Scene, str | Non
 
         owl = request.get_data(as_text=True)
         scene = scene_from_owl(owl, "body")
-    elif request.mimetype == YAML_MIME:
+    elif request.mimetype in YAML_MIMES:
         from kb.scene_files import parse_scene_text
 
         scene, owl = parse_scene_text(request.get_data(as_text=True), "body"), None
@@ -67,8 +75,22 @@ def scene_from_request(expected_id: str | None = None) -> tuple[Scene, str | Non
     if expected_id is not None and scene.name != expected_id:
         raise Problem(422, "bad-scene", f"the scene is named {scene.name!r} but the URL names "
                       f"{expected_id!r}; a scene's id is its name", field="name")
+    check_task(scene)
     get_knowledge().load(scene)  # the rule base refuses what it cannot reason about
     return scene, owl
+
+
+def check_task(scene: Scene) -> None:
+    """Refuse a scene whose own task (`formula`) cannot be evaluated in it: it would be stored,
+    and neither evaluated nor planned without a formula given along (422 on `formula`, with the
+    position in it)."""
+    if scene.formula is None:
+        return
+    try:
+        ltl.normalize(scene.formula, scene.proposition_names)
+    except BadInput as exc:
+        raise Problem(422, exc.kind, f"formula: {exc.reason}", field="formula", position=exc.position,
+                      limit=getattr(exc, "limit", None)) from None
 
 
 def created(record, changed: bool, status_if_new: int):
@@ -101,11 +123,11 @@ def scene_list():
 
 @blp.route("", methods=["POST"])
 @requires_token
-@blp.doc(requestBody=SCENE_BODY, description=SCENE_RULES)
+@blp.doc(requestBody=SCENE_BODY, description=STORED_SCENE_RULES)
 @blp.response(201, SceneCreated)
 @blp.alt_response(200, schema=SceneCreated, description="this very scene was stored already", success=True)
 @blp.alt_response(409, "CONFLICT")
-@accepts("application/json", YAML_MIME, OWL_MIME)
+@accepts("application/json", *YAML_MIMES, OWL_MIME)
 def scene_create():
     """Store a new scene (its id is its name). The same scene again is a no-op (200); another
     scene of that name is a conflict (409: PUT /v1/scenes/{id} replaces it)."""
@@ -127,10 +149,10 @@ def scene_get(scene_id):
 
 @blp.route("/<scene_id:scene_id>", methods=["PUT"])
 @requires_token
-@blp.doc(requestBody=SCENE_BODY, description=SCENE_RULES)
+@blp.doc(requestBody=SCENE_BODY, description=STORED_SCENE_RULES)
 @blp.response(200, SceneCreated)
 @blp.alt_response(201, schema=SceneCreated, description="stored as a new scene", success=True)
-@accepts("application/json", YAML_MIME, OWL_MIME)
+@accepts("application/json", *YAML_MIMES, OWL_MIME)
 def scene_put(scene_id):
     """Store the scene under its id, replacing what was there."""
     scene, owl = scene_from_request(scene_id)
@@ -166,7 +188,7 @@ def ontology_get(scene_id):
 
 @blp.route("/<scene_id:scene_id>/ontology", methods=["PUT"])
 @requires_token
-@blp.doc(requestBody=OWL_BODY, description=f"The file must be a scene formulated as OWL (RDF/XML). {SCENE_RULES}")
+@blp.doc(requestBody=OWL_BODY, description=f"The file must be a scene formulated as OWL (RDF/XML). {STORED_SCENE_RULES}")
 @blp.response(200, SceneCreated)
 @accepts(OWL_MIME)
 def ontology_put(scene_id):
