@@ -269,6 +269,25 @@ def test_bad_formula_shows_its_position_then_psi_and_its_automaton(page, service
     shot(page, "04-formula-simplified")
 
 
+def test_a_stored_scene_whose_task_cannot_be_evaluated_still_opens(page, service, scenario_a):
+    """A record stored before the service refused such tasks (issue 19): nothing was drawn and
+    the formula field stayed disabled. Now the scene opens, its task's error in the task panel."""
+    record = {"id": "badf", "revision": 1, "source": "json", "owl": None,
+              "scene": dict(scenario_a, name="badf", formula="F zz9")}
+    (service.data_dir / "scenes" / "badf.json").write_text(json.dumps(record))
+    try:
+        open_scene(page, service, "badf")
+        wait(page, lambda d: "unknown proposition 'zz9'" in text_of(d, "formula-problem"))
+        formula = page.find_element(By.ID, "formula")
+        assert formula.is_enabled() and formula.get_attribute("value") == "F zz9"
+        formula.send_keys(Keys.CONTROL, "a")
+        formula.send_keys("F p1")
+        wait(page, lambda d: text_of(d, "psi") == "F p1", message=text_of(page, "psi"))
+        shot(page, "04b-stored-task-refused")
+    finally:
+        (service.data_dir / "scenes" / "badf.json").unlink()
+
+
 def test_dragging_box_1_into_the_room_activates_its_x_mregions(page, service, scenario_a):
     open_scene(page, service, "scenario-a")
     assert mregion(page, "box-1", "+x").get_attribute("data-active") == "false"

@@ -57,8 +57,10 @@ async function openScene(id) {
   const asked = ++opening;
   try {
     const path = `/v1/scenes/${encodeURIComponent(id)}`;
+    // the knowledge alone (it does not depend on the task): the scene's own task is the task
+    // panel's to evaluate, so that a stored task that cannot be evaluated keeps no scene closed
     const [scene, evaluation] = await Promise.all([call("GET", path),
-      call("POST", "/v1/evaluate", { json: { scene_id: id } })]);
+      call("POST", "/v1/evaluate", { json: { scene_id: id, formula: "true" } })]);
     if (asked !== opening) return;
     showProblem($("scene-problem"), null);
     current = { id, scene, nonvalid: evaluation.nonvalid };
