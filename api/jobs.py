@@ -42,6 +42,7 @@ class Job:
     scene: dict
     request: dict
     out_dir: Path
+    scene_revision: int | None = None  # the stored scene's revision the job plans in
     status: str = "queued"
     progress: dict | None = None
     plan: dict | None = None
@@ -53,6 +54,7 @@ class Job:
 
     def to_dict(self) -> dict:
         return {"id": self.id, "status": self.status, "request": self.request,
+                "scene_revision": self.scene_revision,
                 "progress": self.progress, "plan": self.plan, "error": self.error,
                 "created": self.created, "started": self.started, "finished": self.finished}
 
@@ -132,7 +134,9 @@ class PlanJobs:
         self._lock = threading.Lock()
         self._context = multiprocessing.get_context("spawn")
 
-    def submit(self, scene, request: dict) -> Job:
+    def submit(self, scene, request: dict, *, scene_revision: int | None = None) -> Job:
+        """Queue a job planning in `scene` (a copy is taken now: the stored scene may be
+        replaced while the job waits or runs; `scene_revision` says which one it was)."""
         with self._lock:
             if len(self._waiting) >= self.queue:
                 raise Problem(429, "queue-full", f"{self._running} plan jobs are running and "
@@ -140,7 +144,7 @@ class PlanJobs:
                               "try again later", headers={"Retry-After": "10"})
             self._forget_oldest_finished()
             job_id = uuid.uuid4().hex[:12]
-            job = Job(job_id, scene.to_dict(), request, self.dir / job_id)
+            job = Job(job_id, scene.to_dict(), request, self.dir / job_id, scene_revision)
             self._jobs[job_id] = job
             self._waiting.append(job_id)
             self._dispatch()

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from api.admission import heavy
 from api.problems import Problem
-from api.store import SceneStore
+from api.store import SceneRecord, SceneStore
 from kb.engine import Compound, PString, Var, deadline, get_engine
 from kb.scene import Scene
 
@@ -45,12 +45,17 @@ class Knowledge:
             self._kb = LocalKnowledgeBase()
         return self._kb
 
-    def stored_scene(self, scene_id: str) -> Scene:
+    def stored(self, scene_id: str) -> SceneRecord:
+        """The record stored under `scene_id` (its scene and revision, read together); 404 when
+        there is none."""
         record = self.store.get(scene_id)
         if record is None:
             raise Problem(404, "unknown-scene", f"no scene with id {scene_id!r} is stored "
                           f"(GET /v1/scenes lists them)", field="scene_id")
-        return record.scene
+        return record
+
+    def stored_scene(self, scene_id: str) -> Scene:
+        return self.stored(scene_id).scene
 
     @contextmanager
     def _using(self, scene: Scene, seconds: float):

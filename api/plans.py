@@ -28,7 +28,8 @@ FILES = {"picture": ("plan.png", "image/png"), "animation": ("plan.gif", "image/
 def plan_start(body):
     """Start planning on a stored scene; poll GET /v1/plans/{id}. With `robustness` or `worlds`,
     the plan is then replayed and executed in sampled true worlds (pushing robots only)."""
-    scene = get_knowledge().stored_scene(body["scene_id"])
+    record = get_knowledge().stored(body["scene_id"])
+    scene = record.scene
     formula = body.get("formula", scene.formula)
     if formula is None:
         raise Problem(422, "bad-input", "no formula: the scene has none and none was given", field="formula")
@@ -36,7 +37,7 @@ def plan_start(body):
     for asked in ("worlds", "robustness"):
         if body.get(asked):
             check_scene(scene, asked)
-    job = get_jobs().submit(scene, body)
+    job = get_jobs().submit(scene, body, scene_revision=record.revision)
     return {"id": job.id}, 202, {"Location": f"/v1/plans/{job.id}"}
 
 

@@ -564,6 +564,9 @@ class PlanJob(Answer):
     status = fields.String(required=True, validate=validate.OneOf(
         ["queued", "running", "done", "failed", "cancelled"]))
     request = fields.Dict(required=True)
+    scene_revision = fields.Integer(allow_none=True, metadata={
+        "description": "the revision of the stored scene the job plans in (a copy taken when it "
+                       "was started: replacing the scene later does not change the job)"})
     progress = fields.Dict(allow_none=True, metadata={
         "description": "live: elapsed, tree_size, lead, distance; while executing in sampled worlds, "
                        "`execution`: the world last done (world, worlds, succeeded, "
