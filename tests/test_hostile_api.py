@@ -576,3 +576,45 @@ def test_every_answer_carries_the_defensive_headers(server, stored):
     page = requests.get(f"{server.url}/", timeout=10)  # the page keeps its own policy
     assert page.headers["Content-Security-Policy"] == CONTENT_SECURITY_POLICY
     assert page.headers["X-Content-Type-Options"] == "nosniff"
+
+
+# --- round 3 (issue 19): nothing stored that cannot be used; YAML's names; a job's scene --------
+
+
+@pytest.mark.parametrize("formula, position", [("F zz9", 2), ("F (p1 &", 7), ("G F p1", 0), ("F " * 300 + "p1", None)],
+                         ids=["unknown-region", "syntax", "not-co-safe", "too-deep"])
+def test_a_scene_whose_own_task_cannot_be_evaluated_is_not_stored(server, scene_doc, formula, position):
+    doc = dict(scene_doc, name="badf", formula=formula)  # stored (201), then neither evaluated nor opened
+    for method, path in (("post", "/v1/scenes"), ("put", "/v1/scenes/badf")):
+        body = problem(getattr(requests, method)(f"{server.url}{path}", json=doc, headers=server.headers,
+                                                 timeout=30), 422)
+        assert body["field"] == "formula" and (position is None or body["position"] == position), body
+    assert not (server.data_dir / "scenes" / "badf.json").exists()
+    assert post(server, "/v1/evaluate", {"scene": doc, "formula": "F p1"}).status_code == 200  # not stored: as before
+
+
+@pytest.mark.parametrize("media_type", ["application/yaml", "application/x-yaml", "text/yaml", "text/x-yaml"])
+def test_every_name_of_yaml_is_read_as_yaml(server, scene_doc, media_type):
+    import yaml
+
+    doc = dict(scene_doc, name="yaml-types")  # application/x-yaml and text/yaml were 415
+    r = requests.put(f"{server.url}/v1/scenes/yaml-types", data=yaml.safe_dump(doc), timeout=30,
+                     headers={"Content-Type": f"{media_type}; charset=utf-8", **server.headers})
+    assert r.status_code in (200, 201), r.text
+    assert requests.get(f"{server.url}/v1/scenes/yaml-types", timeout=10).json()["name"] == "yaml-types"
+
+
+def test_a_plan_job_says_which_revision_of_its_scene_it_plans_in(server, scene_doc):
+    doc = dict(scene_doc, name="revised")
+    first = requests.put(f"{server.url}/v1/scenes/revised", json=doc, headers=server.headers, timeout=30).json()
+    job = post(server, "/v1/plans", {"scene_id": "revised", "time_limit": 2, "formula": "F p1"}).json()
+    moved = copy.deepcopy(doc)
+    moved["robot"]["start"] = [1.2, 1.0, 0.0]
+    second = requests.put(f"{server.url}/v1/scenes/revised", json=moved, headers=server.headers, timeout=30).json()
+    assert second["revision"] == first["revision"] + 1
+    status = requests.get(f"{server.url}/v1/plans/{job['id']}", timeout=10).json()
+    assert status["scene_revision"] == first["revision"]  # the one it was started on, replaced since
+    later = post(server, "/v1/plans", {"scene_id": "revised", "time_limit": 2, "formula": "F p1"}).json()
+    assert requests.get(f"{server.url}/v1/plans/{later['id']}", timeout=10).json()["scene_revision"] == second["revision"]
+    for started in (job, later):
+        requests.delete(f"{server.url}/v1/plans/{started['id']}", headers=server.headers, timeout=10)
