@@ -528,7 +528,7 @@ query_text_limit(1000000).
 
 %  query_atom_limit(-Atoms, -Characters): the atoms a query's text built-ins may make, and
 %  their characters in all.
-query_atom_limit(1000000, 16000000).
+query_atom_limit(250000, 4000000).
 
 %! made_length(+Goal, -Most) is det.
 %

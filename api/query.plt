@@ -122,11 +122,11 @@ test(texts_beyond_the_limit_are_refused_before_they_are_made,
 
 test(atoms_made_are_counted) :-
     run_query("findall(0'a, between(1, 900000, _), Cs), atom_codes(A, Cs), sub_atom(A, _, 450000, _, _), fail",
-              [], 1, 10.0, resource_limit(atom_text, 16000000)),
-    nb_setval(api_query_made, made(999999, 0)),
+              [], 1, 10.0, resource_limit(atom_text, 4000000)),
+    nb_setval(api_query_made, made(249999, 0)),
     api_query:text_bounded(api_query:atom_concat(a, b, _)),
     catch(api_query:text_bounded(api_query:atom_concat(a, c, _)), Limit, true),
-    Limit == query_limit(atoms, 1000000).
+    Limit == query_limit(atoms, 250000).
 
 test(running_out_of_stack_is_a_resource_limit_answered_at_once) :-
     get_time(T0),
