@@ -36,13 +36,16 @@ class Knowledge:
         self._kb = None
         self._query_loaded = False
         self._query_lock = threading.Lock()
+        self._kb_lock = threading.Lock()
 
     @property
     def kb(self):
         if self._kb is None:
-            from kb.local import LocalKnowledgeBase  # imported late: it starts SWI-Prolog
+            with self._kb_lock:  # made once, whichever of the warm-up and a request comes first
+                if self._kb is None:
+                    from kb.local import LocalKnowledgeBase  # imported late: it starts SWI-Prolog
 
-            self._kb = LocalKnowledgeBase()
+                    self._kb = LocalKnowledgeBase()
         return self._kb
 
     def stored(self, scene_id: str) -> SceneRecord:
@@ -99,7 +102,12 @@ class Knowledge:
                                 limit, float(time_limit), Var())
         return result
 
+    def warm_up(self) -> None:
+        """Load the rule base and the query rules now (a second or two), so that the first
+        request does not spend them beyond its time limit."""
+        self._run_query("true", [], 1, 1.0)
+
     def offered_predicates(self) -> list[dict]:
-        self._run_query("true", [], 1, 1.0)  # make sure query.pl is loaded
+        self.warm_up()  # make sure query.pl is loaded
         found = get_engine().all("api_query", "offered_predicate", Var(), Var(), Var())
         return [{"name": name, "arity": arity, "description": str(text)} for name, arity, text in found]

@@ -9,6 +9,7 @@ from __future__ import annotations
 import errno
 import signal
 import sys
+import threading
 
 from kb.errors import BadInput, LimitExceeded
 from ontoplan.commands import check_out_dir
@@ -49,6 +50,7 @@ def run(args):
 
     from api.app import MAX_BODY, create_app
     from api.auth import load_token
+    from api.extensions import get_knowledge
     from api.store import default_data_dir
 
     if not 0 <= args.port <= 65535:
@@ -95,6 +97,9 @@ def run(args):
                        "--port" if isinstance(exc, OSError) and exc.errno in _PORT_ERRORS
                        else "--host") from None
     _answer_as_the_service(server)
+    # the rule base and the query rules load beside the first requests, not within them
+    with app.app_context():
+        threading.Thread(target=get_knowledge().warm_up, name="warm-up", daemon=True).start()
     host, port = server.socket.getsockname()[:2]
     print(f"ontoplan serve: http://{host}:{port}/ (data in {data_dir}; "
           f"{'writes need the token' if token else 'no API token: writes are refused'})",
