@@ -452,9 +452,10 @@ def rss_mb(pid: int) -> float:
 def test_queries_that_make_millions_of_atoms_do_not_keep_the_memory(tmp_path):
     goal = "findall(A, (between(1, 30000000, I), atom_concat(qa, I, A)), _)"  # 40-70 MB kept per query
     with ServerProcess(tmp_path, options=("--threads", "2", "--heavy-requests", "1")) as two:
-        def ask():
+        def ask():  # stopped at its time limit, or at the atoms a query may make if that comes first
             r = post(two, "/v1/query", {"goal": goal, "time_limit": 1.5})
-            assert problem(r, 422, "query-time-limit") and r.elapsed.total_seconds() < 1.5 * 1.1 + 0.2
+            assert problem(r, 422)["type"].endswith(("query-time-limit", "query-resource-limit"))
+            assert r.elapsed.total_seconds() < 1.5 * 1.1 + 0.2
         post(two, "/v1/query", {"goal": "true"})  # the query rules are loaded with the first query
         for _ in range(3):  # each worker thread's stacks and heap at their largest
             ask()
