@@ -472,3 +472,13 @@ def test_names_ending_in_a_newline_are_refused_in_every_scene_format(tmp_path, s
 def test_letters_and_propositions_of_the_command_line_are_whole_names(capsys, argv, where):
     error = refused(argv, capsys, "bad-formula" if argv[0] == "evaluate" else "bad-input")
     assert error["where"] == where
+
+
+@pytest.mark.parametrize("in_the_way", ["catalog-v001.xml", "ontoplan.owl"])
+def test_formulate_reads_back_no_fifo_it_finds_beside_the_scene(tmp_path, capsys, in_the_way):
+    os.mkfifo(tmp_path / in_the_way)  # the old catalog's entries were read from it: a hang
+    out = str(tmp_path / "scene.owl")
+    error = refused(["formulate", SCENARIO_A, "-o", out], capsys, "bad-input")
+    assert error["where"] == out and "is a FIFO" in error["message"] and "--force" in error["message"]
+    assert main(["formulate", SCENARIO_A, "-o", out, "--force", "--json"]) == 0
+    assert (tmp_path / in_the_way).is_file()
