@@ -84,9 +84,9 @@ def run(args):
                           "REASONING_TIME_LIMIT": args.time_limit, "HEAVY_REQUESTS": heavy})
     except OSError as exc:  # the data directory's folders cannot be made
         raise BadInput(f"cannot use {data_dir!r} for the data: {exc.strerror or exc}", "--data-dir") from None
-    # waitress refuses a body over MAX_BODY from its Content-Length, before reading any of it
-    # (it refuses max_request_body_size itself); connection_limit leaves room for the listening
-    # sockets, since the channels shed the longest waiting of them first (_answer_as_the_service)
+    # waitress refuses a body over MAX_BODY from its Content-Length, before reading any of it (it
+    # refuses max_request_body_size bytes and more); its connection_limit is never reached, the
+    # channels shedding the longest waiting one beyond MAX_CONNECTIONS (_answer_as_the_service)
     try:
         server = create_server(app, host=args.host, port=args.port, threads=args.threads,
                                max_request_body_size=MAX_BODY + 1, connection_limit=MAX_CONNECTIONS + 16,
@@ -155,12 +155,11 @@ def _answer_as_the_service(server) -> None:
 
     class ServiceChannel(HTTPChannel):
         error_task_class = ProblemErrorTask
-        #: when the request it waits for began to arrive (while it is idle: when the last one did,
-        #: or when it was opened)
-        waiting_since = 0.0
 
         def __init__(self, server, sock, addr, adj, map=None):
             super().__init__(server, sock, addr, adj, map=map)
+            # when the request it waits for began to arrive (while idle: when the last one did,
+            # or when the connection was opened)
             self.waiting_since = self.creation_time
             self._shed_one_waiting()
 
@@ -175,7 +174,7 @@ def _answer_as_the_service(server) -> None:
                 return
             waiting = [c for c in channels if not c.requests]  # none of its requests is being answered
             if waiting:
-                min(waiting, key=lambda c: getattr(c, "waiting_since", c.creation_time)).handle_close()
+                min(waiting, key=lambda c: c.waiting_since).handle_close()
 
     for listener in (server, *getattr(server, "map", {}).values()):
         if isinstance(listener, BaseWSGIServer):
