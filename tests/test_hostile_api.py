@@ -617,5 +617,10 @@ def test_a_plan_job_says_which_revision_of_its_scene_it_plans_in(server, scene_d
     assert status["scene_revision"] == first["revision"]  # the one it was started on, replaced since
     later = post(server, "/v1/plans", {"scene_id": "revised", "time_limit": 2, "formula": "F p1"}).json()
     assert requests.get(f"{server.url}/v1/plans/{later['id']}", timeout=10).json()["scene_revision"] == second["revision"]
-    for started in (job, later):
-        requests.delete(f"{server.url}/v1/plans/{started['id']}", headers=server.headers, timeout=10)
+    for started in (job, later):  # and gone before the next test, which may need the queue empty
+        url = f"{server.url}/v1/plans/{started['id']}"
+        requests.delete(url, headers=server.headers, timeout=10)
+        for _ in range(300):
+            if requests.get(url, timeout=10).json()["status"] not in ("queued", "running"):
+                break
+            threading.Event().wait(0.1)
