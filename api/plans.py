@@ -32,7 +32,8 @@ FILES = {"picture": ("plan.png", "image/png", BINARY), "animation": ("plan.gif",
 def plan_start(body):
     """Start planning on a stored scene; poll GET /v1/plans/{id}. With `robustness` or `worlds`,
     the plan is then replayed and executed in sampled true worlds (pushing robots only)."""
-    scene = get_knowledge().stored_scene(body["scene_id"])
+    record = get_knowledge().stored(body["scene_id"])
+    scene = record.scene
     formula = body.get("formula", scene.formula)
     if formula is None:
         raise Problem(422, "bad-input", "no formula: the scene has none and none was given", field="formula")
@@ -40,7 +41,7 @@ def plan_start(body):
     for asked in ("worlds", "robustness"):
         if body.get(asked):
             check_scene(scene, asked)
-    job = get_jobs().submit(scene, body)
+    job = get_jobs().submit(scene, body, scene_revision=record.revision)
     return {"id": job.id}, 202, {"Location": f"/v1/plans/{job.id}"}
 
 
@@ -70,7 +71,7 @@ def _download(kind):
     name, mimetype, _ = FILES[kind]
 
     def download(job_id):
-        return send_file(get_jobs().file(job_id, name), mimetype=mimetype)
+        return send_file(get_jobs().file(job_id, name), mimetype=mimetype, as_attachment=True, download_name=name)
 
     download.__name__ = f"plan_{kind}"
     download.__doc__ = f"The job's {name}."

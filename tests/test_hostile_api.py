@@ -326,3 +326,301 @@ def test_automata_over_many_letters_are_expensive_requests(strict):
     assert "busy" in outcome, "the automaton over many letters never waited for the slot"
     assert problem(outcome["busy"], 503, "busy") and outcome["few"].status_code == 200
     assert requests.post(f"{strict.url}/v1/automaton", json=many, headers=strict.headers, timeout=30).status_code == 200
+
+
+# --- round 3 (issue 19): names, numbers ------------------------------------------------------
+
+NEWLINE_NAMES = ["box-1\n", "box-1\r\n", "box\n-1", "x\u0001", 'a"b']
+
+
+@pytest.mark.parametrize("name", NEWLINE_NAMES)
+def test_a_body_name_with_a_control_character_is_422_without_a_token(server, scene_doc, name):
+    doc = copy.deepcopy(scene_doc)
+    doc["bodies"][-1]["name"] = name  # a final newline passed `^...$`: a 500 from the rule base's JSON
+    r = requests.post(f"{server.url}/v1/evaluate", json={"scene": doc}, timeout=30)
+    assert problem(r, 422)["field"] == "scene.bodies[15].name"
+    doc["bodies"][-1]["name"] = "box-1"
+    doc["regions"][0]["name"] = name.replace("box-1", "p1")
+    r = requests.post(f"{server.url}/v1/evaluate", json={"scene": doc}, timeout=30)
+    assert problem(r, 422)["field"] == "scene.regions[0].name"
+
+
+@pytest.mark.parametrize("content_type", ["application/json", "application/yaml", "application/rdf+xml"])
+def test_a_scene_named_with_a_final_newline_is_not_stored(server, scene_doc, content_type):
+    import yaml
+
+    from kb.rdfxml_writer import scene_to_owl
+    from kb.scene import scene_from_dict
+
+    doc = dict(scene_doc, name="nl\n")  # it was stored as scenes/nl\n.json, then could not be reached
+    text = {"application/json": json.dumps(doc), "application/yaml": yaml.safe_dump(doc),
+            "application/rdf+xml": scene_to_owl(scene_from_dict(dict(scene_doc, name="nl"))).replace(
+                ">nl</op:sceneName>", ">nl&#10;</op:sceneName>")}[content_type]
+    for method, path in (("post", "/v1/scenes"), ("put", "/v1/scenes/nl")):
+        r = getattr(requests, method)(f"{server.url}{path}", data=text.encode(), timeout=30,
+                                      headers={"Content-Type": content_type, **server.headers})
+        assert problem(r, 422)["field"] == ("body: name" if content_type.endswith("xml") else "name"), r.text
+    assert [p.name for p in (server.data_dir / "scenes").glob("nl*")] == []
+    assert "nl" not in [s["id"] for s in requests.get(f"{server.url}/v1/scenes", timeout=10).json()["scenes"]]
+    problem(requests.get(f"{server.url}/v1/scenes/nl%0A", timeout=10), 404, "not-found")
+
+
+@pytest.mark.parametrize("path, body, field", [
+    ("/v1/evaluate", {"scene_id": "scenario-a\n"}, "scene_id"),
+    ("/v1/inference", {"scene_id": "scenario-a\n", "state": {"robot": [1, 1, 0]}}, "scene_id"),
+    ("/v1/validity", {"scene_id": "scenario-a", "state": {"robot": [1, 1, 0]}, "contacts": ["box-1\n"]}, "contacts[0]"),
+    ("/v1/validity/batch", {"scene_id": "scenario-a", "checks": [{"state": {"robot": [1, 1, 0]},
+                                                                   "contacts": ["box-1", "x\u0001"]}]}, "checks[0].contacts[1]"),
+    ("/v1/automaton", {"formula": "F p1", "props": ["p2\n"]}, "props[0]"),
+    ("/v1/automaton", {"formula": "F p1", "trace": ["p1", "p1\n"]}, "trace[1]"),
+    ("/v1/automaton", {"formula": "F p1", "trace": ["\n"]}, "trace[0]"),
+    ("/v1/query", {"goal": "true", "scene_id": "scenario-a\n"}, "scene_id"),
+    ("/v1/plans", {"scene_id": "scenario-a\n"}, "scene_id"),
+], ids=["evaluate", "inference", "validity", "validity-batch", "props", "trace", "empty-letter", "query", "plans"])
+def test_every_name_or_id_of_a_request_is_held_to_the_whole_pattern(server, stored, path, body, field):
+    assert problem(post(server, path, body), 422)["field"] == field
+
+
+def test_a_contact_that_names_no_body_is_still_a_violation(server, stored):
+    body = {"scene_id": stored, "state": {"robot": [1, 1, 0]}, "contacts": ['a"b', "ünïcode 日本"]}
+    answer = post(server, "/v1/validity", body).json()  # only control characters are refused
+    assert [v["reason"] for v in answer["violations"]] == ["unknown-body"] * 2
+
+
+@pytest.mark.parametrize("body, field", [
+    ({"worlds": 1.5}, "worlds"), ({"robustness": 2.9}, "robustness"), ({"worlds": "3"}, "worlds"),
+    ({"robustness": True}, "robustness"), ({"seed": 3.0}, "seed"), ({"model_error": "0.1"}, "model_error"),
+    ({"pose_error": True}, "pose_error"), ({"actuation_error": "0"}, "actuation_error"),
+    ({"time_limit": "5"}, "time_limit"),
+], ids=lambda v: json.dumps(v) if isinstance(v, dict) else v)
+def test_every_number_of_a_plan_request_is_a_json_number_of_its_kind(server, stored, body, field):
+    r = post(server, "/v1/plans", {"scene_id": stored, "time_limit": 1, **body})  # 1.5 was taken as 1
+    assert problem(r, 422, "invalid-request")["field"] == field
+
+
+@pytest.mark.parametrize("body, field", [
+    ({"limit": 1.5}, "limit"), ({"limit": "3"}, "limit"), ({"time_limit": "2"}, "time_limit"),
+    ({"time_limit": False}, "time_limit"),
+])
+def test_every_number_of_a_query_is_a_json_number_of_its_kind(server, body, field):
+    assert problem(post(server, "/v1/query", {"goal": "X = 1", **body}), 422, "invalid-request")["field"] == field
+
+
+def test_numbers_of_an_inline_scene_are_json_numbers(server, scene_doc):
+    doc = copy.deepcopy(scene_doc)
+    doc["robot"]["max_force"] = "10.0"
+    assert problem(post(server, "/v1/evaluate", {"scene": doc}), 422)["field"] == "scene.robot.max_force"
+
+
+# --- round 3 (issue 19): what one query may allocate ----------------------------------------
+
+
+def test_long_lists_come_back_as_arrays(server):
+    r = post(server, "/v1/query", {"goal": "numlist(1, 10000, L)"})  # it was the text "[1,2,…,63|...]"
+    assert r.status_code == 200 and r.json() == {"answers": [{"L": list(range(1, 10001))}], "more": False}
+    deep = "L = " + "[" * 40 + "a" + "]" * 40
+    body = problem(post(server, "/v1/query", {"goal": deep}), 422, "query-answer-too-large")
+    assert body["limit"] == 32 and "nested deeper than 32" in body["detail"]
+    big = problem(post(server, "/v1/query", {"goal": "numlist(1, 2000000, L)", "time_limit": 5}), 422,
+                  "query-answer-too-large")
+    assert big["field"] == "limit"
+
+
+def doubling(predicate: str, start: str, times: int = 40) -> str:
+    return f"S0 = {start}, " + ", ".join(f"{predicate}(S{i - 1}, S{i - 1}, S{i})" for i in range(1, times + 1)) + ", fail"
+
+
+@pytest.mark.parametrize("goal, resource", [
+    (doubling("string_concat", '"ab"'), "text_length"),  # it ran 12.5 s against a 10 s limit
+    (doubling("atom_concat", "ab"), "text_length"),  # 17 s, and 3.5 GB of atoms
+    (doubling("append", "[a, b]"), "stack"),
+    ("X is 2**100000000, atom_length(X, _)", "text_length"),  # 15 s to turn into text
+    ("findall(0'a, between(1, 900000, _), Cs), atom_codes(A, Cs), sub_atom(A, _, 450000, _, _), fail", "atom_text"),
+], ids=["strings", "atoms", "lists", "integer", "atom-text"])
+def test_a_query_that_would_outgrow_its_memory_is_stopped_within_its_time_limit(server, goal, resource):
+    r = post(server, "/v1/query", {"goal": goal, "time_limit": 10})
+    body = problem(r, 422, "query-resource-limit")
+    assert body["resource"] == resource and body["field"] == "goal"
+    assert r.elapsed.total_seconds() < 10 * 1.1
+
+
+def rss_mb(pid: int) -> float:
+    with open(f"/proc/{pid}/status") as status:
+        return next(int(line.split()[1]) for line in status if line.startswith("VmRSS")) / 1024
+
+
+def test_queries_that_make_millions_of_atoms_do_not_keep_the_memory(tmp_path):
+    goal = "findall(A, (between(1, 30000000, I), atom_concat(qa, I, A)), _)"  # 40-70 MB kept per query
+    with ServerProcess(tmp_path, options=("--threads", "2", "--heavy-requests", "1")) as two:
+        def ask():  # stopped at its time limit, or at the atoms a query may make if that comes first
+            r = post(two, "/v1/query", {"goal": goal, "time_limit": 1.5})
+            assert problem(r, 422)["type"].endswith(("query-time-limit", "query-resource-limit"))
+            assert r.elapsed.total_seconds() < 1.5 * 1.1 + 0.2
+        post(two, "/v1/query", {"goal": "true"})  # the query rules are loaded with the first query
+        for _ in range(3):  # each worker thread's stacks and heap at their largest
+            ask()
+        warm = rss_mb(two.process.pid)
+        for _ in range(6):
+            ask()
+        assert rss_mb(two.process.pid) - warm < 30
+
+
+# --- round 3 (issue 19): slow clients, large bodies -------------------------------------------
+
+
+def test_health_answers_while_more_slow_clients_than_connections_hold_theirs(tmp_path):
+    from ontoplan.commands.serve import MAX_CONNECTIONS
+
+    with ServerProcess(tmp_path) as slow:
+        host, port = slow.url.removeprefix("http://").split(":")
+        clients, stop = [], threading.Event()
+        for _ in range(MAX_CONNECTIONS + 50):  # each sends a header line now and then, never the end
+            conn = socket.create_connection((host, int(port)), timeout=10)
+            conn.sendall(b"GET /health HTTP/1.1\r\nHost: x\r\n")
+            clients.append(conn)
+
+        def trickle():
+            while not stop.wait(2):
+                for conn in clients:
+                    try:
+                        conn.sendall(b"X-Slow: 1\r\n")
+                    except OSError:
+                        pass  # closed by the service to let others in
+
+        feeder = threading.Thread(target=trickle, daemon=True)
+        feeder.start()
+        try:
+            for _ in range(5):  # waitress stopped accepting at 100 connections: no answer at all
+                health = requests.get(f"{slow.url}/health", timeout=5)
+                assert health.status_code == 200 and health.elapsed.total_seconds() < 2
+                threading.Event().wait(1)
+        finally:
+            stop.set()
+            feeder.join()
+            for conn in clients:
+                conn.close()
+
+
+def open_descriptors(pid: int, folder) -> list[str]:
+    """The files under `folder` a process holds open (a temporary file is deleted at once, so
+    only /proc sees it)."""
+    found = []
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        try:
+            target = os.readlink(f"/proc/{pid}/fd/{fd}")
+        except OSError:
+            continue
+        if target.startswith(str(folder)):
+            found.append(target)
+    return found
+
+
+def test_a_body_over_the_limit_is_refused_from_its_content_length_before_it_is_read(tmp_path, monkeypatch):
+    from api.app import MAX_BODY
+
+    temporary = tmp_path / "tmp"
+    temporary.mkdir()
+    monkeypatch.setenv("TMPDIR", str(temporary))  # where waitress buffers a large body
+    with ServerProcess(tmp_path) as big:
+        host, port = big.url.removeprefix("http://").split(":")
+        with socket.create_connection((host, int(port)), timeout=10) as conn:
+            conn.sendall(b"POST /v1/scenes HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+                         b"Content-Length: %d\r\n\r\n" % (59 * 1024 * 1024))
+            answer = b""  # answered with none of the body sent: waitress read 64 MiB to a temporary file first
+            while chunk := conn.recv(65536):
+                answer += chunk
+            assert open_descriptors(big.process.pid, temporary) == []
+        status, _, rest = answer.partition(b"\r\n")
+        assert status.split()[1] == b"413" and b"Content-Type: application/problem+json" in rest
+        assert json.loads(rest.partition(b"\r\n\r\n")[2])["type"] == "urn:ontoplan:problem:body-too-large"
+        exactly = requests.post(f"{big.url}/v1/evaluate", data=b" " * (MAX_BODY - 2) + b"{}",
+                                headers={"Content-Type": "application/json"}, timeout=30)
+        assert problem(exactly, 422)["field"] == "scene_id"  # a body of the limit is read
+
+
+# --- round 3 (issue 19): defensive headers ----------------------------------------------------
+
+
+def test_an_uploaded_owl_is_served_back_as_a_file_that_runs_nothing(server, scene_doc):
+    from kb.rdfxml_writer import scene_to_owl
+    from kb.scene import scene_from_dict
+
+    owl = scene_to_owl(scene_from_dict(dict(scene_doc, name="scripted"))).replace(
+        "</rdf:RDF>", '<rdf:Description rdf:about="http://www.ontoplan.org/scenes/scripted.owl">'
+        '<rdfs:comment xmlns:rdfs="http://www.w3.org/2000/01/rdf-schema#" rdf:parseType="Literal">'
+        '<script xmlns="http://www.w3.org/1999/xhtml">alert(localStorage.token)</script></rdfs:comment>'
+        "</rdf:Description></rdf:RDF>")
+    put = requests.put(f"{server.url}/v1/scenes/scripted", data=owl.encode(), timeout=30,
+                       headers={"Content-Type": "application/rdf+xml", **server.headers})
+    assert put.status_code == 201, put.text
+    served = requests.get(f"{server.url}/v1/scenes/scripted/ontology", timeout=10)
+    assert "<script" in served.text  # served verbatim, as Protégé wrote it, but never as a page:
+    assert served.headers["X-Content-Type-Options"] == "nosniff"
+    assert served.headers["Content-Disposition"] == 'attachment; filename="scripted.owl"'
+    policy = served.headers["Content-Security-Policy"]
+    assert "default-src 'none'" in policy and "sandbox" in policy
+    requests.delete(f"{server.url}/v1/scenes/scripted", headers=server.headers, timeout=10)
+
+
+def test_every_answer_carries_the_defensive_headers(server, stored):
+    from api.page import CONTENT_SECURITY_POLICY
+
+    answers = [requests.get(f"{server.url}{path}", timeout=10) for path in
+               ("/health", "/v1/scenes", f"/v1/scenes/{stored}", "/openapi.json", "/v1/nowhere",
+                "/v1/plans/0123456789ab", "/v1/query/predicates")]
+    answers += [post(server, "/v1/evaluate", {"scene_id": stored}), post(server, "/v1/evaluate", "{bad")]
+    headers = [(a.url, a.headers) for a in answers]
+    headers.append(("waitress's own", raw_request(server, b"GARBAGE\r\n\r\n")[1]))
+    for url, said in headers:
+        assert said["X-Content-Type-Options"] == "nosniff", url
+        assert said["Content-Security-Policy"].startswith("default-src 'none'"), url
+    page = requests.get(f"{server.url}/", timeout=10)  # the page keeps its own policy
+    assert page.headers["Content-Security-Policy"] == CONTENT_SECURITY_POLICY
+    assert page.headers["X-Content-Type-Options"] == "nosniff"
+
+
+# --- round 3 (issue 19): nothing stored that cannot be used; YAML's names; a job's scene --------
+
+
+@pytest.mark.parametrize("formula, position", [("F zz9", 2), ("F (p1 &", 7), ("G F p1", 0), ("F " * 300 + "p1", None)],
+                         ids=["unknown-region", "syntax", "not-co-safe", "too-deep"])
+def test_a_scene_whose_own_task_cannot_be_evaluated_is_not_stored(server, scene_doc, formula, position):
+    doc = dict(scene_doc, name="badf", formula=formula)  # stored (201), then neither evaluated nor opened
+    for method, path in (("post", "/v1/scenes"), ("put", "/v1/scenes/badf")):
+        body = problem(getattr(requests, method)(f"{server.url}{path}", json=doc, headers=server.headers,
+                                                 timeout=30), 422)
+        assert body["field"] == "formula" and (position is None or body["position"] == position), body
+    assert not (server.data_dir / "scenes" / "badf.json").exists()
+    assert post(server, "/v1/evaluate", {"scene": doc, "formula": "F p1"}).status_code == 200  # not stored: as before
+
+
+@pytest.mark.parametrize("media_type", ["application/yaml", "application/x-yaml", "text/yaml", "text/x-yaml"])
+def test_every_name_of_yaml_is_read_as_yaml(server, scene_doc, media_type):
+    import yaml
+
+    doc = dict(scene_doc, name="yaml-types")  # application/x-yaml and text/yaml were 415
+    r = requests.put(f"{server.url}/v1/scenes/yaml-types", data=yaml.safe_dump(doc), timeout=30,
+                     headers={"Content-Type": f"{media_type}; charset=utf-8", **server.headers})
+    assert r.status_code in (200, 201), r.text
+    assert requests.get(f"{server.url}/v1/scenes/yaml-types", timeout=10).json()["name"] == "yaml-types"
+
+
+def test_a_plan_job_says_which_revision_of_its_scene_it_plans_in(server, scene_doc):
+    doc = dict(scene_doc, name="revised")
+    first = requests.put(f"{server.url}/v1/scenes/revised", json=doc, headers=server.headers, timeout=30).json()
+    job = post(server, "/v1/plans", {"scene_id": "revised", "time_limit": 2, "formula": "F p1"}).json()
+    moved = copy.deepcopy(doc)
+    moved["robot"]["start"] = [1.2, 1.0, 0.0]
+    second = requests.put(f"{server.url}/v1/scenes/revised", json=moved, headers=server.headers, timeout=30).json()
+    assert second["revision"] == first["revision"] + 1
+    status = requests.get(f"{server.url}/v1/plans/{job['id']}", timeout=10).json()
+    assert status["scene_revision"] == first["revision"]  # the one it was started on, replaced since
+    later = post(server, "/v1/plans", {"scene_id": "revised", "time_limit": 2, "formula": "F p1"}).json()
+    assert requests.get(f"{server.url}/v1/plans/{later['id']}", timeout=10).json()["scene_revision"] == second["revision"]
+    for started in (job, later):  # and gone before the next test, which may need the queue empty
+        url = f"{server.url}/v1/plans/{started['id']}"
+        requests.delete(url, headers=server.headers, timeout=10)
+        for _ in range(300):
+            if requests.get(url, timeout=10).json()["status"] not in ("queued", "running"):
+                break
+            threading.Event().wait(0.1)
