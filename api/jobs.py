@@ -51,6 +51,7 @@ class Job:
     scene: dict
     request: dict
     out_dir: Path
+    scene_revision: int | None = None  # the stored scene's revision the job plans in
     status: str = "queued"
     progress: dict | None = None
     plan: dict | None = None
@@ -65,6 +66,7 @@ class Job:
 
     def to_dict(self) -> dict:
         return {"id": self.id, "status": self.status, "request": self.request,
+                "scene_revision": self.scene_revision,
                 "progress": self.progress, "plan": self.plan, "error": self.error,
                 "created": self.created, "started": self.started, "finished": self.finished,
                 "worker": self.worker, "attempts": self.attempts,
@@ -172,7 +174,9 @@ class PlanJobs:
             self.service_url = url
             self._dispatch()
 
-    def submit(self, scene, request: dict) -> Job:
+    def submit(self, scene, request: dict, *, scene_revision: int | None = None) -> Job:
+        """Queue a job planning in `scene` (a copy is taken now: the stored scene may be
+        replaced while the job waits or runs; `scene_revision` says which one it was)."""
         with self._lock:
             waiting = sum(job.status == "queued" for job in self._jobs.values())
             if waiting >= self.queue:
@@ -182,7 +186,7 @@ class PlanJobs:
                               "try again later", headers={"Retry-After": "10"})
             self._forget_oldest_finished(KEEP_FINISHED - 1)
             job_id = uuid.uuid4().hex[:12]
-            job = Job(job_id, scene.to_dict(), request, self.dir / job_id)
+            job = Job(job_id, scene.to_dict(), request, self.dir / job_id, scene_revision)
             self.records.add(job.to_dict(), job.scene)
             self._jobs[job_id] = job
             self._waiting.append(job_id)
