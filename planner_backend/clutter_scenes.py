@@ -303,7 +303,7 @@ def _aisle_boxes(layout, rng, row: int, span, y: float, across: float, count: in
         for i, along in enumerate(run):
             along *= scale
             layout.box(f"a-{row}-{b}", (round(x + along / 2, 3), round(y, 3)), (round(along, 3), across))
-            spots.append((round(x + along / 2, 3), round(y, 3), round(0.6 * min(along, across), 3)))
+            spots.append((round(x + along / 2, 3), round(y, 3), round(0.9 * min(along, across), 3)))
             x += along + (gaps[r][i] * scale if i < len(gaps[r]) else 0.0)
             b += 1
         if r < len(between):

@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from planner_backend.navigation import Movable
+from planner_backend.navigation import WINDOW, Movable
 from planner_backend.path_following import PathFollower
 from planner_backend.planar import rectangle
 
@@ -31,8 +31,6 @@ REPLAN = 8
 #: A drive that has not come this much closer (m) to its goal in STALL steps ends.
 PROGRESS = 0.05
 STALL = 16
-#: How far (m) from the robot and the goal the bodies whose knowledge a route reads lie, at most.
-WINDOW = 1.5
 #: The goal is reached within this distance (m).
 ARRIVED = 0.1
 
@@ -80,23 +78,30 @@ class Drive(PathFollower):
 
 
 def movables_near(guide, state, points) -> list[Movable]:
-    """The pushable bodies within WINDOW of `points` as soft paths see them (from κ in
+    """The pushable bodies that a soft path between the two `points` may cross (within the
+    navigator's window of the segment between them), as soft paths see them (from κ in
     `state`)."""
     system = guide.system
-    lo = np.min(points, axis=0) - WINDOW
-    hi = np.max(points, axis=0) + WINDOW
     poses = system.poses(state)
-    xy = poses[:, :2]
-    inside = np.nonzero(((xy >= lo) & (xy <= hi)).all(axis=1))[0].tolist()
-    pushable = [k for k in inside if k in guide.pushable_index]
-    names = [system.body_names[k] for k in pushable]
+    a, b = (np.asarray(p, dtype=float) for p in points)
+    reach = WINDOW + guide.radius + guide.body_reach
+    near = [k for k in np.nonzero(_segment_distance(poses[:, :2], a, b) <= reach)[0].tolist()
+            if k in guide.pushable_index]
+    names = [system.body_names[k] for k in near]
     kappa = system.kappa(system.body_key(state), names)["bodies"] if names else {}
     force = system.max_force
     movables = []
-    for k, name in zip(pushable, names):
+    for k, name in zip(near, names):
         mregions = kappa[name]["mregions"]
         movables.append(Movable(rectangle(poses[k], guide.bodies[k].half),
                                 {m["direction"]: m["contact"] for m in mregions},
                                 {m["direction"]: m["travel"] for m in mregions},
                                 {m["direction"]: m["force"] / force for m in mregions}))
     return movables
+
+
+def _segment_distance(xy: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(n,): the distance of each point of `xy` from the segment a-b."""
+    ab = b - a
+    t = np.clip(((xy - a) @ ab) / max(float(ab @ ab), 1e-12), 0.0, 1.0)
+    return np.hypot(*(xy - (a + t[:, None] * ab)).T)

@@ -205,13 +205,15 @@ class Letters:
 
 class Executor:
     """Executes plans of `scene` for `formula` (φ) in true worlds; re-plans through `kb` (see the
-    module docstring). `time_limit` bounds each re-plan, `seed` seeds them."""
+    module docstring), with knowledge or (`knowledge` false) as the paper's planner without it.
+    `time_limit` bounds each re-plan, `seed` seeds them."""
 
     def __init__(self, scene: Scene, formula: str, kb, *, seed: int = 0, time_limit: float = 60.0,
-                 max_replans: int = MAX_REPLANS, tolerance: float = TOLERANCE):
+                 max_replans: int = MAX_REPLANS, tolerance: float = TOLERANCE, knowledge: bool = True):
         self.scene = scene
         self.formula = formula
         self.kb = kb
+        self.knowledge = knowledge
         self.seed = seed
         self.time_limit = time_limit
         self.max_replans = max_replans
@@ -532,7 +534,7 @@ class _Run:
         scene = self.scene_at(state)
         solution = solve_plan(scene, formula=self.x.formula, seed=self.x.seed + self.replans,
                               time_limit=self.x.time_limit, kb=self.x.kb, trace_prefix=self.trace,
-                              should_stop=self.should_stop)
+                              should_stop=self.should_stop, knowledge=self.x.knowledge)
         plan = solution.plan
         if plan["exit_code"] == 2:
             nonvalid = self.x.kb.evaluate(self.x.kb.load(scene), self.x.formula)["nonvalid"]
@@ -676,15 +678,15 @@ def robustness(scene: Scene, plan: Plan, model, worlds: int, seed: int = 0, kb=N
 def execute_in_worlds(scene: Scene, plan: Plan, model, *, worlds: int, seed: int = 0, kb=None,
                       time_limit: float = 60.0, planning_time: float = 0.0,
                       progress: Callable[[dict], None] | None = None,
-                      should_stop: Callable[[], bool] | None = None) -> dict:
+                      should_stop: Callable[[], bool] | None = None, knowledge: bool = True) -> dict:
     """`plan` executed closed-loop and replayed open-loop in `worlds` true worlds of `scene`
     under `model`, seeded: the JSON of `ontoplan execute` (without its `plan`). `progress` is
     called after every world; `planning_time` (the plan's, 0 for a given plan) counts in
-    `time_median`."""
+    `time_median`; re-plans are made with knowledge or, `knowledge` false, without."""
     from planner_backend.model_error import sample_world
 
     kb = knowledge_base(kb)
-    executor = Executor(scene, plan.formula, kb, seed=seed, time_limit=time_limit)
+    executor = Executor(scene, plan.formula, kb, seed=seed, time_limit=time_limit, knowledge=knowledge)
     reference = plan.reference()
     records = []
     try:
@@ -708,7 +710,8 @@ def execute_in_worlds(scene: Scene, plan: Plan, model, *, worlds: int, seed: int
         executor.close()
     replans = [r["replans"] for r in records]
     times = [planning_time + r["time"] for r in records]
-    return {"formula": plan.formula, "model_error": model.to_dict(), "seed": seed, "worlds": len(records),
+    return {"formula": plan.formula, "knowledge": knowledge, "model_error": model.to_dict(), "seed": seed,
+            "worlds": len(records),
             "succeeded": sum(r["succeeded"] for r in records),
             "open_loop_succeeded": sum(r["open_loop_succeeded"] for r in records),
             "replans": {"median": _median(replans), "max": max(replans, default=None)},
@@ -723,7 +726,7 @@ def _median(values):
 def under_model_error(scene: Scene, trajectory, model, *, robustness_worlds: int | None = None,
                       worlds: int | None = None, seed: int = 0, kb=None, time_limit: float = 60.0,
                       planning_time: float = 0.0, progress: Callable[[dict], None] | None = None,
-                      should_stop: Callable[[], bool] | None = None) -> dict:
+                      should_stop: Callable[[], bool] | None = None, knowledge: bool = True) -> dict:
     """What `plan --robustness` and the plan jobs add to a solved plan, from its `trajectory`
     (the path of the trajectory.json written): `robustness` (open-loop replays in
     `robustness_worlds` worlds) and `execution` (closed-loop in `worlds` worlds), each when
@@ -739,5 +742,5 @@ def under_model_error(scene: Scene, trajectory, model, *, robustness_worlds: int
     if worlds:
         out["execution"] = execute_in_worlds(scene, plan, model, worlds=worlds, seed=seed, kb=kb,
                                              time_limit=time_limit, planning_time=planning_time,
-                                             progress=progress, should_stop=should_stop)
+                                             progress=progress, should_stop=should_stop, knowledge=knowledge)
     return out

@@ -40,8 +40,8 @@ import numpy as np
 from planner_backend.drive import Drive, movables_near
 from planner_backend.navigation import WINDOW, GridNavigator
 from planner_backend.path_following import PathFollower
-from planner_backend.planar import (clearing_distance, distance_to, overlap_intervals, path_length, push_axis,
-                                    rectangle)
+from planner_backend.planar import (clearing_distance, distance_to, overlapping, path_length, push_axis,
+                                    rectangle, rectangles)
 
 #: How often an expansion tries a manoeuvre (a push, a way round or a move) instead of a plain
 #: control.
@@ -106,7 +106,8 @@ class PushManoeuvres:
         self.pushable_index = {b.index for b in self.pushable}
         self._pushable_rows = np.array([b.index for b in self.pushable], dtype=int)
         self._pushable_reach = np.array([math.hypot(*b.half) for b in self.pushable])
-        self._reach = np.array([math.hypot(*b.half) for b in self.bodies])
+        self.body_reach = np.array([math.hypot(*b.half) for b in self.bodies])
+        self._halves = np.array([b.half for b in self.bodies], dtype=float).reshape(-1, 2)
         self.navigator = GridNavigator(scene.workspace, fixed_rectangles, self.radius)
         #: the manoeuvres tried, by what they were for: a push by (body, its pose, passage), a
         #: move by (passage, goal). One that did what it meant to is not tried again for the
@@ -130,21 +131,24 @@ class PushManoeuvres:
 
     def first_blocked(self, poses, passage) -> tuple[int, tuple | None]:
         """The index of the first triangle of `passage` that a pushable body overlaps (the
-        passage's length when none does) and (that body, its rectangle), or None."""
+        passage's length when none does) and (that body, its rectangle), or None; of bodies
+        overlapping that triangle, the first in the scene's order."""
         triangles = self.triangles[passage]
-        low_corner, high_corner = triangles.min(axis=(0, 1)), triangles.max(axis=(0, 1))
-        blocked, nearest = len(passage), None
-        xy, reach = poses[self._pushable_rows, :2], self._pushable_reach
-        near = ((xy[:, 0] + reach >= low_corner[0]) & (xy[:, 0] - reach <= high_corner[0])
-                & (xy[:, 1] + reach >= low_corner[1]) & (xy[:, 1] - reach <= high_corner[1]))
-        for row in np.nonzero(near)[0].tolist():
-            body = self.pushable[row]
-            rect = rectangle(poses[body.index], body.half)
-            low, high = overlap_intervals(rect, np.zeros(2), triangles).T
-            hit = np.nonzero(low < high)[0]
-            if len(hit) and hit[0] < blocked:
-                blocked, nearest = int(hit[0]), (body, rect)
-        return blocked, nearest
+        low, high = triangles.min(axis=1), triangles.max(axis=1)  # (m, 2) each
+        xy, reach = poses[self._pushable_rows, :2], self._pushable_reach[:, None]
+        near = ((xy[:, None, 0] + reach >= low[None, :, 0]) & (xy[:, None, 0] - reach <= high[None, :, 0])
+                & (xy[:, None, 1] + reach >= low[None, :, 1]) & (xy[:, None, 1] - reach <= high[None, :, 1]))
+        rows, tris = np.nonzero(near)
+        if not len(rows):
+            return len(passage), None
+        bodies = self._pushable_rows[rows]
+        hit = overlapping(rectangles(poses[bodies], self._halves[bodies]), triangles[tris])
+        if not hit.any():
+            return len(passage), None
+        rows, tris = rows[hit], tris[hit]
+        first = int(tris.min())
+        body = self.pushable[int(rows[tris == first].min())]
+        return first, (body, rectangle(poses[body.index], body.half))
 
     def goal_along(self, robot, passage, blocked: int):
         """Where a move along `passage` goes: the centroid of the farthest of its triangles within
@@ -240,7 +244,7 @@ class PushManoeuvres:
         reach = WINDOW + self.radius + margin
         low, high = np.min(points, axis=0) - reach, np.max(points, axis=0) + reach
         xy = poses[:, :2]
-        near = np.nonzero(((xy + self._reach[:, None] >= low) & (xy - self._reach[:, None] <= high)).all(axis=1))[0]
+        near = np.nonzero(((xy + self.body_reach[:, None] >= low) & (xy - self.body_reach[:, None] <= high)).all(axis=1))[0]
         return [rectangle(poses[k], self.bodies[k].half) for k in near.tolist() if k != exclude]
 
     def soft_route(self, state, goal):
@@ -367,6 +371,8 @@ class Manoeuvre(PathFollower):
         """The path of a move on through the passage from where the push left the bodies, first
         backing off the face the robot pushed (touching it, it may only move within the mRegion)."""
         guide = self.guide
+        if not len(self.passage):
+            return None
         blocked, _ = guide.first_blocked(self.system.poses(state), self.passage)
         goal = guide.goal_along(robot, self.passage, blocked)
         if goal is None:

@@ -240,17 +240,14 @@ def _visible(a, b, free, xs, ys, res) -> bool:
 
 def _prune(points, free, xs, ys, res, keep=None):
     """The path's corners: from each kept point, the farthest later point in sight. Points on
-    cells of `keep` are kept as they are (a soft path's way through bodies is its own)."""
+    cells of `keep` are kept as they are (a soft path's way through bodies is its own): a
+    straight stretch ends at the first of them."""
+    kept_flags = [False] * len(points) if keep is None else [bool(keep[_cell(p, xs, ys, res)]) for p in points]
     kept, k = [points[0]], 0
     while k < len(points) - 1:
-        far = len(points) - 1
+        far = next((j for j in range(k + 1, len(points) - 1) if kept_flags[j]), len(points) - 1)
         while far > k + 1 and not _visible(points[k], points[far], free, xs, ys, res):
             far -= 1
-        if keep is not None:
-            for j in range(k + 1, far):
-                if keep[_cell(points[j], xs, ys, res)]:
-                    far = max(j, k + 1)
-                    break
         kept.append(points[far])
         k = far
     return kept

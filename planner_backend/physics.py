@@ -58,6 +58,11 @@ FAR_AWAY = 1e4  # where `restore` parks dynamic bodies to drop cached contacts
 CARRIER_MASS = 1e-6  # kg: the shapeless intermediate links of a planar joint chain
 REST_SPEED = 1e-9  # m/s (and rad/s): a box slower than this is at rest
 WAKE_MARGIN = 0.1  # m: more than anything moves in one physics step
+#: Scenes of more boxes than this simulate only the boxes a step may touch (in fewer, all of them
+#: are always in the world: the boxes a step leaves alone cost less than taking them in and out).
+LOCAL_ABOVE = 24
+#: How many answers of `local_boxes` a world remembers.
+LOCAL_MEMO = 4096
 #: Side (m) of the cells of the floor whose centre stands for the robot when the boxes of a step
 #: are chosen (PhysicsWorld.local_boxes).
 CELL = 1.0
@@ -113,7 +118,6 @@ class PhysicsWorld:
                                            (*b.box.size, b.box.height)): b.name
                           for b in scene.bodies if not b.movable}
         self.wall_ids = tuple(self._walls(scene.workspace))
-        self.robot = self._robot(scene.robot)
         self._obstacles = frozenset(self.fixed_ids) | frozenset(self.wall_ids)
         self._movable = scene.movable_bodies
         self._shapes: dict[int, int] = {}  # box index -> its collision shape, made once
@@ -122,15 +126,28 @@ class PhysicsWorld:
                                for b in scene.movable_bodies)
         #: how close (centre to centre) something must come to touch a box, beyond its own reach
         self._reach = np.array([math.hypot(*b.box.size) / 2 + WAKE_MARGIN / 2 for b in scene.movable_bodies])
+        self._reach_of = self._reach.tolist()
+        self._reach_max = float(self._reach.max(initial=0.0))
         self._half = np.array([b.box.size for b in scene.movable_bodies]).reshape(-1, 2) / 2
         self._robot_reach = scene.robot.radius + WAKE_MARGIN / 2
         self._chain_depth = _chain_depth(self.max_force, [f for f, _ in self._friction])
-        self.robot_mass = scene.robot.mass + 2 * CARRIER_MASS  # with its joints' carriers
-        self.initial = self._initial_snapshot(scene)
-        #: the boxes in the pybullet world, ascending, and their pybullet ids
+        #: how far a chain of touching boxes from a box taken could reach, at most
+        self._longest_chain = self._chain_depth * (2 * self._reach_max + CHAIN_SLACK + 2 * self.max_speed)
+        self._everyone = list(range(len(self._movable)))
+        #: the boxes in the pybullet world, ascending, and their pybullet ids; what pybullet holds
+        #: of each (None once pybullet has moved it) and whether its friction motors are on
         self._present: list[int] = []
         self._uid: dict[int, int] = {}
         self._index_of: dict[int, int] = {}
+        self._placed: dict[int, list | None] = {}
+        self._motors_on: dict[int, bool] = {}
+        if len(self._movable) <= LOCAL_ABOVE:  # every box in the world for good, before the robot
+            self._hold(self._everyone)
+        self.robot = self._robot(scene.robot)
+        self.robot_mass = scene.robot.mass + 2 * CARRIER_MASS  # with its joints' carriers
+        self.initial = self._initial_snapshot(scene)
+        self._initial_boxes = self.initial[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS).copy()
+        self._local_memo: dict[tuple, list[int]] = {}
         self.restore(self.initial)
 
     # --- construction ---------------------------------------------------------------------
@@ -220,34 +237,57 @@ class PhysicsWorld:
         boxes = snapshot[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)
         if not len(boxes):
             return []
+        cell = np.floor(snapshot[0:2] / CELL)
+        # what decides the answer: the cell, the horizon and the boxes not as the scene put them
+        changed = np.nonzero((boxes != self._initial_boxes).any(axis=1))[0]
+        key = (cell.tobytes(), horizon, changed.tobytes(), boxes[changed].tobytes())
+        found = self._local_memo.get(key)
+        if found is None:
+            found = self._local_memo[key] = self._boxes_reached(boxes, (cell + 0.5) * CELL, horizon)
+            if len(self._local_memo) > LOCAL_MEMO:
+                self._local_memo.pop(next(iter(self._local_memo)))
+        return found
+
+    def _boxes_reached(self, boxes: np.ndarray, centre: np.ndarray, horizon: float) -> list[int]:
+        """`local_boxes` worked out: the boxes reached from the robot's cell centre and from the
+        moving boxes."""
         travel = 2 * self.max_speed * horizon + WAKE_MARGIN
-        cx, cy = ((np.floor(snapshot[0:2] / CELL) + 0.5) * CELL).tolist()
-        xy, reach = boxes[:, :2], self._reach
-        speed = np.hypot(boxes[:, 3], boxes[:, 4])
-        moving = speed + np.abs(boxes[:, 5]) > REST_SPEED
-        taken = moving | ((xy[:, 0] - cx) ** 2 + (xy[:, 1] - cy) ** 2
-                          < (reach + self._robot_reach + travel + CELL * math.sqrt(0.5)) ** 2)
+        moving = np.nonzero(np.abs(boxes[:, 3:6]).sum(axis=1) > REST_SPEED)[0]
+        # the candidates: within what a chain from the robot's cell or a moving box could reach
+        reach = self._robot_reach + travel + CELL * math.sqrt(0.5) + self._longest_chain
+        around = np.abs(boxes[:, :2] - centre).max(axis=1) < reach + self._reach_max
+        if len(moving):
+            lo = boxes[moving, :2].min(axis=0) - self._longest_chain - self._reach_max
+            hi = boxes[moving, :2].max(axis=0) + self._longest_chain + self._reach_max
+            around |= ((boxes[:, :2] >= lo) & (boxes[:, :2] <= hi)).all(axis=1)
+        candidates = np.nonzero(around)[0]
+        if not len(candidates):
+            return []
+        near = boxes[candidates]
+        xy, radius = near[:, :2], self._reach[candidates]
+        speed = np.hypot(near[:, 3], near[:, 4])
+        taken = (speed + np.abs(near[:, 5]) > REST_SPEED) | (
+            ((xy - centre) ** 2).sum(axis=1) < (radius + self._robot_reach + travel + CELL * math.sqrt(0.5)) ** 2)
         budget = np.where(taken, self.max_speed * horizon + speed * horizon + CHAIN_SLACK, -np.inf)
         frontier = np.nonzero(taken)[0]
-        if len(frontier) == len(boxes):
-            return frontier.tolist()
-        # the boxes' bounding boxes, whose gaps are at most the boxes' own
-        c, s = np.abs(np.cos(boxes[:, 2])), np.abs(np.sin(boxes[:, 2]))
-        hx, hy = self._half[:, 0], self._half[:, 1]
-        extent = np.column_stack([c * hx + s * hy, s * hx + c * hy])
-        low, high = xy - extent, xy + extent
-        for _ in range(self._chain_depth):
-            if not len(frontier):
-                break
-            gaps = np.maximum(np.maximum(low[:, None, :] - high[None, frontier, :],
-                                         low[None, frontier, :] - high[:, None, :]).max(axis=-1), 0.0)
-            left = np.where(taken[:, None], -np.inf, budget[None, frontier] - gaps)  # (n, frontier)
-            best = left.max(axis=1)
-            reached = best > 0
-            budget[reached] = best[reached]
-            frontier = np.nonzero(reached)[0]
-            taken[frontier] = True
-        return np.nonzero(taken)[0].tolist()
+        if len(frontier) < len(candidates):
+            # the boxes' bounding boxes, whose gaps are at most the boxes' own
+            c, s = np.abs(np.cos(near[:, 2])), np.abs(np.sin(near[:, 2]))
+            hx, hy = self._half[candidates, 0], self._half[candidates, 1]
+            extent = np.column_stack([c * hx + s * hy, s * hx + c * hy])
+            low, high = xy - extent, xy + extent
+            for _ in range(self._chain_depth):
+                if not len(frontier):
+                    break
+                gaps = np.maximum(np.maximum(low[:, None, :] - high[None, frontier, :],
+                                             low[None, frontier, :] - high[:, None, :]).max(axis=-1), 0.0)
+                left = np.where(taken[:, None], -np.inf, budget[None, frontier] - gaps)
+                best = left.max(axis=1)
+                reached = best > 0
+                budget[reached] = best[reached]
+                frontier = np.nonzero(reached)[0]
+                taken[frontier] = True
+        return candidates[taken].tolist()
 
     def _hold(self, wanted: list[int]) -> None:
         """Make the world's boxes `wanted` (ascending), always created in ascending order: boxes
@@ -268,6 +308,7 @@ class PhysicsWorld:
         for k in wanted[same:]:
             uid = self._movable_box(k)
             self._uid[k], self._index_of[uid] = uid, k
+            self._placed[k], self._motors_on[k] = None, True
             present.append(k)
 
     # --- snapshot and restore -------------------------------------------------------------
@@ -279,46 +320,119 @@ class PhysicsWorld:
 
     def restore(self, snapshot: np.ndarray, horizon: float | None = None):
         """Put the world into `snapshot`, for a step of `horizon` seconds (default: one physics
-        step): the boxes that step may touch (`local_boxes`) are in the world, at their poses,
-        with no contact remembered from before; the others are not simulated at all."""
-        self._robot_state = snapshot[0:4].tolist()
-        self._boxes = snapshot[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS).copy()
-        self._local = self.local_boxes(snapshot, self.time_step if horizon is None else horizon)
-        self._hold(self._local)
-        c, uid = self.client, self._uid
+        step), with no contact remembered from before and every friction motor set from the
+        snapshot alone. In a scene of more than LOCAL_ABOVE boxes only those the step may touch
+        (`local_boxes`) are in the world; the others are not simulated at all. Of the boxes in
+        the world, one that nothing can reach within the step, that pybullet holds exactly as
+        the snapshot has it and that touches nothing is left as it is: it is already so."""
+        if horizon is None:
+            horizon = self.time_step
+        s = snapshot.tolist()
+        self._snapshot = snapshot
+        self._robot_state = s[0:4]
+        local = self.local_boxes(snapshot, horizon) if len(self._movable) > LOCAL_ABOVE else self._everyone
+        self._hold(local)
+        self._local = local
+        self._boxes = boxes = {k: s[ROBOT_FIELDS + BODY_FIELDS * k: ROBOT_FIELDS + BODY_FIELDS * (k + 1)]
+                               for k in local}
+        self._awake = dict.fromkeys(local, False)
+        self._update_awake(local, settle=False)
+        self._wakeable = self._wakeable_boxes(horizon)
+        wakeable, c, uid = set(self._wakeable), self.client, self._uid
+        placed = [k for k in local
+                  if k in wakeable or self._placed[k] != boxes[k]
+                  or pb.getContactPoints(bodyA=uid[k], physicsClientId=c)]
         self._set_joints(self.robot, (FAR_AWAY, FAR_AWAY), (0.0, 0.0))
-        for k in self._local:
+        for k in placed:
             self._set_joints(uid[k], (FAR_AWAY * (k + 2), FAR_AWAY, 0.0), (0.0, 0.0, 0.0))
         pb.performCollisionDetection(physicsClientId=c)
-        self._set_joints(self.robot, self._robot_state[0:2], self._robot_state[2:4])
-        for k in self._local:
-            box = self._boxes[k].tolist()
-            self._set_joints(uid[k], box[:3], box[3:])
+        self._set_joints(self.robot, s[0:2], s[2:4])
+        for k in placed:
+            self._set_joints(uid[k], boxes[k][:3], boxes[k][3:])
+            self._placed[k] = list(boxes[k])
+        for k in local:
+            if not self._awake[k] and self._motors_on[k]:
+                self._motors(k, 0.0, 0.0, 0.0)
 
     def snapshot(self) -> np.ndarray:
         """The current world as one float array (see the module docstring for the layout)."""
-        return np.concatenate([self._robot_state, self._boxes.ravel()])
+        state = self._snapshot.copy()
+        state[0:ROBOT_FIELDS] = self._robot_state
+        for k, box in self._boxes.items():
+            state[ROBOT_FIELDS + BODY_FIELDS * k: ROBOT_FIELDS + BODY_FIELDS * (k + 1)] = box
+        return state
 
-    # --- floor friction ---------------------------------------------------------------------
+    # --- floor friction and sleeping boxes ------------------------------------------------
+    #
+    # A friction motor costs solver time in every step, so a box that is at rest and that
+    # neither the robot nor a moving box can reach within a step has its motors off and is not
+    # read: nothing can move it. Whether a box is awake is a function of the current state, and
+    # `restore` sets every motor, so this hidden state never outlives a step. Only the boxes
+    # that something could reach within the step (`_wakeable`) are looked at between sub-steps.
+
+    def _motors(self, k: int, fx: float, fy: float, torque: float):
+        pb.setJointMotorControlArray(self._uid[k], (0, 1, 2), pb.VELOCITY_CONTROL,
+                                     targetVelocities=(0, 0, 0), forces=(fx, fy, torque),
+                                     physicsClientId=self.client)
+        self._motors_on[k] = fx != 0.0 or fy != 0.0 or torque != 0.0
 
     def _apply_floor_friction(self):
-        """Coulomb friction on every box of the step, opposite its current sliding direction."""
-        c = self.client
-        for k in self._local:
-            force, torque = self._friction[k]
-            vx, vy = self._boxes[k, 3:5].tolist()
-            speed = math.hypot(vx, vy)
-            fx, fy = (force * abs(vx) / speed, force * abs(vy) / speed) if speed > REST_SPEED else (force, force)
-            pb.setJointMotorControlArray(self._uid[k], (0, 1, 2), pb.VELOCITY_CONTROL,
-                                         targetVelocities=(0, 0, 0), forces=(fx, fy, torque),
-                                         physicsClientId=c)
+        """Coulomb friction on every awake box, opposite its current sliding direction."""
+        for k in self._wakeable:
+            if self._awake[k]:
+                force, torque = self._friction[k]
+                vx, vy = self._boxes[k][3:5]
+                speed = math.hypot(vx, vy)
+                if speed > REST_SPEED:
+                    self._motors(k, force * abs(vx) / speed, force * abs(vy) / speed, torque)
+                else:
+                    self._motors(k, force, force, torque)
 
-    def _read_boxes(self):
+    def _read_awake_boxes(self):
         c = self.client
-        for k in self._local:
-            (x, vx, *_), (y, vy, *_), (yaw, wz, *_) = pb.getJointStates(self._uid[k], (0, 1, 2),
-                                                                        physicsClientId=c)
-            self._boxes[k] = (x, y, yaw, vx, vy, wz)
+        for k in self._wakeable:
+            if self._awake[k]:
+                (x, vx, *_), (y, vy, *_), (yaw, wz, *_) = pb.getJointStates(self._uid[k], (0, 1, 2),
+                                                                            physicsClientId=c)
+                self._boxes[k] = [x, y, yaw, vx, vy, wz]
+                self._placed[k] = None
+
+    def _update_awake(self, candidates, settle: bool = True):
+        """Wake every box of `candidates` that something could touch in the next step; put the
+        others to sleep (at exactly zero velocity, motors off) when `settle` (between sub-steps;
+        `restore` sets the boxes itself)."""
+        rx, ry = self._robot_state[0:2]
+        boxes, reach, robot_reach = self._boxes, self._reach_of, self._robot_reach
+        moving = [k for k in candidates if abs(boxes[k][3]) + abs(boxes[k][4]) + abs(boxes[k][5]) > REST_SPEED]
+        for k in candidates:
+            box = boxes[k]
+            x, y = box[0], box[1]
+            near = k in moving or (x - rx) ** 2 + (y - ry) ** 2 < (reach[k] + robot_reach) ** 2
+            for j in moving:
+                if near:
+                    break
+                near = (x - boxes[j][0]) ** 2 + (y - boxes[j][1]) ** 2 < (reach[k] + reach[j]) ** 2
+            if near != self._awake[k]:
+                self._awake[k] = near
+                if settle and not near:
+                    box[3:6] = [0.0, 0.0, 0.0]
+                    self._set_joints(self._uid[k], box[:3], box[3:])
+                    self._placed[k] = None  # pybullet moves it on until the step ends
+                    self._motors(k, 0.0, 0.0, 0.0)
+
+    def _wakeable_boxes(self, horizon: float) -> list[int]:
+        """The boxes of the world that the robot or a moving box could come to touch within
+        `horizon` seconds: those within reach of what can move, grown by twice as far as it
+        moves."""
+        rx, ry = self._robot_state[0:2]
+        boxes, reach = self._boxes, self._reach_of
+        travel = 2 * self.max_speed * horizon + WAKE_MARGIN
+        movers = [(rx, ry, self._robot_reach + travel)]
+        movers += [(b[0], b[1], reach[k] + travel + 2 * math.hypot(b[3], b[4]) * horizon)
+                   for k, b in boxes.items() if self._awake[k]]
+        return [k for k, b in boxes.items()
+                if self._awake[k] or any((b[0] - x) ** 2 + (b[1] - y) ** 2 < (reach[k] + r) ** 2
+                                         for x, y, r in movers)]
 
     # --- stepping -------------------------------------------------------------------------
 
@@ -361,7 +475,8 @@ class PhysicsWorld:
             pb.resetJointState(robot, 0, x, vx, physicsClientId=c)
             pb.resetJointState(robot, 1, y, vy, physicsClientId=c)
         self._robot_state = [x, y, vx, vy]
-        self._read_boxes()
+        self._read_awake_boxes()
+        self._update_awake(self._wakeable)
         touched = {pt[2] for pt in pb.getContactPoints(bodyA=robot, physicsClientId=c)}
         return Contacts(fixed=not touched.isdisjoint(self._obstacles),
                         movable=frozenset(self._index_of[u] for u in touched if u in self._index_of))

@@ -57,4 +57,4 @@ def _under_model_error(scene, plan: dict, asked: dict, options: dict, kb, progre
                              worlds=asked.get("worlds"), seed=options.get("seed", 0), kb=kb,
                              time_limit=options.get("time_limit", 60.0), planning_time=plan["planning_time"],
                              progress=lambda p: progress({"execution": json_safe(p)}),
-                             should_stop=should_stop)
+                             should_stop=should_stop, knowledge=options.get("knowledge", True))

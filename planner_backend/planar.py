@@ -22,6 +22,31 @@ def rectangle(pose, half) -> np.ndarray:
     return local @ np.array([[c, s], [-s, c]]) + (x, y)
 
 
+def rectangles(poses: np.ndarray, halves: np.ndarray) -> np.ndarray:
+    """(p, 4, 2): `rectangle` of p boxes at once, of poses (p, 3) and half sizes (p, 2)."""
+    c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+    signs = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+    local = signs[None, :, :] * halves[:, None, :]
+    x = local[..., 0] * c[:, None] - local[..., 1] * s[:, None] + poses[:, 0, None]
+    y = local[..., 0] * s[:, None] + local[..., 1] * c[:, None] + poses[:, 1, None]
+    return np.stack([x, y], axis=-1)
+
+
+def overlapping(polygons: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(p,): whether each convex polygon (p, k, 2), counter-clockwise, overlaps its triangle
+    (p, 3, 2) by more than SLOP along every separating axis (as `overlap_intervals` of no
+    motion)."""
+    axes = []
+    for shape in (polygons, triangles):
+        edges = np.roll(shape, -1, axis=1) - shape
+        normals = np.stack([-edges[..., 1], edges[..., 0]], axis=-1)
+        axes.append(normals / np.linalg.norm(normals, axis=-1, keepdims=True))
+    axes = np.concatenate(axes, axis=1)
+    a = np.einsum("pkd,pvd->pkv", axes, polygons)
+    b = np.einsum("pkd,pvd->pkv", axes, triangles)
+    return ((a.min(-1) < b.max(-1) - SLOP) & (b.min(-1) < a.max(-1) - SLOP)).all(axis=1)
+
+
 def push_axis(yaw: float, direction: str) -> np.ndarray:
     """The world unit vector of a push `direction` of a body at `yaw`."""
     dx, dy = _DIRECTIONS[direction]

@@ -260,14 +260,18 @@ chain_stretch(Sweep, Members, Bound, Stretch, Distance, Footprint) :-
 %  member, that a member meets before the chain has travelled To; fails when none does.
 member_met(sweep(Scene, Footprints, Unit, _), Members, To, First) :-
     contact_slop(Slop),
+    Unit = [UX, UY],
     findall(D-Other,
             ( member(member(fp(B, _, Corners, BBox), Start), Members),
               Reach is To - Start,
               Reach > 0,
               swept_bbox(BBox, Unit, Reach, Swept),
               near_footprints(Footprints, B, Swept, Near),
+              span([UY, -UX], Corners, Side0, Side1),
+              span(Unit, Corners, _, Front),
               member(Other, Near),
               Other = fp(O, _, OtherCorners, _),
+              in_corridor(OtherCorners, [UY, -UX], Side0, Side1, Unit, Front, Reach, Slop),
               \+ memberchk(member(fp(O, _, _, _), _), Members),
               body_kind(Scene, O, movable),
               first_contact(Corners, Unit, OtherCorners, Slop, Contact),
@@ -276,6 +280,23 @@ member_met(sweep(Scene, Footprints, Unit, _), Members, To, First) :-
             Found),
     Found \== [],
     keysort(Found, [First|_]).
+
+%  span(+Axis, +Corners, -Min, -Max): the projection of the rectangle on Axis.
+span([AX, AY], [[X0, Y0], [X1, Y1], [X2, Y2], [X3, Y3]], Min, Max) :-
+    P0 is AX*X0 + AY*Y0, P1 is AX*X1 + AY*Y1, P2 is AX*X2 + AY*Y2, P3 is AX*X3 + AY*Y3,
+    Min is min(min(P0, P1), min(P2, P3)),
+    Max is max(max(P0, P1), max(P2, P3)).
+
+%  in_corridor(+Corners, +Normal, +Side0, +Side1, +Unit, +Front, +Reach, +Slop): the rectangle
+%  lies across the corridor the sweep covers (between Side0 and Side1 on its Normal) and not
+%  wholly behind the swept body's front nor beyond what it reaches: only such a body can be met
+%  (a cheap test before the exact first_contact/5).
+in_corridor(Corners, Normal, Side0, Side1, Unit, Front, Reach, Slop) :-
+    span(Normal, Corners, Min, Max),
+    Max > Side0 + Slop, Min < Side1 - Slop,
+    span(Unit, Corners, Near, Far),
+    Far > Front - Reach - 1.0e-9,
+    Near < Front + Reach + Slop.
 
 %  pose_travels(+Scene, +Footprint, -Travels): Travel-StoppedBy of each push direction in order,
 %  for the body of Footprint at its pose there.

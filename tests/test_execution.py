@@ -228,6 +228,25 @@ def test_cli_execute_reports_every_world(scene_file, capsys):
     assert [r["world"] for r in records] == [0, 1, 2]
     assert records[1]["deviation"] == sample_world(push_scene(), TEN_PERCENT, 2, 1).deviation
     assert "world 3/3:" in err  # the progress display
+    assert result["knowledge"] is True and result["plan"]["knowledge"] is True
+
+
+def test_cli_execute_without_knowledge_plans_and_replans_without_it(scene_file, capsys, monkeypatch):
+    """`execute --no-knowledge` is the paper's planner throughout: the plan and every re-plan of
+    a world are made without instantiated knowledge."""
+    from ontoplan.cli import main
+    from planner_backend import plan as planning
+
+    asked = []
+    solve = planning.solve_plan
+    monkeypatch.setattr(planning, "solve_plan", lambda *a, **kw: asked.append(kw["knowledge"]) or solve(*a, **kw))
+    code = main(["execute", str(scene_file), "--seed", "2", "--worlds", "3", "--no-knowledge",
+                 "--model-error", "0.3", "--json"])
+    result = json.loads(capsys.readouterr()[0])
+    assert result["knowledge"] is False and result["plan"]["knowledge"] is False
+    assert result["plan"]["solved"] and result["worlds"] == 3
+    assert code == (0 if result["succeeded"] == 3 else 1)
+    assert asked and set(asked) == {False}
 
 
 def test_cli_plan_robustness_then_execute_the_plan_file(scene_file, tmp_path, capsys):

@@ -178,7 +178,7 @@ def test_a_job_on_dask_plans_as_the_local_pool(on_dask, server, cluster):
     for proc in (on_dask, server):
         jobs[proc.url] = job_when(job_url(proc, submit(proc, store(proc, doc), options)), ended, "the job's end")
     remote, local = jobs[on_dask.url], jobs[server.url]
-    assert remote["status"] == local["status"] == "done", remote
+    assert remote["status"] == local["status"] == "done", (remote.get("error"), local.get("error"))
     assert remote["worker"] in cluster.client.scheduler_info()["workers"] and local["worker"] == "local"
     assert remote["attempts"] == 1 and remote["knowledge_queries"] > 0
     assert {k: remote["plan"][k] for k in SAME} == {k: local["plan"][k] for k in SAME}

@@ -2,7 +2,8 @@
 
     .venv/bin/python bench/campaigns/generalization.py [--variants 1-4] [--runs 5] [--time-limit 60]
 
-Every family of planner_backend/scenegen.py (FAMILIES) contributes one scene per variant (the
+Every family of planner_backend/scenegen.py (ALL_FAMILIES: the pushing problems and clutter, each
+clutter scene of the size its variant draws) contributes one scene per variant (the
 variant is the generator's seed: `--variants 101-104` runs four scenes nobody has looked at),
 and scenarios A and B run beside them. Every scene is planned `--runs` times per configuration
 (run i with seed `--seed` + i in both), one run at a time by default. The report gives per
@@ -21,7 +22,7 @@ from pathlib import Path
 from common import campaign_parser, campaign_summary, markdown_table, publish, report_header
 from kb.paths import SCENES
 from kb.scene_files import load_scene
-from planner_backend.scenegen import FAMILIES, family_scene
+from planner_backend.scenegen import ALL_FAMILIES, family_scene
 
 CONFIGS = ["knowledge", "no-knowledge"]
 PAPER_SCENES = ("scenario-a", "scenario-b")
@@ -96,7 +97,7 @@ def main():
                              out="out/campaigns/generalization")
     parser.set_defaults(workers=1)
     parser.add_argument("--variants", default="1-4", help="variants of every family (%(default)s)")
-    parser.add_argument("--families", default=",".join(FAMILIES), help="families (%(default)s)")
+    parser.add_argument("--families", default=",".join(ALL_FAMILIES), help="families (%(default)s)")
     parser.add_argument("--no-paper-scenes", action="store_true", help="leave out scenarios A and B")
     args = parser.parse_args()
     variants = parse_variants(args.variants)

@@ -3,8 +3,9 @@
     nice -n 10 .venv/bin/python bench/campaigns/robustness.py [--worlds 20] [--variants 4]
         [--errors 0.05,0.1,0.2] [--pose-error 0.02] [--time-limit 60]
 
-Scenarios A (seed 1) and B (seed 3) and every family of planner_backend.scenegen (variants
-1..V, seed 1 each) are planned once in the nominal world; each plan is then replayed blindly and
+Scenarios A (seed 1) and B (seed 3) and the families of planner_backend.scenegen named (by
+default the six of pushing problems; `--families grid-tight,grid-open,clutter,aisle` the
+clutter ones), variants 1..V, seed 1 each, are planned once in the nominal world; each plan is then replayed blindly and
 executed closed-loop (planner_backend/execution.py) in true worlds sampled with each relative
 error (masses, frictions and the robot's force) and the pose error: `--worlds` worlds per scene
 and error, shared among a family's variants. Per cell: success open-loop and closed-loop, re-plans,
@@ -33,7 +34,7 @@ from planner_backend.benchmark import code_version, machine_description
 from planner_backend.execution import Plan, execute_in_worlds
 from planner_backend.model_error import ErrorModel
 from planner_backend.plan import solve_plan
-from planner_backend.scenegen import FAMILIES, family_scene
+from planner_backend.scenegen import CLUTTER_FAMILIES, FAMILIES, family_scene
 
 #: The paper's scenarios and the seeds of the plans the issue tried open-loop.
 SCENARIOS = (("scenario-a", 1), ("scenario-b", 3))
@@ -43,6 +44,9 @@ def parse_args():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--worlds", type=int, default=20, help="worlds per scene and error (%(default)s)")
     parser.add_argument("--variants", type=int, default=4, help="variants per family (%(default)s)")
+    parser.add_argument("--families", default=",".join(FAMILIES),
+                        help=f"families of planner_backend.scenegen (%(default)s; also {', '.join(CLUTTER_FAMILIES)})")
+    parser.add_argument("--no-paper-scenes", action="store_true", help="leave out scenarios A and B")
     parser.add_argument("--errors", default="0.05,0.1,0.2", help="relative errors (%(default)s)")
     parser.add_argument("--pose-error", type=float, default=0.02, help="metres (%(default)s)")
     parser.add_argument("--time-limit", type=float, default=60.0, help="per plan and re-plan, s (%(default)s)")
@@ -53,10 +57,10 @@ def parse_args():
     return parser.parse_args()
 
 
-def scenes(variants: int) -> list[tuple[str, list[tuple[object, int]]]]:
+def scenes(variants: int, families, paper: bool = True) -> list[tuple[str, list[tuple[object, int]]]]:
     """(cell name, [(scene, planning seed), ...]) for the scenarios and the families."""
-    cells = [(name, [(load_scene(SCENES / f"{name}.yaml"), seed)]) for name, seed in SCENARIOS]
-    for family in FAMILIES:
+    cells = [(name, [(load_scene(SCENES / f"{name}.yaml"), seed)]) for name, seed in SCENARIOS] if paper else []
+    for family in families:
         cells.append((family, [(scene_from_dict(family_scene(family, v)), 1) for v in range(1, variants + 1)]))
     return cells
 
@@ -68,7 +72,7 @@ def run(args) -> dict:
                "date": datetime.now().astimezone().isoformat(timespec="minutes"),
                "worlds": args.worlds, "variants": args.variants, "errors": errors,
                "pose_error": args.pose_error, "time_limit": args.time_limit, "seed": args.seed, "cells": []}
-    for name, group in scenes(args.variants):
+    for name, group in scenes(args.variants, args.families.split(","), not args.no_paper_scenes):
         plans = []
         for scene, seed in group:
             solution = solve_plan(scene, seed=seed, time_limit=args.time_limit, kb=kb)

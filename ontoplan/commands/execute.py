@@ -39,6 +39,8 @@ def register(subparsers):
                      help="planning time limit of the plan and of every re-plan, seconds (60)")
     cmd.add_argument("--kb-url", default=None, metavar="URL",
                      help="use the HTTP knowledge service at URL instead of the in-process one")
+    cmd.add_argument("--no-knowledge", action="store_true",
+                     help="plan and re-plan as the paper's planner without instantiated knowledge")
     cmd.add_argument("--quiet", action="store_true", help="no progress on stderr")
     add_error_options(cmd)
     cmd.set_defaults(run=run)
@@ -67,14 +69,14 @@ def run(args):
         else:
             plan, head = _new_plan(scene, args, kb, progress)
             if plan is None:
-                return {**head, **_nothing_executed(model, args.seed)}, head["plan"]["exit_code"]
+                return {**head, **_nothing_executed(model, args.seed, not args.no_knowledge)}, head["plan"]["exit_code"]
             planning_time = head["plan"]["planning_time"]
         if progress is not None:
             progress.close()
             progress = WorldLine(args.worlds)
         result = execute_in_worlds(scene, plan, model, worlds=args.worlds, seed=args.seed, kb=kb,
                                    time_limit=args.time_limit, planning_time=planning_time,
-                                   progress=progress)
+                                   progress=progress, knowledge=not args.no_knowledge)
     finally:
         if progress is not None:
             progress.close()
@@ -111,7 +113,7 @@ def _new_plan(scene, args, kb, progress):
     from planner_backend.plan import solve_plan
 
     solution = solve_plan(scene, formula=args.formula, seed=args.seed, time_limit=args.time_limit, kb=kb,
-                          progress=progress)
+                          progress=progress, knowledge=not args.no_knowledge)
     head = {"plan": solution.plan}
     if not solution.plan["solved"]:
         return None, head
@@ -119,9 +121,10 @@ def _new_plan(scene, args, kb, progress):
     return Plan(solution.plan["formula"], result.controls, result.steps, solution.states), head
 
 
-def _nothing_executed(model, seed: int) -> dict:
+def _nothing_executed(model, seed: int, knowledge: bool) -> dict:
     """The execution fields when there was no plan to execute."""
-    return {"formula": None, "model_error": model.to_dict(), "seed": seed, "worlds": 0, "succeeded": 0,
+    return {"formula": None, "knowledge": knowledge, "model_error": model.to_dict(), "seed": seed,
+            "worlds": 0, "succeeded": 0,
             "open_loop_succeeded": 0, "replans": {"median": None, "max": None}, "time_median": None,
             "planning_time": None, "records": []}
 
