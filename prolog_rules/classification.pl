@@ -245,27 +245,29 @@ grow_chain(Sweep, Members, Force, Bound, BoundBy, Travel, By, All, Total) :-
 %  the first, and the search costs the bodies near the chain, not all of those its sweep to
 %  Bound would pass.
 next_member(Sweep, Members, Bound, Distance, Footprint) :-
-    chain_stretch(Sweep, Members, Bound, 0.5, Distance, Footprint).
+    chain_stretch(Sweep, Members, Bound, 0.0, 0.5, Distance, Footprint).
 
-chain_stretch(Sweep, Members, Bound, Stretch, Distance, Footprint) :-
-    To is min(Bound, Stretch),
-    (   member_met(Sweep, Members, To, Found)
+chain_stretch(Sweep, Members, Bound, From, Stretch, Distance, Footprint) :-
+    To is min(Bound, From + Stretch),
+    (   member_met(Sweep, Members, From, To, Found)
     ->  Found = Distance-Footprint
     ;   To < Bound,
         Longer is 2 * Stretch,
-        chain_stretch(Sweep, Members, Bound, Longer, Distance, Footprint)
+        chain_stretch(Sweep, Members, Bound, To, Longer, Distance, Footprint)
     ).
 
-%  member_met(+Sweep, +Members, +To, -Found): Distance-Footprint of the first movable body, not a
-%  member, that a member meets before the chain has travelled To; fails when none does.
-member_met(sweep(Scene, Footprints, Unit, _), Members, To, First) :-
+%  member_met(+Sweep, +Members, +From, +To, -Found): Distance-Footprint of the first movable body,
+%  not a member, that a member meets while the chain travels from From to To (none before From:
+%  the stretches before found none); fails when none does.
+member_met(sweep(Scene, Footprints, Unit, _), Members, From, To, First) :-
     contact_slop(Slop),
     Unit = [UX, UY],
     findall(D-Other,
             ( member(member(fp(B, _, Corners, BBox), Start), Members),
               Reach is To - Start,
               Reach > 0,
-              swept_bbox(BBox, Unit, Reach, Swept),
+              Begin is max(0.0, From - Start),
+              swept_bbox(BBox, Unit, Begin, Reach, Swept),
               near_footprints(Footprints, B, Swept, Near),
               span([UY, -UX], Corners, Side0, Side1),
               span(Unit, Corners, _, Front),
@@ -276,6 +278,7 @@ member_met(sweep(Scene, Footprints, Unit, _), Members, To, First) :-
               body_kind(Scene, O, movable),
               first_contact(Corners, Unit, OtherCorners, Slop, Contact),
               D is Start + Contact,
+              D >= From,
               D < To ),
             Found),
     Found \== [],

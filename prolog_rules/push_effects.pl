@@ -4,7 +4,7 @@
       numbered_obstacles/3,    % +Index, +BBox, -Numbered
       push_travel/6,           % +Footprint, +Direction, +Index, +Workspace, -Travel, -StoppedBy
       unit_travel/6,           % +Footprint, +Unit, +Index, +Workspace, -Travel, -StoppedBy
-      swept_bbox/4,            % +BBox, +Unit, +Distance, -Swept
+      swept_bbox/5,            % +BBox, +Unit, +From, +To, -Swept
       useful_push/3,           % +Active, +Travel, -Useful
       min_travel/1             % -Metres
     ]).
@@ -145,10 +145,10 @@ unit_travel(fp(_, _, Corners, BBox), Unit, Index, Workspace, Travel, StoppedBy) 
     Sweep = sweep(Corners, BBox, Unit, Slop, Index, Edge),
     stretches(Sweep, 0.0, Cell, best(Edge, 0, workspace_edge), best(Travel, _, StoppedBy)).
 
-%! swept_bbox(+BBox, +Unit, +Distance, -Swept) is det.
-%  The bounding box of BBox moved along Unit by any distance from 0 to Distance.
-swept_bbox(BBox, Unit, Distance, Swept) :-
-    stretch_bbox(BBox, Unit, 0.0, Distance, Swept).
+%! swept_bbox(+BBox, +Unit, +From, +To, -Swept) is det.
+%  The bounding box of BBox moved along Unit by any distance from From to To.
+swept_bbox(BBox, Unit, From, To, Swept) :-
+    stretch_bbox(BBox, Unit, From, To, Swept).
 
 stretches(Sweep, From, Stretch, Best0, Best) :-
     Sweep = sweep(Corners, BBox, Unit, Slop, Index, Edge),
