@@ -3,6 +3,7 @@
       friction_force/3,        % +Scene, +Body, -Newtons
       travel_obstacles/2,      % +Scene, -Obstacles
       chain_push/6,            % +Scene, +Footprints, +Footprint, +Direction, +Static, -Push
+      pose_travels/3,          % +Scene, +Footprint, -Travels
       classify/5               % +Scene, +Footprints, +Body, -Class, -Knowledge
     ]).
 /** <module> Classification of the rigid bodies (the paper's B_fixed, B_free, B_co)
@@ -301,7 +302,8 @@ in_corridor(Corners, Normal, Side0, Side1, Unit, Front, Reach, Slop) :-
     Far > Front - Reach - 1.0e-9,
     Near < Front + Reach + Slop.
 
-%  pose_travels(+Scene, +Footprint, -Travels): Travel-StoppedBy of each push direction in order,
+%! pose_travels(+Scene, +Footprint, -Travels:list) is det.
+%  Travel-StoppedBy of each push direction in order, against what never moves (push_travel/6),
 %  for the body of Footprint at its pose there.
 pose_travels(Scene, fp(Body, Pose, Corners, BBox), Travels) :-
     scene_loaded(Scene, Generation),

@@ -1,6 +1,7 @@
 :- module(contact,
     [ contact_faces/3,         % +Scene, +Footprint, -Faces
-      contact_allowed/5        % +Scene, +Footprint, +Faces, +X, +Y
+      contact_allowed/5,       % +Scene, +Footprint, +Faces, +X, +Y
+      contact_wedge/1          % -Metres
     ]).
 /** <module> Where the robot may touch a movable body: the contact rule of VALIDITYCHECKER
 
@@ -12,13 +13,19 @@ which also turns it. Knowledge should prune only what it can prove useless or im
 
 So here the robot may touch a movable body from the mRegion of each of its *contact faces*: the
 push directions whose axis the body allows (abstract knowledge K: a cart is pushed along its
-length only), whose mRegion lies inside the workspace, and which no body occupies that no push
-can move (fixed, too heavy or jammed: the robot cannot stand there, and a push that way has
-nowhere to go). Movable occupants do not count. Between two adjacent contact faces, the corner
-square of the same depth is allowed too: a push there is a push along both. This departs from the
-paper's rule only where movable bodies occupy an mRegion (the paper forbids, this allows) and at
-corners (the paper forbids, this allows between two faces it allows); the mRegions, their
-activity and the classes of κ stay the paper's (mregions.pl, classification.pl).
+length only) and beside whose face the robot can get: the region beside the face, inside the
+workspace, that no body occupies that no push can move (fixed, too heavy or jammed), as deep as
+the robot is wide less how far the push can carry the body away (its travel against what never
+moves), and at least contact_wedge/1. So a face flush against a wall is no face to push, nor
+one whose wall is nearer than the robot's width when the body cannot give way (a box in a door
+between its jambs); but one whose wall leaves less than the robot's width while the body can
+give the rest is one: the robot wedges in, pushing the body away from the wall. Movable
+occupants do not count: they give way too.
+Between two adjacent contact faces, the corner square is allowed too: a push there is a push
+along both. This departs from the paper's rule where bodies occupy an mRegion and leave room
+beside the face (the paper forbids, this allows) and at corners (the paper forbids, this allows
+between two faces it allows); the mRegions, their activity and the classes of κ stay the
+paper's (mregions.pl, classification.pl).
 
 Contact faces depend on the body's pose and on the bodies that never move: not on the other
 movable bodies, so a validity check needs the touched body's pose alone.
@@ -41,8 +48,20 @@ contact_faces(Scene, Footprint, Faces) :-
     mregion_reach(Scene, Footprint, Around),
     travel_obstacles(Scene, Index),
     indexed_obstacles(Index, Around, Static),
-    mregions_among(Scene, Footprint, Static, MRegions),
-    findall(D, member(mregion(D, _, true, _, _), MRegions), Faces).
+    pose_travels(Scene, Footprint, Travels),
+    robot_radius(Scene, Radius),
+    contact_wedge(Least),
+    findall(D, ( nth1(I, Travels, Travel-_),
+                 nth1(I, ['+x', '-x', '+y', '-y'], D),
+                 Depth is max(Least, 2 * Radius - Travel),
+                 face_region(Scene, Footprint, Static, D, Depth, mregion(D, _, true, _, _)) ),
+            Faces).
+
+%! contact_wedge(-Metres) is det.
+%  The room beside a face below which the robot cannot get at it: twice the contact slop.
+contact_wedge(Gap) :-
+    contact_slop(Slop),
+    Gap is 2 * Slop.
 
 %! contact_allowed(+Scene, +Footprint, +Faces, +X, +Y) is semidet.
 %

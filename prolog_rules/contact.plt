@@ -21,8 +21,16 @@ test(a_face_in_a_wall_is_none, [true(Faces == ['-x', '+y', '-y'])]) :-
 test(a_face_the_body_forbids_is_none, [true(Faces == ['+x', '-x'])]) :-
     faces(cart, [], Faces).
 
-test(a_face_outside_the_workspace_is_none, [true(Faces == ['+x', '+y', '-y'])]) :-
+test(a_face_with_room_before_the_workspace_edge_is_one, [true(Faces == ['+x', '-x', '+y', '-y'])]) :-
+    % 0.1 m from the border: less than the robot, but room to wedge into (the paper: outside)
     faces('edge-box', [], Faces).
+
+test(a_face_flush_against_the_workspace_edge_is_none, [true(Faces == ['+x', '+y', '-y'])]) :-
+    faces('edge-box', [pose('edge-box', 5.8, 3.0, 0.0)], Faces).
+
+test(a_face_a_little_off_a_wall_is_one, [true(Faces == ['+x', '-x', '+y', '-y'])]) :-
+    % the wall box moved 2 cm off the wall's right face
+    faces('wall-box', [pose('wall-box', 2.32, 2.0, 0.0)], Faces).
 
 test(a_movable_occupant_leaves_the_face, [true(Faces == ['+x', '-x', '+y', '-y'])]) :-
     % the cart below the free box fills its +y push's mRegion (the paper's rule: inactive)

@@ -7,6 +7,7 @@
       near_footprints/4,         % +Footprints, +Body, +Around, -Near
       body_mregions/4,           % +Scene, +Footprints, +Body, -MRegions
       mregions_among/4,          % +Scene, +Footprint, +Near, -MRegions
+      face_region/6,             % +Scene, +Footprint, +Near, +Direction, +Depth, -MRegion
       mregion_reach/3,           % +Scene, +Footprint, -Around
       mregion_polygon/6,         % +Pose, +Size, +Radius, +Direction, -Corners, -Face
       inside_workspace/3         % +Scene, +X, +Y
@@ -122,14 +123,23 @@ mregion_reach(Scene, fp(_, _, _, bbox(X0, Y0, X1, Y1)), bbox(AX0, AY0, AX1, AY1)
 %! mregions_among(+Scene, +Footprint, +Near:list, -MRegions:list) is det.
 %  The four mRegions, as body_mregions/4 gives them, of the body of Footprint among the
 %  footprints Near (those that may occupy them).
-mregions_among(Scene, fp(Body, Pose, _, _), Near, MRegions) :-
-    body_size(Scene, Body, SX, SY),
+mregions_among(Scene, Footprint, Near, MRegions) :-
     robot_radius(Scene, Radius),
     Depth is 2 * Radius,
+    push_directions(Directions),
+    maplist(face_region_at(Scene, Footprint, Near, Depth), Directions, MRegions).
+
+face_region_at(Scene, Footprint, Near, Depth, Direction, MRegion) :-
+    face_region(Scene, Footprint, Near, Direction, Depth, MRegion).
+
+%! face_region(+Scene, +Footprint, +Near:list, +Direction, +Depth, -MRegion) is det.
+%  The region Depth deep beside the face behind a push along Direction of the body of
+%  Footprint, with its status among Near as an mRegion has it (an mRegion is 2 radius deep).
+face_region(Scene, fp(Body, Pose, _, _), Near, Direction, Depth, MRegion) :-
+    body_size(Scene, Body, SX, SY),
     pose_frame(Pose, Frame),
     HX is SX / 2, HY is SY / 2,
-    push_directions(Directions),
-    maplist(mregion(Scene, Body, Near, Frame, HX, HY, Depth), Directions, MRegions).
+    mregion(Scene, Body, Near, Frame, HX, HY, Depth, Direction, MRegion).
 
 %  mregion(+Scene, +Body, +Near, +Frame, +HX, +HY, +Depth, +Direction, -MRegion): the mRegion
 %  along Direction of Body (half sizes HX, HY, in Frame), Near its neighbours.

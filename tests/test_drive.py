@@ -111,9 +111,10 @@ def test_the_knowledge_of_the_pair_opens_the_gap(guide_of_pair):
     state = system.start()
     found = movables_near(guide, state, [state[:2], np.array([2.0, 2.5])])
     a, b = found
-    # the faces beside the gap may be touched, those beside the walls (0.25 m off) may not
-    assert (a.contact["-x"], a.contact["+x"], b.contact["+x"], b.contact["-x"]) == (True, False, True, False)
-    # and pushed from the gap, each gives 0.25 m toward its wall
+    # every face may be touched: those beside the walls too, 0.25 m off them, since each box can
+    # give the rest of the robot's width toward the other
+    assert all(a.contact.values()) and all(b.contact.values())
+    # pushed from the gap, each gives 0.25 m toward its wall
     assert round(a.travel["-x"], 6) == round(b.travel["+x"], 6) == 0.25
 
 
