@@ -15,22 +15,23 @@ with autDistance = the automaton's letters-to-acceptance, ε when accepting; an 
 1 / (weight(a) · weight(b)). The lead is the cheapest path from the start high-level state to an
 accepting one. With knowledge, a triangle may cost more (`triangle_cost`, a factor per triangle:
 planner_backend/guidance.py makes those covered by a box cost what clearing it costs): its area
-counts divided by that factor. Departures from OMPL, each for speed in Python:
-- the product graph is never built: Dijkstra generates successors on the fly from the triangle
-  adjacency and a precomputed transition table, and stops at the first accepting state it
-  settles (the cheapest one; OMPL runs Dijkstra to completion and then picks it);
+counts divided by that factor. As OMPL, Dijkstra runs to completion and the cheapest accepting
+state is picked (scipy's, on the product graph's edges, found once from the triangle adjacency
+and the automaton's transitions; only the costs are new for each lead); accepting states have no
+edges out, so a lead ends at the first it reaches. Departure from OMPL, for speed in Python:
 - the weighted choice over the available states reads the current weights directly (the set is
   as long as the lead at most), instead of keeping a PDF tree in step with every update.
 """
 
 from __future__ import annotations
 
-import heapq
 import math
 from bisect import bisect_right
 from itertools import accumulate
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
 
 #: OMPL's `std::numeric_limits<double>::epsilon()` as the distance of accepting states.
 ACCEPTING_DISTANCE = np.finfo(float).eps
@@ -69,6 +70,7 @@ class ProductGraph:
         self._selections = [0] * size
         self._motion_count = [0] * size
         self.weight = [a / w for a, w in zip(self._area, self._aut_weight)]
+        self._edges = self._product_edges()
         self._motions: dict[int, list] = {}
         self._motion_weights: dict[int, list[float]] = {}
         self.available: list[int] = []
@@ -91,39 +93,43 @@ class ProductGraph:
 
     # --- DiscretePlanning -----------------------------------------------------------------
 
-    def lead(self, start: int) -> list[int] | None:
-        """The cheapest high-level path from `start` to an accepting state (Dijkstra), or None
-        when no accepting state can be reached in the product graph."""
+    def _product_edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """The edges of the product graph, as the high-level states they join (a, b): from every
+        triangle to each neighbour, in every automaton state that is not rejected there, but from
+        accepting states (a lead ends at the first it reaches)."""
         z_count = self.num_states
-        label, neighbors, next_state, weight = self._label, self._neighbors, self.next_state, self.weight
-        accepting = self.accepting
-        best = {start: 0.0}
-        parent = {start: -1}
-        heap = [(0.0, start)]
-        while heap:
-            d, h = heapq.heappop(heap)
-            if d > best[h]:
-                continue
-            t, z = divmod(h, z_count)
-            if z in accepting:
-                path = []
-                while h >= 0:
-                    path.append(h)
-                    h = parent[h]
-                return path[::-1]
-            letter, wh = label[t], weight[h]
-            for t2 in neighbors[t]:
-                l2 = label[t2]
-                z2 = z if l2 == letter else next_state[z][l2]
-                if z2 < 0:
-                    continue
-                h2 = t2 * z_count + z2
-                nd = d + 1.0 / (wh * weight[h2])
-                if nd < best.get(h2, math.inf):
-                    best[h2] = nd
-                    parent[h2] = h
-                    heapq.heappush(heap, (nd, h2))
-        return None
+        label = np.asarray(self._label)
+        src = np.array([t for t, row in enumerate(self._neighbors) for _ in row], dtype=np.int64)
+        dst = np.array([u for row in self._neighbors for u in row], dtype=np.int64)
+        step = np.asarray(self.next_state, dtype=np.int64).reshape(z_count, -1)  # (z, letter)
+        z = np.arange(z_count)
+        same = (label[src] == label[dst])[:, None]
+        after = np.where(same, z[None, :], step[:, label[dst]].T)  # (edges, z)
+        keep = (after >= 0) & ~np.isin(z, list(self.accepting))[None, :]
+        a = (src[:, None] * z_count + z[None, :])[keep]
+        b = (dst[:, None] * z_count + after)[keep]
+        return a, b
+
+    def lead(self, start: int) -> list[int] | None:
+        """The cheapest high-level path from `start` to an accepting state (Dijkstra, scipy's, on
+        the product graph with the weights of now), or None when no accepting state can be
+        reached. Of accepting states as cheap, the lowest numbered."""
+        a, b = self._edges
+        size = len(self.weight)
+        weight = np.asarray(self.weight)
+        graph = csr_matrix((1.0 / (weight[a] * weight[b]), (a, b)), shape=(size, size))
+        distances, predecessors = dijkstra(graph, indices=start, return_predecessors=True)
+        z = np.arange(size) % self.num_states
+        accepting = np.isin(z, list(self.accepting)) & np.isfinite(distances)
+        if not accepting.any():
+            return None
+        best = np.flatnonzero(accepting)
+        h = int(best[np.argmin(distances[best])])
+        path = []
+        while h >= 0:
+            path.append(h)
+            h = int(predecessors[h]) if h != start else -1
+        return path[::-1]
 
     # --- the tree's coverage of the high level --------------------------------------------
 
