@@ -79,7 +79,7 @@ def automaton(body):
     """The deterministic automaton of a co-safe formula over its propositions, `props` and ""
     (docs/CONTRACT.md, section 3, `ontoplan automaton`); with `trace`, its run."""
     from kb import ltl
-    from planner_backend.automaton import build_automaton
+    from planner_backend.search.automaton import build_automaton
 
     nnf = ltl.normalize(body["formula"])
     if len(set(body["props"]) | ltl.propositions(nnf)) > LIGHT_LETTERS:

@@ -1,5 +1,5 @@
 """Plan jobs on a Dask cluster (`ontoplan serve --dask-scheduler tcp://HOST:8786`): the service's
-side of planner_backend/dask_plan_job.py.
+side of planner_backend/jobs/dask_plan_job.py.
 
 Every job is handed to the scheduler at once (the cluster's worker threads decide how many run);
 its task asks this service for knowledge over HTTP, at the URL and with the token `PlanJobs`
@@ -66,7 +66,7 @@ class DaskJobs:
 
     def submit(self, job, service: dict) -> None:
         """Hand `job` to the scheduler; `service` is `{"url", "token"}` for its knowledge."""
-        from planner_backend.dask_plan_job import run_on_worker
+        from planner_backend.jobs.dask_plan_job import run_on_worker
 
         key = f"ontoplan-plan-{job.id}-{uuid.uuid4().hex[:6]}"
         options = {k: v for k, v in job.request.items() if k != "scene_id"}
@@ -87,7 +87,7 @@ class DaskJobs:
         """Ask a running job to stop; it is given up after `cancel_grace` seconds."""
         from distributed import Event
 
-        from planner_backend.dask_plan_job import stop_event_name
+        from planner_backend.jobs.dask_plan_job import stop_event_name
 
         Event(stop_event_name(job.id), client=self.client).set()
         self._stopping.setdefault(job.id, time.monotonic())
@@ -96,7 +96,7 @@ class DaskJobs:
         """Ask the task of a job of an earlier run of the service (which died) to stop."""
         from distributed import Event
 
-        from planner_backend.dask_plan_job import stop_event_name
+        from planner_backend.jobs.dask_plan_job import stop_event_name
 
         Event(stop_event_name(job_id), client=self.client).set()
 
@@ -205,6 +205,6 @@ class DaskJobs:
         if self._stopping.pop(job_id, None) is not None:
             from distributed import Event
 
-            from planner_backend.dask_plan_job import stop_event_name
+            from planner_backend.jobs.dask_plan_job import stop_event_name
 
             Event(stop_event_name(job_id), client=self.client).clear()

@@ -1,4 +1,4 @@
-"""Plan jobs: `planner_backend.plan_job` in a process of its own per job, or as a task of a Dask
+"""Plan jobs: `planner_backend.jobs.plan_job` in a process of its own per job, or as a task of a Dask
 cluster, behind a bounded queue; every job stored on disk.
 
 The local pool (the default): each job runs in a fresh process (multiprocessing, spawn: no state
@@ -88,7 +88,7 @@ def run_job(scene_doc: dict, options: dict, out_dir: str, events, cancel, servic
     _end_with_the_service(service)
     try:
         from kb.local import LocalKnowledgeBase
-        from planner_backend.plan_job import plan_job
+        from planner_backend.jobs.plan_job import plan_job
 
         kb = LocalKnowledgeBase()
         plan = plan_job(scene_doc, options, out_dir, kb=kb, progress=lambda p: events.put(("progress", p)),
@@ -116,7 +116,7 @@ def _end_with_the_service(service: int) -> None:
 def job_deadline(request: dict) -> float:
     """Seconds a job may run before it counts as overrun: its planning time limit and OVERRUN,
     and for each world it executes every re-plan's time limit and OVERRUN_PER_WORLD."""
-    from planner_backend.execution import MAX_REPLANS
+    from planner_backend.execution.executor import MAX_REPLANS
 
     time_limit = request.get("time_limit", 60.0)
     worlds = request.get("worlds") or 0

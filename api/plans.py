@@ -12,7 +12,7 @@ from api.auth import requires_token
 from api.problems import Problem
 from api.schemas import FORMULA_RULES, PlanCreated, PlanJob, PlanJobList, PlanRequest, Trajectory
 from kb import ltl
-from planner_backend.model_error import check_scene
+from planner_backend.execution.model_error import check_scene
 
 blp = Blueprint("plans", __name__, url_prefix="/v1/plans", description="plan jobs (Algorithm 3)")
 

@@ -606,7 +606,7 @@ class PlanRequest(ma.Schema):
     time_limit = number(load_default=60.0, validate=validate.Range(min=0, max=MAX_PLAN_TIME, min_inclusive=False))
     knowledge = StrictBoolean(load_default=True)
     planner = fields.String(load_default="ltl", validate=validate.OneOf(["ltl", "rrt", "kpiece1", "est"]))
-    # execution under model error (planner_backend/model_error.py, execution.py), as `ontoplan
+    # execution under model error (planner_backend/execution/model_error.py, execution.py), as `ontoplan
     # plan --robustness` and `ontoplan execute` take it; the plan gets `robustness`, `execution`
     robustness = integer(validate=validate.Range(min=1, max=MAX_ROBUSTNESS_WORLDS), metadata={
         "description": "replay the plan open-loop in this many sampled true worlds; the plan's "

@@ -21,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_kb import machine  # noqa: E402
-from planner_backend.automaton import build_automaton  # noqa: E402
+from planner_backend.search.automaton import build_automaton  # noqa: E402
 
 
 def chain(op: str, operands: list[tuple]) -> tuple:

@@ -24,10 +24,10 @@ sys.path.insert(0, str(ROOT))
 
 from kb.ltl import normalize  # noqa: E402
 from kb.scene_files import load_scene  # noqa: E402
-from planner_backend.automaton import build_automaton  # noqa: E402
-from planner_backend.car import CarSystem  # noqa: E402
-from planner_backend.decomposition import TriangularDecomposition  # noqa: E402
-from planner_backend.ltl_planner import LTLPlanner  # noqa: E402
+from planner_backend.search.automaton import build_automaton  # noqa: E402
+from planner_backend.robots.car import CarSystem  # noqa: E402
+from planner_backend.search.decomposition import TriangularDecomposition  # noqa: E402
+from planner_backend.search.ltl_planner import LTLPlanner  # noqa: E402
 from planner_backend.plan import DIRECTED_PROBABILITY  # noqa: E402
 
 DEFAULT_SCENE = ROOT / "scenes" / "car-ltl-demo.yaml"
@@ -53,7 +53,7 @@ def run(planner: str, scene, decomposition, automaton, seed: int, time_limit: fl
         result = LTLPlanner(car, decomposition, automaton, seed=seed,
                             directed_probability=directed_probability).solve(time_limit)
     else:
-        from planner_backend.ompl_planners import solve_with_ompl
+        from planner_backend.search.ompl_planners import solve_with_ompl
 
         result = solve_with_ompl(planner, car, decomposition, automaton, seed=seed, time_limit=time_limit)
     correct = result.solved and automaton.accepts(replayed_trace(car, decomposition, result))

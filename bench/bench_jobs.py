@@ -9,7 +9,7 @@ For every setup, a fresh `ontoplan serve` on a free loopback port (a data direct
 `local:N` with `--plan-workers N`, `dask:N` with `--dask-scheduler` of a LocalCluster started
 here (the scheduler in this process, N worker processes of one thread each, whose plan jobs ask
 the service for knowledge over HTTP). The jobs are the generated scenes of the generalization
-families (planner_backend/scenegen.py: job i is family i mod 6, variant 1 + i div 6), knowledge
+families (planner_backend/bench/scenegen.py: job i is family i mod 6, variant 1 + i div 6), knowledge
 mode, seed 1, all submitted at once, then waited for. Reported per setup: the wall time from the
 first submission to the last end and jobs per minute; the service process's CPU per job, its own
 and its reaped children's (the local pool's plan processes); the knowledge questions per job
@@ -36,8 +36,8 @@ import psutil
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from bench_http import TOKEN, start_server  # noqa: E402
-from planner_backend.bench_machine import code_version, machine_description  # noqa: E402
-from planner_backend.scenegen import FAMILIES, family_scene  # noqa: E402
+from planner_backend.bench.machine import code_version, machine_description  # noqa: E402
+from planner_backend.bench.scenegen import FAMILIES, family_scene  # noqa: E402
 
 HEADERS = {"Authorization": f"Bearer {TOKEN}"}
 

@@ -22,9 +22,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from kb.scene_files import load_scene  # noqa: E402
-from planner_backend.bench_machine import machine_description  # noqa: E402
-from planner_backend.bench_pool import run_specs  # noqa: E402
-from planner_backend.bench_run import RunSpec  # noqa: E402
+from planner_backend.bench.machine import machine_description  # noqa: E402
+from planner_backend.bench.pool import run_specs  # noqa: E402
+from planner_backend.bench.run import RunSpec  # noqa: E402
 
 SCENES = ("scenes/scenario-a.yaml", "scenes/scenario-b.yaml")
 CONFIGS = ("knowledge", "no-knowledge")

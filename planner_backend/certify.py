@@ -17,17 +17,17 @@ import numpy as np
 import shapely
 
 from kb.scene import Scene
-from planner_backend.automaton import build_automaton
+from planner_backend.search.automaton import build_automaton
 from planner_backend.system import KnowledgeBase, knowledge_base
 
 
 def replay_system(scene: Scene):
     """A fresh, knowledge-free system for `scene`'s robot."""
     if scene.robot.model == "car":
-        from planner_backend.car import CarSystem
+        from planner_backend.robots.car import CarSystem
 
         return CarSystem(scene)
-    from planner_backend.push_system import PushSystem
+    from planner_backend.robots.push_system import PushSystem
 
     return PushSystem(scene, None, None, knowledge=False)
 

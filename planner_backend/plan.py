@@ -41,10 +41,10 @@ def _check_arguments(scene: Scene, formula, planner: str, time_limit: float):
 
 def _make_system(scene: Scene, kb: KnowledgeBase, scene_id: str, knowledge: bool):
     if scene.robot.model == "car":
-        from planner_backend.car import CarSystem
+        from planner_backend.robots.car import CarSystem
 
         return CarSystem(scene)
-    from planner_backend.push_system import PushSystem
+    from planner_backend.robots.push_system import PushSystem
 
     return PushSystem(scene, kb, scene_id, knowledge=knowledge)
 
@@ -52,7 +52,7 @@ def _make_system(scene: Scene, kb: KnowledgeBase, scene_id: str, knowledge: bool
 def _solve(planner: str, system, decomposition, automaton, *, seed, time_limit, progress, should_stop,
            guidance=None):
     if planner == "ltl":
-        from planner_backend.ltl_planner import LTLPlanner
+        from planner_backend.search.ltl_planner import LTLPlanner
 
         knowledge = {} if guidance is None else {
             "triangle_cost": guidance.triangle_cost(decomposition),
@@ -61,7 +61,7 @@ def _solve(planner: str, system, decomposition, automaton, *, seed, time_limit, 
                           should_stop=should_stop,
                           directed_probability=DIRECTED_PROBABILITY[system.scene.robot.model],
                           **knowledge).solve(time_limit)
-    from planner_backend.ompl_planners import solve_with_ompl
+    from planner_backend.search.ompl_planners import solve_with_ompl
 
     return solve_with_ompl(planner, system, decomposition, automaton, seed=seed, time_limit=time_limit,
                            progress=progress, should_stop=should_stop)
@@ -71,7 +71,7 @@ def _robot_and_bodies(scene: Scene, states) -> tuple[np.ndarray, np.ndarray]:
     """Robot poses (n, 3) and movable-body poses (n, k, 3) of replayed states, for either model."""
     if scene.robot.model == "car":
         return np.asarray(states, dtype=float).reshape(-1, 3), np.zeros((len(states), 0, 3))
-    from planner_backend.physics import BODY_FIELDS, ROBOT_FIELDS
+    from planner_backend.robots.physics import BODY_FIELDS, ROBOT_FIELDS
 
     array = np.asarray(states, dtype=float)
     robot = np.column_stack([array[:, 0], array[:, 1], np.zeros(len(array))])
@@ -81,7 +81,7 @@ def _robot_and_bodies(scene: Scene, states) -> tuple[np.ndarray, np.ndarray]:
 
 def _pushing_steps(bodies: np.ndarray) -> np.ndarray:
     """(n,) whether a movable body moved in the step that reached each state."""
-    from planner_backend.push_system import MOVE_TOLERANCE
+    from planner_backend.robots.push_system import MOVE_TOLERANCE
 
     moved = np.zeros(len(bodies), dtype=bool)
     if bodies.shape[1]:
@@ -147,7 +147,7 @@ def solve_plan(scene: Scene, *, formula: str | None = None, seed: int = 0, time_
                should_stop: Callable[[], bool] | None = None, trace_prefix: Sequence[str] = ()) -> Solution:
     """`run_plan` without the files, keeping the planner's result and the replay's states.
 
-    `trace_prefix` plans the rest of a task already under way (planner_backend/execution.py):
+    `trace_prefix` plans the rest of a task already under way (planner_backend/execution/executor.py):
     the letters the trace has read so far, the region of the scene's start last; the planner
     starts from the automaton state they lead to, and certification judges φ on the prefix
     followed by the replay's trace (`trace` is the replay's own)."""
@@ -163,9 +163,9 @@ def solve_plan(scene: Scene, *, formula: str | None = None, seed: int = 0, time_
     if not evaluation["feasible"] or psi is None:
         return Solution(out)
 
-    from planner_backend.automaton import build_automaton
+    from planner_backend.search.automaton import build_automaton
     from planner_backend.certify import certify
-    from planner_backend.decomposition import TriangularDecomposition
+    from planner_backend.search.decomposition import TriangularDecomposition
 
     automaton = build_automaton(kb.normal_form(psi), scene.proposition_names)
     if trace_prefix:
@@ -175,7 +175,7 @@ def solve_plan(scene: Scene, *, formula: str | None = None, seed: int = 0, time_
         automaton = dataclasses.replace(automaton, initial=initial)
     guidance = None
     if knowledge and planner == "ltl" and scene.robot.model == "sphere":
-        from planner_backend.guidance import knowledge_guidance
+        from planner_backend.guidance.knowledge import knowledge_guidance
 
         guidance = knowledge_guidance(scene, evaluation["bodies"])
         decomposition = TriangularDecomposition(scene, obstacles=guidance.obstacles)

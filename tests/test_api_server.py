@@ -127,7 +127,7 @@ def test_plan_job_cancelled_and_queue_bound(server):
     # A job that lasts: the simple planner (no knowledge) on a box flush against a wall across a
     # door searches for tens of seconds, where the knowledge-guided one may be done before its
     # first progress report.
-    from planner_backend.scenegen import family_scene
+    from planner_backend.bench.scenegen import family_scene
 
     doc = family_scene("flush", 1)
     requests.put(f"{server.url}/v1/scenes/{doc['name']}", json=doc, headers=server.headers,

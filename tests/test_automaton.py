@@ -8,7 +8,7 @@ import pytest
 
 from kb import ltl
 from ontoplan.cli import main
-from planner_backend.automaton import build_automaton
+from planner_backend.search.automaton import build_automaton
 
 
 def automaton(text, letters=()):

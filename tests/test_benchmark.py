@@ -8,11 +8,11 @@ import pytest
 
 from kb.errors import BadInput
 from ontoplan.cli import main as cli_main
-from planner_backend.bench_pool import run_specs
-from planner_backend.bench_run import RunSpec, execute_run
-from planner_backend.benchmark import run_campaign, summarize
-from planner_backend.ompl_benchmark_log import PLANNER_STATUS, format_log
-from planner_backend.planner_arena import build_database
+from planner_backend.bench.pool import run_specs
+from planner_backend.bench.run import RunSpec, execute_run
+from planner_backend.bench.campaign import run_campaign, summarize
+from planner_backend.bench.ompl_log import PLANNER_STATUS, format_log
+from planner_backend.bench.planner_arena import build_database
 
 #: A robot next to its one region in an open room: every configuration solves it in a moment.
 TINY = {
@@ -152,7 +152,7 @@ def test_small_campaign_through_the_cli(tmp_path, capsys):
 def test_cli_benchmarks_a_generated_family_scene(tmp_path, capsys):
     from kb.scene import scene_from_dict
     from kb.scene_files import load_scene
-    from planner_backend.scenegen import family_scene
+    from planner_backend.bench.scenegen import family_scene
 
     out = tmp_path / "out"
     code = cli_main(["bench", "--generate", "turned=3", "--runs", "1", "--time-limit", "20",

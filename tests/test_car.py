@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from kb.scene import scene_from_dict
-from planner_backend.car import CarSystem
+from planner_backend.robots.car import CarSystem
 
 
 def car_scene(start=(1.0, 1.0, 0.0), **robot):

@@ -12,8 +12,8 @@ from shapely.geometry import box as shapely_box
 from kb.errors import BadInput
 from kb.local import LocalKnowledgeBase
 from kb.scene import scene_from_dict
-from planner_backend.clutter_scenes import CLUTTER_FAMILIES, CLUTTER_SIZES, clutter_scene
-from planner_backend.scenegen import family_scene, parse_generate, write_scene
+from planner_backend.bench.clutter_scenes import CLUTTER_FAMILIES, CLUTTER_SIZES, clutter_scene
+from planner_backend.bench.scenegen import family_scene, parse_generate, write_scene
 from kb.scene_files import parse_scene_text
 from test_scenegen import reachable_free_space as reachable_around
 

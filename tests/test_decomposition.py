@@ -7,7 +7,7 @@ import shapely
 from shapely.geometry import Point, Polygon, box
 
 from kb.scene import scene_from_dict
-from planner_backend.decomposition import TriangularDecomposition
+from planner_backend.search.decomposition import TriangularDecomposition
 
 
 def tricky_scene():

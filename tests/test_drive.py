@@ -12,12 +12,12 @@ import pytest
 
 from kb.local import LocalKnowledgeBase
 from kb.scene import scene_from_dict
-from planner_backend.decomposition import TriangularDecomposition
-from planner_backend.drive import Drive, movables_near
-from planner_backend.guidance import knowledge_guidance
-from planner_backend.navigation import GridNavigator, Movable
-from planner_backend.planar import rectangle
-from planner_backend.push_system import PushSystem
+from planner_backend.search.decomposition import TriangularDecomposition
+from planner_backend.guidance.drive import Drive, movables_near
+from planner_backend.guidance.knowledge import knowledge_guidance
+from planner_backend.guidance.navigation import GridNavigator, Movable
+from kb.planar import rectangle
+from planner_backend.robots.push_system import PushSystem
 
 ROBOT = {"model": "sphere", "radius": 0.2, "mass": 1.0, "max_force": 10.0, "max_speed": 1.0}
 DIRECTIONS = ("+x", "-x", "+y", "-y")

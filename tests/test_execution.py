@@ -17,10 +17,10 @@ from kb.errors import BadInput
 from kb.local import LocalKnowledgeBase
 from kb.scene import GRAVITY, scene_from_dict
 from planner_backend.certify import accepts, certify, collapse, region_letters
-from planner_backend.execution import Executor, Plan, open_loop_succeeds, robustness
-from planner_backend.model_error import ErrorModel, TrueWorld, sample_world, sample_worlds
+from planner_backend.execution.executor import Executor, Plan, open_loop_succeeds, robustness
+from planner_backend.execution.model_error import ErrorModel, TrueWorld, sample_world, sample_worlds
 from planner_backend.plan import solve_plan
-from planner_backend.scenegen import family_scene
+from planner_backend.bench.scenegen import family_scene
 from test_push_system import push_scene
 
 TEN_PERCENT = ErrorModel(mass=0.1, friction=0.1, pose=0.02, actuation=0.1)

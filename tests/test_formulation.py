@@ -176,7 +176,7 @@ def test_protege_edit_of_gravity_reaches_the_rules_and_physics(tmp_path):
     robot's 4 N (immovable, and the robot cannot slide it); at 3 m/s² it needs 1.5 N."""
     from kb.engine import Var, get_engine
     from kb.local import LocalKnowledgeBase
-    from planner_backend.physics import ROBOT_FIELDS, PhysicsWorld
+    from planner_backend.robots.physics import ROBOT_FIELDS, PhysicsWorld
 
     scene = tiny(robot={"model": "sphere", "radius": 0.2, "mass": 1.0, "start": [2.6, 3.0, 0.0],
                         "max_force": 4.0, "max_speed": 1.0})

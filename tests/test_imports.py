@@ -1,7 +1,8 @@
 """No import cycles among the project's Python packages: a module's imports (at its top and
 inside its functions alike) are read with `ast`, and the graph of project-internal imports
-must be acyclic, module by module and package by package (kb below planner_backend below api
-below ontoplan). A cycle found is named in the failure, so it cannot come back unnoticed."""
+must be acyclic, module by module, package by package (kb below planner_backend below api
+below ontoplan) and room by room of the planner's package (its folders, and the modules at its
+root each on its own). A cycle found is named in the failure, so it cannot come back unnoticed."""
 
 from __future__ import annotations
 
@@ -82,7 +83,7 @@ def test_the_graph_holds_the_known_edges():
     """The graph is not empty by mistake: edges every reader of the code can see are in it."""
     graph = import_graph()
     assert "kb.engine" in graph["kb.local"]
-    assert "planner_backend.plan_job" in graph["api.jobs"]  # an import inside a function
+    assert "planner_backend.jobs.plan_job" in graph["api.jobs"]  # an import inside a function
     assert "ontoplan.commands" in graph["ontoplan.cli"]
 
 
@@ -99,3 +100,23 @@ def test_no_import_cycle_between_packages():
         targets.discard(package)
     cycle = cycle_in(packages)
     assert cycle is None, "import cycle between packages: " + " -> ".join(cycle)
+
+
+def room_of(module: str) -> str:
+    """The room of a module of planner_backend: its folder (`planner_backend.search`), or the
+    module itself at the package's root (`planner_backend.plan`)."""
+    parts = module.split(".")
+    return ".".join(parts[:2])
+
+
+def test_no_import_cycle_between_the_rooms_of_the_planner():
+    rooms: dict[str, set[str]] = {}
+    for module, targets in import_graph().items():
+        if module.startswith("planner_backend."):
+            room = rooms.setdefault(room_of(module), set())
+            room.update(room_of(t) for t in targets if t.startswith("planner_backend."))
+    assert {"planner_backend.search", "planner_backend.robots", "planner_backend.plan"} <= set(rooms)
+    for room, targets in rooms.items():
+        targets.discard(room)
+    cycle = cycle_in(rooms)
+    assert cycle is None, "import cycle between the planner's rooms: " + " -> ".join(cycle)

@@ -1,7 +1,7 @@
 """ARCHITECTURE.md's layout table matches the files: every module of the packages and of the
-rule base (the files directly in their folders) is named in it exactly once, each folder below
-them is named, and every path it names exists. Each module opens with a comment that says what
-it holds."""
+rule base (the files directly in their folders, and in the rooms of the planner's package) is
+named in it exactly once, each folder below them is named, and every path it names exists. Each
+module opens with a comment that says what it holds."""
 
 from __future__ import annotations
 
@@ -15,6 +15,9 @@ from kb.paths import ROOT
 
 FOLDERS = ("kb", "planner_backend", "api", "ontoplan", "prolog_rules")
 SOURCES = ("*.py", "*.pl")
+#: The package whose folders are rooms of its concepts (search, robots, guidance, ...): their
+#: modules are in the table one by one, as the package's own.
+ROOMS = "planner_backend"
 
 
 def layout_paths() -> Counter:
@@ -26,8 +29,14 @@ def layout_paths() -> Counter:
 
 
 def modules() -> list[str]:
-    return sorted(str(p.relative_to(ROOT)) for folder in FOLDERS for pattern in SOURCES
-                  for p in (ROOT / folder).glob(pattern))
+    found = {p for folder in FOLDERS for pattern in SOURCES for p in (ROOT / folder).glob(pattern)}
+    found |= {p for p in (ROOT / ROOMS).glob("*/*.py")}
+    return sorted(str(p.relative_to(ROOT)) for p in found)
+
+
+def test_the_planner_has_rooms():
+    """The rooms are seen: modules in folders of the planner's package are in the list."""
+    assert "planner_backend/search/automaton.py" in modules()
 
 
 def test_every_module_is_in_the_layout_once():

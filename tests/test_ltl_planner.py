@@ -4,13 +4,13 @@ answer replays, its trace satisfies the formula, and it is a function of its see
 import pytest
 from shapely.geometry import Point
 
-import planner_backend.ltl_planner as ltl_planner
+import planner_backend.search.ltl_planner as ltl_planner
 from kb.ltl import normalize, satisfies
 from kb.scene import scene_from_dict
-from planner_backend.automaton import build_automaton
-from planner_backend.car import CarSystem
-from planner_backend.decomposition import TriangularDecomposition
-from planner_backend.ltl_planner import LTLPlanner
+from planner_backend.search.automaton import build_automaton
+from planner_backend.robots.car import CarSystem
+from planner_backend.search.decomposition import TriangularDecomposition
+from planner_backend.search.ltl_planner import LTLPlanner
 
 SEQUENCE = "F (p1 & F p2)"
 
@@ -117,7 +117,7 @@ def test_cancel_and_progress(monkeypatch):
 
 @pytest.mark.parametrize("name", ["rrt", "kpiece1", pytest.param("est", marks=pytest.mark.slow)])
 def test_ompl_planners_solve_a_tiny_car_problem(name):
-    from planner_backend.ompl_planners import solve_with_ompl
+    from planner_backend.search.ompl_planners import solve_with_ompl
 
     scene, ast, decomposition, automaton = wall_problem("F p1 & G !p2", start=(0.6, 2.0, -1.5))
     result = solve_with_ompl(name, CarSystem(scene), decomposition, automaton, seed=2, time_limit=20.0)
@@ -130,7 +130,7 @@ def test_ompl_planners_solve_a_tiny_car_problem(name):
 
 
 def test_unknown_ompl_planner_is_refused():
-    from planner_backend.ompl_planners import solve_with_ompl
+    from planner_backend.search.ompl_planners import solve_with_ompl
 
     scene, _, decomposition, automaton = wall_problem()
     with pytest.raises(ValueError, match="unknown OMPL planner 'sst'"):

@@ -5,7 +5,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from kb import ltl
-from planner_backend.automaton import build_automaton
+from planner_backend.search.automaton import build_automaton
 
 PROPS = ["a", "b", "c"]
 LETTERS = ["", *PROPS, "d"]  # "d": a region the formulas never mention

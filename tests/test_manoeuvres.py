@@ -15,15 +15,15 @@ from hypothesis import given, settings, strategies as st
 
 from kb.local import LocalKnowledgeBase
 from kb.scene import scene_from_dict
-from planner_backend.decomposition import TriangularDecomposition
-from planner_backend.guidance import knowledge_guidance
-from planner_backend.manoeuvres import PUSH_SPEED, STAND_CLEARANCE, Manoeuvre, Push
-from planner_backend.planar import SLOP, clearing_distance, overlap_intervals, push_axis, rectangle
-from planner_backend.navigation import GridNavigator
+from planner_backend.search.decomposition import TriangularDecomposition
+from planner_backend.guidance.knowledge import knowledge_guidance
+from planner_backend.guidance.manoeuvres import PUSH_SPEED, STAND_CLEARANCE, Manoeuvre, Push
+from kb.planar import SLOP, clearing_distance, overlap_intervals, push_axis, rectangle
+from planner_backend.guidance.navigation import GridNavigator
 from planner_backend.plan import run_plan
-from planner_backend.product_graph import ProductGraph
-from planner_backend.automaton import build_automaton
-from planner_backend.push_system import PushSystem
+from planner_backend.search.product_graph import ProductGraph
+from planner_backend.search.automaton import build_automaton
+from planner_backend.robots.push_system import PushSystem
 from kb import ltl
 from test_push_system import push_scene
 

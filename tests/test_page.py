@@ -31,7 +31,7 @@ from selenium.webdriver.support.ui import WebDriverWait
 
 from conftest import ServerProcess
 from kb.paths import ROOT, SCENES
-from planner_backend.scenegen import family_scene
+from planner_backend.bench.scenegen import family_scene
 from test_push_system import push_scene
 
 CHROMIUM = "/usr/bin/chromium"

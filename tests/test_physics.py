@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from planner_backend.physics import BODY_FIELDS, ROBOT_FIELDS, PhysicsWorld
+from planner_backend.robots.physics import BODY_FIELDS, ROBOT_FIELDS, PhysicsWorld
 from test_push_system import BOX_CENTER, push_scene
 
 
@@ -131,7 +131,7 @@ def test_a_step_is_the_same_whatever_the_world_did_before(family, variant):
     both must give the same floats for the same step. The scenes have boxes lying against walls
     and boxes far from the robot, which restore leaves alone where it can."""
     from kb.scene import scene_from_dict
-    from planner_backend.scenegen import family_scene
+    from planner_backend.bench.scenegen import family_scene
 
     scene = scene_from_dict(family_scene(family, variant))
     tree, replay = PhysicsWorld(scene), PhysicsWorld(scene)

@@ -18,7 +18,7 @@ import pytest
 import requests
 
 from conftest import ServerProcess, free_port, knowledge_stack_modules, refusing_environment
-from planner_backend.scenegen import family_scene
+from planner_backend.bench.scenegen import family_scene
 from test_api_server import job_when, problem
 
 DASK = Path(sys.executable).parent / "dask"

@@ -5,9 +5,9 @@ import pytest
 
 from kb.ltl import normalize
 from kb.scene import scene_from_dict
-from planner_backend.automaton import build_automaton
-from planner_backend.decomposition import TriangularDecomposition
-from planner_backend.product_graph import ProductGraph
+from planner_backend.search.automaton import build_automaton
+from planner_backend.search.decomposition import TriangularDecomposition
+from planner_backend.search.product_graph import ProductGraph
 
 START = (2.0, 0.5)
 

@@ -15,8 +15,8 @@ import pytest
 
 from kb.local import LocalKnowledgeBase
 from kb.scene import scene_from_dict
-from planner_backend.physics import ROBOT_FIELDS
-from planner_backend.push_system import PushSystem
+from planner_backend.robots.physics import ROBOT_FIELDS
+from planner_backend.robots.push_system import PushSystem
 
 BOX_CENTER = (2.0, 1.2)
 

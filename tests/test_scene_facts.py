@@ -11,7 +11,7 @@ from kb.ntriples_writer import scene_to_ntriples
 from kb.paths import SCENES
 from kb.scene import scene_from_dict
 from kb.scene_files import load_scene
-from planner_backend.scenegen import family_scene, rooms_scene
+from planner_backend.bench.scenegen import family_scene, rooms_scene
 
 #: The fact tables of scene_kb, by name and arity (the scene's id their first argument).
 FACTS = [("workspace", 5), ("robot_radius", 2), ("robot_max_force", 2), ("robot_start", 4),

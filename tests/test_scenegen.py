@@ -11,8 +11,8 @@ from kb.errors import BadInput
 from kb.local import LocalKnowledgeBase
 from kb.scene import scene_from_dict
 from kb.scene_files import parse_scene_text
-from planner_backend.decomposition import TriangularDecomposition
-from planner_backend.scenegen import (FAMILIES, family_scene, generated_scene, parse_generate,
+from planner_backend.search.decomposition import TriangularDecomposition
+from planner_backend.bench.scenegen import (FAMILIES, family_scene, generated_scene, parse_generate,
                                       rooms_scene, sequence_formula, write_scene)
 
 VARIANTS = range(12)

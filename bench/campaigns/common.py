@@ -11,7 +11,7 @@ from datetime import datetime
 from pathlib import Path
 
 from kb.paths import ROOT
-from planner_backend.benchmark import code_version, machine_description, run_campaign
+from planner_backend.bench.campaign import code_version, machine_description, run_campaign
 
 
 def campaign_parser(description: str, *, runs: int, time_limit: float, out: str) -> argparse.ArgumentParser:

@@ -2,7 +2,7 @@
 
     .venv/bin/python bench/campaigns/generalization.py [--variants 1-4] [--runs 5] [--time-limit 60]
 
-Every family of planner_backend/scenegen.py (ALL_FAMILIES: the pushing problems and clutter, each
+Every family of planner_backend/bench/scenegen.py (ALL_FAMILIES: the pushing problems and clutter, each
 clutter scene of the size its variant draws) contributes one scene per variant (the
 variant is the generator's seed: `--variants 101-104` runs four scenes nobody has looked at),
 and scenarios A and B run beside them. Every scene is planned `--runs` times per configuration
@@ -22,7 +22,7 @@ from pathlib import Path
 from common import campaign_parser, campaign_summary, markdown_table, publish, report_header
 from kb.paths import SCENES
 from kb.scene_files import load_scene
-from planner_backend.scenegen import ALL_FAMILIES, family_scene
+from planner_backend.bench.scenegen import ALL_FAMILIES, family_scene
 
 CONFIGS = ["knowledge", "no-knowledge"]
 PAPER_SCENES = ("scenario-a", "scenario-b")

@@ -3,7 +3,7 @@
     .venv/bin/python bench/campaigns/locality.py [--sizes 10,50,100,400] [--variants 1-3] [--runs 1]
         [--families grid-open,clutter] [--time-limit 60]
 
-The clutter families (planner_backend/clutter_scenes.py) at each size hold about that many bodies
+The clutter families (planner_backend/bench/clutter_scenes.py) at each size hold about that many bodies
 around the same local clutter: the robot meets as many boxes per metre at every size, only the
 bodies far from it are more. Every scene is planned `--runs` times per configuration (one run at
 a time by default); the table gives per size and configuration the median over the runs of tree
@@ -19,7 +19,7 @@ from pathlib import Path
 
 from common import campaign_parser, campaign_summary, markdown_table, publish, report_header
 from generalization import parse_variants
-from planner_backend.scenegen import family_scene
+from planner_backend.bench.scenegen import family_scene
 
 CONFIGS = ["knowledge", "no-knowledge"]
 

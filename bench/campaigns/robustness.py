@@ -3,10 +3,10 @@
     nice -n 10 .venv/bin/python bench/campaigns/robustness.py [--worlds 20] [--variants 4]
         [--errors 0.05,0.1,0.2] [--pose-error 0.02] [--time-limit 60]
 
-Scenarios A (seed 1) and B (seed 3) and the families of planner_backend.scenegen named (by
+Scenarios A (seed 1) and B (seed 3) and the families of planner_backend.bench.scenegen named (by
 default the six of pushing problems; `--families grid-tight,grid-open,clutter,aisle` the
 clutter ones), variants 1..V, seed 1 each, are planned once in the nominal world; each plan is then replayed blindly and
-executed closed-loop (planner_backend/execution.py) in true worlds sampled with each relative
+executed closed-loop (planner_backend/execution/executor.py) in true worlds sampled with each relative
 error (masses, frictions and the robot's force) and the pose error: `--worlds` worlds per scene
 and error, shared among a family's variants. Per cell: success open-loop and closed-loop, re-plans,
 re-anchorings, the nominal planning time, the execution time (the plan's planning time plus the
@@ -30,11 +30,11 @@ from kb.local import LocalKnowledgeBase
 from kb.paths import SCENES
 from kb.scene import scene_from_dict
 from kb.scene_files import load_scene
-from planner_backend.benchmark import code_version, machine_description
-from planner_backend.execution import Plan, execute_in_worlds
-from planner_backend.model_error import ErrorModel
+from planner_backend.bench.campaign import code_version, machine_description
+from planner_backend.execution.executor import Plan, execute_in_worlds
+from planner_backend.execution.model_error import ErrorModel
 from planner_backend.plan import solve_plan
-from planner_backend.scenegen import CLUTTER_FAMILIES, FAMILIES, family_scene
+from planner_backend.bench.scenegen import CLUTTER_FAMILIES, FAMILIES, family_scene
 
 #: The paper's scenarios and the seeds of the plans the issue tried open-loop.
 SCENARIOS = (("scenario-a", 1), ("scenario-b", 3))
@@ -45,7 +45,7 @@ def parse_args():
     parser.add_argument("--worlds", type=int, default=20, help="worlds per scene and error (%(default)s)")
     parser.add_argument("--variants", type=int, default=4, help="variants per family (%(default)s)")
     parser.add_argument("--families", default=",".join(FAMILIES),
-                        help=f"families of planner_backend.scenegen (%(default)s; also {', '.join(CLUTTER_FAMILIES)})")
+                        help=f"families of planner_backend.bench.scenegen (%(default)s; also {', '.join(CLUTTER_FAMILIES)})")
     parser.add_argument("--no-paper-scenes", action="store_true", help="leave out scenarios A and B")
     parser.add_argument("--errors", default="0.05,0.1,0.2", help="relative errors (%(default)s)")
     parser.add_argument("--pose-error", type=float, default=0.02, help="metres (%(default)s)")

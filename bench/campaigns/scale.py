@@ -4,9 +4,9 @@
     .venv/bin/python bench/campaigns/scale.py --rooms none --clutter grid-tight,grid-open,clutter,aisle \\
         --sizes 100,400 --variants 1-5 --time-limit 60
 
-Rooms: every room adds a box to push and a step to the task (planner_backend.scenegen), so the
+Rooms: every room adds a box to push and a step to the task (planner_backend.bench.scenegen), so the
 planner needs N pushes in order; the table and scale.png show how success and time grow with N.
-Clutter (planner_backend/clutter_scenes.py): each family's variants at each size (about that many
+Clutter (planner_backend/bench/clutter_scenes.py): each family's variants at each size (about that many
 bodies), planned `--runs` times per configuration (run i with seed `--seed` + i); the table gives
 per family and size the runs solved and certified, the median planning time (an unsolved run
 counts as the time limit) and the ratio of the medians, without knowledge over with.
@@ -20,7 +20,7 @@ from pathlib import Path
 
 from common import campaign_parser, campaign_summary, markdown_table, publish, report_header
 from generalization import parse_variants
-from planner_backend.scenegen import CLUTTER_FAMILIES, family_scene, parse_generate, rooms_scene, write_scene
+from planner_backend.bench.scenegen import CLUTTER_FAMILIES, family_scene, parse_generate, rooms_scene, write_scene
 
 CONFIGS = ["knowledge", "no-knowledge"]
 

@@ -23,7 +23,7 @@ def register(sub):
 
 def run(args):
     from kb import ltl
-    from planner_backend.automaton import build_automaton
+    from planner_backend.search.automaton import build_automaton
 
     props = ltl.region_letters(args.props, "--props", none_allowed=False)
     nnf = ltl.normalize(args.formula)

@@ -1,4 +1,4 @@
-"""`ontoplan bench`: the benchmark suite (docs/CONTRACT.md, section 3), see planner_backend.benchmark."""
+"""`ontoplan bench`: the benchmark suite (docs/CONTRACT.md, section 3), see planner_backend.bench.campaign."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ from kb.scene import scene_from_dict
 from kb.scene_files import load_scene
 from ontoplan.commands import check_out_dir
 from ontoplan.commands.plan import remote_knowledge_base
-from planner_backend.bench_run import CONFIGS, DEFAULT_GRACE
-from planner_backend.benchmark import DEFAULT_CONFIGS, run_campaign, validate_campaign
-from planner_backend.scenegen import generated_scene, parse_generate, write_scene
+from planner_backend.bench.run import CONFIGS, DEFAULT_GRACE
+from planner_backend.bench.campaign import DEFAULT_CONFIGS, run_campaign, validate_campaign
+from planner_backend.bench.scenegen import generated_scene, parse_generate, write_scene
 from planner_backend.system import knowledge_base
 
 
@@ -35,7 +35,7 @@ def register(subparsers):
                           "--workers workers (default: a local process pool)")
     cmd.add_argument("--generate", action="append", default=[], metavar="GENERATOR=N[,N...]",
                      help="add generated scenes (written to DIR/scenes/): rooms=N with N blocked "
-                          "rooms, or FAMILY=V, variant V of a family of planner_backend.scenegen "
+                          "rooms, or FAMILY=V, variant V of a family of planner_backend.bench.scenegen "
                           "(flush, corridor, two-ways, series, turned, nonvalid; and clutter: "
                           "grid-tight, grid-open, clutter, aisle, where V@SIZE gives about SIZE "
                           "bodies)")

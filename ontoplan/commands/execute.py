@@ -1,9 +1,9 @@
 """`ontoplan execute SCENE`: a plan carried out closed-loop in sampled true worlds.
 
 Plans in the scene (or takes `--plan trajectory.json`), then executes the plan in each of
-`--worlds` true worlds sampled from the error model (planner_backend/model_error.py): tracking it,
+`--worlds` true worlds sampled from the error model (planner_backend/execution/model_error.py): tracking it,
 re-anchoring on roll-outs, re-planning from the observed state when the rest of the plan no
-longer does the task (planner_backend/execution.py), and judging the true trace against φ. The
+longer does the task (planner_backend/execution/executor.py), and judging the true trace against φ. The
 same plan is also replayed blindly in the same worlds, for comparison. Exit codes as `plan`: 0
 when every world succeeded, 1 when some did not (or no plan was found), 2 when the formula is
 infeasible in the scene, 3 bad input.
@@ -49,8 +49,8 @@ def register(subparsers):
 
 def run(args):
     from kb.scene_files import load_scene
-    from planner_backend.execution import execute_in_worlds
-    from planner_backend.model_error import check_scene
+    from planner_backend.execution.executor import execute_in_worlds
+    from planner_backend.execution.model_error import check_scene
     from planner_backend.system import knowledge_base
 
     if not args.time_limit > 0:
@@ -85,7 +85,7 @@ def run(args):
 
 
 def _given_plan(scene, args, kb):
-    from planner_backend.execution import plan_from_trajectory
+    from planner_backend.execution.executor import plan_from_trajectory
 
     try:
         doc = json.loads(read_regular_file(args.plan, MAX_SCENE_FILE_BYTES).decode("utf-8"))
@@ -109,7 +109,7 @@ def _given_plan(scene, args, kb):
 
 def _new_plan(scene, args, kb, progress):
     """The plan of the scene (None when unsolved) and the output's head: the plan's JSON."""
-    from planner_backend.execution import Plan
+    from planner_backend.execution.executor import Plan
     from planner_backend.plan import solve_plan
 
     solution = solve_plan(scene, formula=args.formula, seed=args.seed, time_limit=args.time_limit, kb=kb,

@@ -48,7 +48,7 @@ def register(subparsers):
 
 
 def add_error_options(cmd):
-    """The error model's options (planner_backend/model_error.py), shared with `execute`."""
+    """The error model's options (planner_backend/execution/model_error.py), shared with `execute`."""
     cmd.add_argument("--model-error", type=float, default=0.1, metavar="REL",
                      help="relative error of every movable body's mass and friction and of the "
                           "robot's force: each scaled by 1 + U(-REL, REL) (0.1)")
@@ -61,7 +61,7 @@ def add_error_options(cmd):
 
 def error_model(args):
     """The ErrorModel of the parsed options; BadInput names the option at fault."""
-    from planner_backend.model_error import ErrorModel
+    from planner_backend.execution.model_error import ErrorModel
 
     actuation = args.model_error if args.actuation_error is None else args.actuation_error
     return ErrorModel.checked(mass=args.model_error, friction=args.model_error, pose=args.pose_error,
@@ -131,7 +131,7 @@ def run(args):
     model = error_model(args) if args.robustness is not None else None
     scene = load_scene(args.scene)
     if model is not None:
-        from planner_backend.model_error import check_scene
+        from planner_backend.execution.model_error import check_scene
 
         check_scene(scene, "--robustness")
     out_dir = args.out if args.out is not None else f"out/{scene.name}"
@@ -146,7 +146,7 @@ def run(args):
         if progress is not None:
             progress.close()
     if model is not None and result["solved"]:
-        from planner_backend.execution import under_model_error
+        from planner_backend.execution.executor import under_model_error
 
         result.update(under_model_error(scene, result["trajectory"], model, robustness_worlds=args.robustness,
                                         seed=args.seed, kb=kb))

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from planner_backend.planar import path_length, straightness
+from kb.planar import path_length, straightness
 
 #: Tolerances (m) for reaching a waypoint, and the last one.
 WAYPOINT_TOLERANCE = 0.04

@@ -10,7 +10,7 @@ per face of each, whether the robot may touch it there, how far a push from ther
 (chains included) and what it costs (prolog_rules/classification.pl, contact.pl); the route is
 a minimum-constraint-removal path over those costs (navigation.soft_path).
 
-A `Drive` is a closed-loop controller like the other manoeuvres (planner_backend/manoeuvres.py):
+A `Drive` is a closed-loop controller like the other manoeuvres (planner_backend/guidance/manoeuvres.py):
 it follows its route, re-planned every REPLAN steps from the state reached (the bodies it pushed
 are no longer where they were), until it reaches its goal, stops getting closer to it, or runs
 out of steps. Every control goes through the system's PROPAGATOR and VALIDITYCHECKER.
@@ -22,9 +22,9 @@ import math
 
 import numpy as np
 
-from planner_backend.navigation import WINDOW, Movable
-from planner_backend.path_following import PathFollower
-from planner_backend.planar import rectangle
+from planner_backend.guidance.navigation import WINDOW, Movable
+from planner_backend.guidance.path_following import PathFollower
+from kb.planar import rectangle
 
 #: Steps between two plans of the route.
 REPLAN = 8

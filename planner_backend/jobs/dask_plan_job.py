@@ -12,7 +12,7 @@ import tempfile
 import threading
 from pathlib import Path
 
-from planner_backend.plan_job import plan_job
+from planner_backend.jobs.plan_job import plan_job
 
 #: The files of a solved plan (planner_backend/plan.py), sent back with it.
 PLAN_FILES = ("trajectory.json", "plan.png", "plan.gif")

@@ -1,6 +1,6 @@
 """One plan job of the service (`POST /v1/plans`): `run_plan`, then, when the request asks for it,
 the plan under model error; the one body of the service's own job processes (api/jobs.py) and
-of its Dask tasks (planner_backend/dask_plan_job.py), which differ only in the knowledge base
+of its Dask tasks (planner_backend/jobs/dask_plan_job.py), which differ only in the knowledge base
 they ask (in-process, or the service over HTTP) and in how progress and stopping travel.
 """
 
@@ -45,10 +45,10 @@ def plan_job(scene_doc: dict, request: dict, out_dir: str, *, kb: KnowledgeBase,
 
 
 def _under_model_error(scene, plan: dict, asked: dict, options: dict, kb, progress, should_stop) -> dict:
-    """The plan's `robustness` and `execution` (planner_backend/execution.py), as asked, with the
+    """The plan's `robustness` and `execution` (planner_backend/execution/executor.py), as asked, with the
     progress of every world executed sent as `{"execution": ...}`."""
-    from planner_backend.execution import under_model_error
-    from planner_backend.model_error import ErrorModel
+    from planner_backend.execution.executor import under_model_error
+    from planner_backend.execution.model_error import ErrorModel
 
     relative = asked.get("model_error", 0.1)
     model = ErrorModel.checked(mass=relative, friction=relative, pose=asked.get("pose_error", 0.02),

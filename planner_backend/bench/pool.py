@@ -1,5 +1,5 @@
 """Many benchmark runs at once: on this machine's cores by a pool of threads that wait on the
-runs' processes (planner_backend.bench_run), or as tasks of a Dask cluster (`scheduler="local"`
+runs' processes (planner_backend.bench.run), or as tasks of a Dask cluster (`scheduler="local"`
 starts a `LocalCluster`; an address connects to a running scheduler)."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from typing import Callable
 
 from kb.errors import BadInput, ServiceUnavailable
-from planner_backend.bench_run import RunSpec, execute_run, failed_record, kill_running
+from planner_backend.bench.run import RunSpec, execute_run, failed_record, kill_running
 
 
 def run_specs(specs: list[RunSpec], *, workers: int | None = None, scheduler: str | None = None,

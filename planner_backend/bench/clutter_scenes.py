@@ -28,7 +28,7 @@ import shapely.affinity
 from shapely.geometry import Point, box as shapely_box
 
 from kb.errors import BadInput
-from planner_backend.scene_layout import ROBOT, Layout, drawn_task, mm
+from planner_backend.bench.scene_layout import ROBOT, Layout, drawn_task, mm
 
 #: The sizes (bodies, about) a variant draws its size from when none is given.
 CLUTTER_SIZES = (36, 64, 100)

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from kb.errors import OntoplanError
-from planner_backend.bench_run import STDERR_TAIL
+from planner_backend.bench.run import STDERR_TAIL
 
 
 def benchmark_statistics_command() -> list[str]:

@@ -23,7 +23,7 @@ cannot work is not drawn again and again. The planner (ltl_planner.py) follows a
 did what it meant with the next one from where it ended, so a cleared door is gone through.
 
 A manoeuvre is then executed closed-loop, one control of one step at a time: follow a grid path
-(planner_backend/navigation.py) to the standing point in the mRegion, then push along the
+(planner_backend/guidance/navigation.py) to the standing point in the mRegion, then push along the
 direction, correcting sideways to stay on the face's centre line, with the floor friction the
 ontology knows (μ·m·g) fed forward, until the body has moved the sampled distance. Every control
 goes through the system's PROPAGATOR and VALIDITYCHECKER and enters the tree as ordinary nodes,
@@ -37,10 +37,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner_backend.drive import Drive, movables_near
-from planner_backend.navigation import WINDOW, GridNavigator
-from planner_backend.path_following import PathFollower
-from planner_backend.planar import (clearing_distance, distance_to, overlapping, path_length, push_axis,
+from planner_backend.guidance.drive import Drive, movables_near
+from planner_backend.guidance.navigation import WINDOW, GridNavigator
+from planner_backend.guidance.path_following import PathFollower
+from kb.planar import (clearing_distance, distance_to, overlapping, path_length, push_axis,
                                     rectangle, rectangles)
 
 #: How often an expansion tries a manoeuvre (a push, a way round or a move) instead of a plain
@@ -254,7 +254,7 @@ class PushManoeuvres:
         return self.navigator.soft_path(robot, goal, movables_near(self, state, [robot, goal]))
 
     def _drive(self, state, robot, passage):
-        """A drive (planner_backend/drive.py) along `passage` to the farthest of its triangles
+        """A drive (planner_backend/guidance/drive.py) along `passage` to the farthest of its triangles
         within ONWARD of the robot, pushing aside what is in the way; tried once per passage and
         goal once done, ATTEMPTS times at most. None when there is no way."""
         centroids = self.triangles[passage].mean(axis=1)

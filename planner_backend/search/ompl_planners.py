@@ -24,8 +24,8 @@ import gc
 import time
 from typing import Callable
 
-from planner_backend.ltl_planner import PROGRESS_PERIOD, PlanResult
-from planner_backend.product_graph import ProductGraph
+from planner_backend.search.ltl_planner import PROGRESS_PERIOD, PlanResult
+from planner_backend.search.product_graph import ProductGraph
 from planner_backend.system import PlanStats
 
 PLANNERS = ("rrt", "kpiece1", "est")

@@ -10,7 +10,7 @@ from typing import Iterable
 
 import yaml
 
-from planner_backend.bench_run import CONFIGS
+from planner_backend.bench.run import CONFIGS
 
 #: ompl::base::PlannerStatus, in its enum order, as OMPL's logs declare the `status` enum.
 PLANNER_STATUS = ("Unknown status", "Invalid start", "Invalid goal", "Unrecognized goal type",

@@ -12,7 +12,7 @@ knowledge of E_init, into two things the planner uses (beyond the paper and Bhat
   the triangle it covers: the friction force to overcome against the robot's force bound
   (μ·m·g / F_max) times how far it must go to leave its own footprint, in robot diameters,
   beyond one. The lead then prefers an open door to a blocked one and a light box to a heavy one;
-- manoeuvres (planner_backend/manoeuvres.py): knowledge-guided control sampling, SampleControlAndSteps
+- manoeuvres (planner_backend/guidance/manoeuvres.py): knowledge-guided control sampling, SampleControlAndSteps
   informed by κ: where a movable body blocks the lead, push it out of the way (where to stand,
   which way, how far: push effects); where none does, follow the lead clear of every body, since
   κ allows no contact outside an mRegion.
@@ -28,7 +28,7 @@ import numpy as np
 import shapely
 
 from kb.scene import Scene
-from planner_backend.manoeuvres import PushManoeuvres
+from planner_backend.guidance.manoeuvres import PushManoeuvres
 
 #: How many times its own area a triangle covered by a box costs per unit of clearing effort.
 PUSH_COST = 4.0

@@ -1,6 +1,6 @@
 """One benchmark run in an operating-system process of its own, watched.
 
-`execute_run(spec)` runs `python -m planner_backend.bench_run` with the RunSpec on its stdin, so
+`execute_run(spec)` runs `python -m planner_backend.bench.run` with the RunSpec on its stdin, so
 that a run that crashes, hangs or leaks cannot harm the others: a run that does not answer
 within 1.25 x its time limit plus a grace period is killed with its process group and, like a
 crash, recorded as unsolved (OMPL's Benchmark does the same with its planning threads). The
@@ -74,7 +74,7 @@ def execute_run(spec: RunSpec) -> dict:
     with tempfile.TemporaryDirectory(prefix="ontoplan-run-") as tmp:
         result_path = Path(tmp) / "result.json"
         proc = subprocess.Popen(
-            [sys.executable, "-m", "planner_backend.bench_run", str(result_path)],
+            [sys.executable, "-m", "planner_backend.bench.run", str(result_path)],
             stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
             start_new_session=True)  # its own process group: a hung run is killed with its children
         _RUNNING.add(proc)

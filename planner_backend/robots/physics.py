@@ -100,7 +100,7 @@ class PhysicsWorld:
     def __init__(self, scene: Scene, *, time_step: float = 1.0 / 30.0, solver_iterations: int = 20,
                  force_scale: float = 1.0):
         """`force_scale` multiplies every control force after clamping: an actuator that is not
-        what the scene says (a true world of planner_backend/model_error.py), 1 for the scene's."""
+        what the scene says (a true world of planner_backend/execution/model_error.py), 1 for the scene's."""
         if scene.robot.model != "sphere":
             raise ValueError("PhysicsWorld simulates the sphere robot only")
         self.scene = scene

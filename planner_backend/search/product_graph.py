@@ -14,7 +14,7 @@ Weights, as OMPL's LTLPlanner computes them: every high-level state h has
 with autDistance = the automaton's letters-to-acceptance, ε when accepting; an edge a → b costs
 1 / (weight(a) · weight(b)). The lead is the cheapest path from the start high-level state to an
 accepting one. With knowledge, a triangle may cost more (`triangle_cost`, a factor per triangle:
-planner_backend/guidance.py makes those covered by a box cost what clearing it costs): its area
+planner_backend/guidance/knowledge.py makes those covered by a box cost what clearing it costs): its area
 counts divided by that factor. As OMPL, Dijkstra runs to completion and the cheapest accepting
 state is picked (scipy's, on the product graph's edges, found once from the triangle adjacency
 and the automaton's transitions; only the costs are new for each lead); accepting states have no

@@ -2,7 +2,7 @@
 the fixed bodies, in which every triangle lies inside exactly one propositional region or in none.
 
 Movable bodies are ignored, as the paper says (Sec. 4.3): they can be pushed away, so the space
-they cover is part of the decomposition. With knowledge (planner_backend/guidance.py) the
+they cover is part of the decomposition. With knowledge (planner_backend/guidance/knowledge.py) the
 space the bodies the rule base calls immovable or jammed keep the robot's centre out of are
 `obstacles` too. The triangulation is Shewchuk's Triangle (the `triangle` binding), as in
 OMPL's `TriangularDecomposition`; it differs from OMPL's in three ways:

@@ -1,7 +1,7 @@
 """Paths for the robot's centre: how a push manoeuvre reaches its mRegion, and how a drive
 goes through clutter.
 
-A push manoeuvre (planner_backend/manoeuvres.py) must bring the robot to where it stands to push,
+A push manoeuvre (planner_backend/guidance/manoeuvres.py) must bring the robot to where it stands to push,
 often on the far side of the body from where the robot is. The way there is planned here, on a
 grid over a window around the robot and its goal: the rectangles of the fixed and movable bodies
 are rasterised, scipy's Euclidean distance transform gives every cell its clearance, cells with

@@ -93,7 +93,7 @@ class TrueWorld:
     def physics(self):
         """A knowledge-free system of the true world (the planner's pushing robot, PROPAGATOR
         only): what the executor acts in and observes."""
-        from planner_backend.push_system import PushSystem
+        from planner_backend.robots.push_system import PushSystem
 
         return PushSystem(self.scene, None, None, knowledge=False, force_scale=self.force_scale)
 

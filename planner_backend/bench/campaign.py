@@ -1,6 +1,6 @@
 """The benchmark campaign behind `ontoplan bench`: scenes x configurations x runs of `run_plan`.
 
-Each run is a process of its own (planner_backend.bench_run), spread over the machine's cores or
+Each run is a process of its own (planner_backend.bench.run), spread over the machine's cores or
 a Dask cluster (bench_pool), its progress on the terminal (bench_progress). The results are
 written as OMPL's benchmark log format (ompl_benchmark_log, one log per scene) and turned into
 Planner Arena's SQLite database (planner_arena), next to a JSON summary (docs/CONTRACT.md, section 3,
@@ -19,13 +19,13 @@ from typing import Iterable, TextIO
 
 from kb.errors import BadInput, LimitExceeded
 from kb.limits import MAX_RUNS, check_seed
-from planner_backend.bench_machine import code_version, machine_description
-from planner_backend.bench_plot import plot
-from planner_backend.bench_pool import run_specs
-from planner_backend.bench_progress import ProgressDisplay
-from planner_backend.bench_run import CONFIGS, DEFAULT_GRACE, RunSpec
-from planner_backend.ompl_benchmark_log import format_log
-from planner_backend.planner_arena import build_database
+from planner_backend.bench.machine import code_version, machine_description
+from planner_backend.bench.plot import plot
+from planner_backend.bench.pool import run_specs
+from planner_backend.bench.progress import ProgressDisplay
+from planner_backend.bench.run import CONFIGS, DEFAULT_GRACE, RunSpec
+from planner_backend.bench.ompl_log import format_log
+from planner_backend.bench.planner_arena import build_database
 
 DEFAULT_CONFIGS = ("knowledge", "no-knowledge")
 

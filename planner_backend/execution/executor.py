@@ -1,4 +1,4 @@
-"""Closed-loop execution of a plan in a true world (planner_backend/model_error.py).
+"""Closed-loop execution of a plan in a true world (planner_backend/execution/model_error.py).
 
 A plan is a sequence of open-loop forces that certifies in the world it was planned in. The
 executor carries it out in a world whose masses, frictions, poses and actuator differ, observing
@@ -53,9 +53,9 @@ import shapely
 from kb.errors import BadInput, LimitExceeded
 from kb.limits import MAX_PLAN_STEPS
 from kb.scene import Scene
-from planner_backend.automaton import build_automaton
-from planner_backend.physics import BODY_FIELDS, ROBOT_FIELDS, WALL_THICKNESS
-from planner_backend.push_system import PushSystem
+from planner_backend.search.automaton import build_automaton
+from planner_backend.robots.physics import BODY_FIELDS, ROBOT_FIELDS, WALL_THICKNESS
+from planner_backend.robots.push_system import PushSystem
 from planner_backend.system import knowledge_base
 
 #: Deviation (m) from the reference beyond which the rest of the plan is checked.
@@ -661,7 +661,7 @@ def open_loop_succeeds(world, plan: Plan, system: PushSystem, kb=None) -> bool:
 def robustness(scene: Scene, plan: Plan, model, worlds: int, seed: int = 0, kb=None) -> dict:
     """The share of `worlds` true worlds (model_error.sample_worlds) in which `plan`, replayed
     open-loop, is still accepted: `plan --robustness`."""
-    from planner_backend.model_error import sample_world
+    from planner_backend.execution.model_error import sample_world
 
     accepted = 0
     for k in range(worlds):
@@ -683,7 +683,7 @@ def execute_in_worlds(scene: Scene, plan: Plan, model, *, worlds: int, seed: int
     under `model`, seeded: the JSON of `ontoplan execute` (without its `plan`). `progress` is
     called after every world; `planning_time` (the plan's, 0 for a given plan) counts in
     `time_median`; re-plans are made with knowledge or, `knowledge` false, without."""
-    from planner_backend.model_error import sample_world
+    from planner_backend.execution.model_error import sample_world
 
     kb = knowledge_base(kb)
     executor = Executor(scene, plan.formula, kb, seed=seed, time_limit=time_limit, knowledge=knowledge)

@@ -21,7 +21,7 @@ Departures from OMPL, and why:
   Following the lead is what the lead is for; uniform controls alone make slow progress with
   few, expensive propagations (physics), and the uniform share keeps every control reachable.
   The probability is chosen per robot model by measurement (BENCHMARKS.md, section 1).
-- Manoeuvres (knowledge mode only, planner_backend/guidance.py): a `guide` may propose, for the
+- Manoeuvres (knowledge mode only, planner_backend/guidance/knowledge.py): a `guide` may propose, for the
   node being expanded and the lead's passage ahead of it, a closed-loop sequence of controls
   instead of one sampled control; each of them is propagated and added like any other. A
   manoeuvre that brings the tree closer to acceptance than it was ends the round: the next lead
@@ -36,7 +36,7 @@ from typing import Callable
 
 import numpy as np
 
-from planner_backend.product_graph import ProductGraph
+from planner_backend.search.product_graph import ProductGraph
 from planner_backend.system import PlanStats
 
 #: Expansions between two leads (one exploration round).
@@ -86,11 +86,11 @@ class Node:
 
 
 class LTLPlanner:
-    """The tree planner. `automaton` is `planner_backend.automaton.Automaton` (or anything with
+    """The tree planner. `automaton` is `planner_backend.search.automaton.Automaton` (or anything with
     `initial`, `accepting`, `num_states`, `step(state, letter)`, `distance[state]`).
     `triangle_cost` (a factor per triangle) and `guide` (with `propose(rng, state, passage,
     draw=True)`, giving a manoeuvre with `next_control(state)` and `done_what_meant`, or None)
-    are what knowledge adds, see planner_backend/guidance.py."""
+    are what knowledge adds, see planner_backend/guidance/knowledge.py."""
 
     def __init__(self, system, decomposition, automaton, rng: np.random.Generator | None = None,
                  seed: int = 0, progress: Callable[[dict], None] | None = None,

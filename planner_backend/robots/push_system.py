@@ -33,7 +33,7 @@ import math
 import numpy as np
 
 from kb.scene import Scene
-from planner_backend.physics import BODY_FIELDS, ROBOT_FIELDS, PhysicsWorld
+from planner_backend.robots.physics import BODY_FIELDS, ROBOT_FIELDS, PhysicsWorld
 from planner_backend.system import Control, KnowledgeBase, StepResult
 
 #: Rounding of body poses (m, rad) for the κ cache, and of the robot pose for validity answers.
