@@ -19,8 +19,8 @@ from http import HTTPStatus
 from flask import Flask, request
 from flask_smorest import Api
 
-from api import (admission, automaton, bodies, extensions, health, normal_form, page, plans, query, reasoning,
-                 scenes)
+from api import (admission, automaton, bodies, constants, extensions, health, normal_form, page, plans, query,
+                 reasoning, scenes)
 from api.auth import check_token
 from api.problems import PROBLEM_MIME, Problem, register_error_handlers
 from api.schemas import ProblemSchema, SchemaRules, exclusive_bounds, nullable_nested, object_sizes, variants_property
@@ -93,7 +93,7 @@ def create_app(config: dict | None = None) -> Flask:
     for attribute in (exclusive_bounds, object_sizes, variants_property, nullable_nested):
         api.ma_plugin.converter.add_attribute_function(attribute)
     app.json.sort_keys = False
-    for module in (health, scenes, reasoning, automaton, normal_form, query, plans):
+    for module in (health, scenes, reasoning, automaton, normal_form, constants, query, plans):
         api.register_blueprint(module.blp)
     app.register_blueprint(page.blp)
 

@@ -23,6 +23,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from kb.ltl import normalize  # noqa: E402
+from kb.planar import RegionLetters  # noqa: E402
 from kb.scene_files import load_scene  # noqa: E402
 from planner_backend.search.automaton import build_automaton  # noqa: E402
 from planner_backend.robots.car import CarSystem  # noqa: E402
@@ -33,15 +34,16 @@ from planner_backend.plan import DIRECTED_PROBABILITY  # noqa: E402
 DEFAULT_SCENE = ROOT / "scenes" / "car-ltl-demo.yaml"
 
 
-def replayed_trace(car, decomposition, result) -> list[str]:
+def replayed_trace(car, scene, result) -> list[str]:
     """The region letters of every step when the solution's controls are replayed."""
+    letter_of = RegionLetters(scene.regions)
     state = car.start()
-    letters = [decomposition.letter_at(*car.position(state))]
+    letters = [letter_of(*car.position(state))]
     for control, steps in zip(result.controls, result.steps):
         step = car.propagate(state, control, steps)
         if step.stopped is not None:
             return []
-        letters += [decomposition.letter_at(*car.position(s)) for s in step.states]
+        letters += [letter_of(*car.position(s)) for s in step.states]
         state = step.states[-1]
     return [letter for i, letter in enumerate(letters) if i == 0 or letters[i - 1] != letter]
 
@@ -56,7 +58,7 @@ def run(planner: str, scene, decomposition, automaton, seed: int, time_limit: fl
         from planner_backend.search.ompl_planners import solve_with_ompl
 
         result = solve_with_ompl(planner, car, decomposition, automaton, seed=seed, time_limit=time_limit)
-    correct = result.solved and automaton.accepts(replayed_trace(car, decomposition, result))
+    correct = result.solved and automaton.accepts(replayed_trace(car, scene, result))
     return {"planner": planner, "seed": seed, "solved": result.solved, "correct": correct,
             "time": result.planning_time, "iterations": result.stats.iterations,
             "tree_size": result.stats.tree_size, "controls": len(result.controls)}

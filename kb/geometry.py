@@ -18,8 +18,8 @@ import shapely
 from shapely import STRtree
 from shapely.geometry import Point, Polygon, box
 
-from kb.engine import Compound
-from kb.scene import AREA_TOLERANCE, TOLERANCE, Scene
+from kb.scene import AREA_TOLERANCE, TOLERANCE, Scene, corners_of
+from kb.terms import Compound
 
 
 @dataclass(frozen=True)
@@ -146,7 +146,7 @@ def _footprints(bodies) -> np.ndarray:
     """The bodies' rectangles (as BoxShape.footprint gives them, built in one call)."""
     if not bodies:
         return np.empty(0, dtype=object)
-    return shapely.polygons(np.array([b.box.corners() for b in bodies], dtype=float))
+    return shapely.polygons(corners_of([b.box for b in bodies]))
 
 
 def _united(geoms: np.ndarray) -> np.ndarray:

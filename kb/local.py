@@ -252,6 +252,10 @@ class LocalKnowledgeBase:
         """kb.ltl's normal form of `formula` (prolog_rules/ltl.pl), remembered by kb.ltl."""
         return ltl.normalize(formula, propositions)
 
+    def constants(self) -> dict:
+        """The rule base's constants that the planner's geometry takes from it (answers:constant/2)."""
+        return {name: float(value) for name, value in rule_constants()}
+
     # --- beyond the protocol ------------------------------------------------------------------
 
     def scene(self, scene_id: str) -> Scene:
@@ -285,13 +289,6 @@ class LocalKnowledgeBase:
         if found is None:
             raise RuntimeError(f"the rule {module}:{predicate} failed")
         return found
-
-    def _ask_all(self, module: str, predicate: str, *args):
-        self.query_count += 1
-        try:
-            return self._engine.all(module, predicate, *args)
-        except PrologError as exc:
-            raise _translated(exc) from None
 
 
 def _parts(scene: Scene) -> int:
@@ -375,6 +372,12 @@ def _json(text: str, predicate: str):
         return json.loads(text)
     except ValueError as exc:
         raise TypeError(f"answers:{predicate} gave a text that is not JSON ({exc}): {text[:200]!r}") from None
+
+
+@functools.cache
+def rule_constants() -> tuple[tuple[str, float], ...]:
+    """The pairs of answers:constant/2, read once: the rules do not change in a process."""
+    return tuple(get_engine().all("answers", "constant", Var(), Var()))
 
 
 @functools.cache

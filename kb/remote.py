@@ -89,6 +89,7 @@ class RemoteKnowledgeBase:
         self._lock = threading.Lock()  # one request at a time on the one connection
         self.store_scenes = store_scenes
         self._normal_forms: dict[tuple, tuple] = {}
+        self._constants: dict | None = None
         self.query_count = 0
 
     # --- the KnowledgeBase protocol -----------------------------------------------------------
@@ -137,6 +138,11 @@ class RemoteKnowledgeBase:
                 self._normal_forms.pop(next(iter(self._normal_forms)))
             self._normal_forms[key] = _ast(self._request("POST", "/v1/normal-form", payload=body)["ast"])
         return self._normal_forms[key]
+
+    def constants(self) -> dict:
+        if self._constants is None:  # the service's rules do not change while it runs
+            self._constants = self._request("GET", "/v1/constants")
+        return dict(self._constants)
 
     # --- HTTP -----------------------------------------------------------------------------------
 

@@ -14,9 +14,12 @@ import re
 from dataclasses import dataclass, field
 from functools import cached_property
 
+import numpy as np
+import shapely
 from shapely import STRtree
 from shapely.geometry import Polygon, box as shapely_box
 
+from kb import planar
 from kb.errors import LimitExceeded, SceneError
 from kb.limits import (MAX_BODIES, MAX_FORMULA_LENGTH, MAX_MAGNITUDE, MAX_NAME_LENGTH,
                        MAX_POLYGON_POINTS, MAX_REGIONS, check_length, shown)
@@ -56,32 +59,24 @@ class BoxShape:
         """The box's rectangle in the plane, at its scene pose or at `pose` (x, y, yaw)."""
         return Polygon(self.corners(pose))
 
-    def corners(self, pose: tuple[float, float, float] | None = None) -> list[tuple[float, float]]:
-        """The rectangle's corners, counter-clockwise from the body frame's (+x, -y) corner (the
-        order of shapely's box), computed as shapely's rotate and translate compute them but
-        without building the geometries in between: scenes of 10⁴ bodies need them all."""
-        x, y, yaw = pose if pose is not None else (*self.center, self.yaw)
-        c, s = math.cos(yaw), math.sin(yaw)
-        c = 0.0 if abs(c) < 2.5e-16 else c  # shapely.affinity.rotate's rounding
-        s = 0.0 if abs(s) < 2.5e-16 else s
-        hx, hy = self.size[0] / 2, self.size[1] / 2
-        return [(c * px - s * py + 0.0 + x, s * px + c * py + 0.0 + y)
-                for px, py in ((hx, -hy), (hx, hy), (-hx, hy), (-hx, -hy))]
+    def corners(self, pose: tuple[float, float, float] | None = None) -> np.ndarray:
+        """The rectangle's (4, 2) corners at its scene pose or at `pose`, counter-clockwise from
+        the body frame's (+x, -y) corner: the order of shapely's box, which every footprint
+        keeps (the decomposition's holes are cut from them)."""
+        return corners_of([self], None if pose is None else [pose])[0]
 
-    def distance_to(self, px: float, py: float) -> float:
-        """The distance from (px, py) to the rectangle at its scene pose (0 inside it)."""
-        dx, dy = px - self.center[0], py - self.center[1]
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        qx = max(abs(c * dx + s * dy) - self.size[0] / 2, 0.0)
-        qy = max(abs(-s * dx + c * dy) - self.size[1] / 2, 0.0)
-        return math.hypot(qx, qy)
+    @property
+    def half(self) -> tuple[float, float]:
+        """Half the box's size along its x and y axes."""
+        return (self.size[0] / 2, self.size[1] / 2)
 
-    def contains_point(self, px: float, py: float) -> bool:
-        """Whether (px, py) lies strictly inside the rectangle at its scene pose."""
-        dx, dy = px - self.center[0], py - self.center[1]
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        return (abs(c * dx + s * dy) < self.size[0] / 2 - TOLERANCE
-                and abs(-s * dx + c * dy) < self.size[1] / 2 - TOLERANCE)
+
+def corners_of(boxes, poses=None) -> np.ndarray:
+    """(n, 4, 2): BoxShape.corners of `boxes` (BoxShape), at their scene poses or at `poses`."""
+    if poses is None:
+        poses = [(*b.center, b.yaw) for b in boxes]
+    halves = np.array([b.half for b in boxes], dtype=float).reshape(-1, 2)
+    return np.roll(planar.rectangles(np.asarray(poses, dtype=float).reshape(-1, 3), halves), -1, axis=1)
 
 
 @dataclass(frozen=True)
@@ -375,13 +370,13 @@ def _placed(workspace, robot: Robot, bodies: tuple[Body, ...]) -> None:
     is its disc: it may touch a wall but not stand in one (nor in the boundary); a car is its
     reference point (section 5)."""
     x0, y0, x1, y1 = workspace
-    for i, b in enumerate(bodies):
-        xs, ys = zip(*b.box.corners())
-        inside = min(xs) >= x0 - PLACE_TOLERANCE and max(xs) <= x1 + PLACE_TOLERANCE and \
-            min(ys) >= y0 - PLACE_TOLERANCE and max(ys) <= y1 + PLACE_TOLERANCE
-        if inside:
-            continue
-        if b.box.footprint().intersection(shapely_box(*workspace)).area <= AREA_TOLERANCE:
+    corners = corners_of([b.box for b in bodies])
+    low, high = corners.min(axis=1), corners.max(axis=1)
+    inside = (low[:, 0] >= x0 - PLACE_TOLERANCE) & (high[:, 0] <= x1 + PLACE_TOLERANCE) & \
+        (low[:, 1] >= y0 - PLACE_TOLERANCE) & (high[:, 1] <= y1 + PLACE_TOLERANCE)
+    for i in np.nonzero(~inside)[0].tolist():
+        b = bodies[i]
+        if shapely.Polygon(corners[i]).intersection(shapely_box(*workspace)).area <= AREA_TOLERANCE:
             raise SceneError(f"body {b.name!r} lies outside the workspace "
                              f"[{x0:g}, {y0:g}, {x1:g}, {y1:g}]", f"bodies[{i}].box")
         if b.movable:
@@ -395,13 +390,23 @@ def _placed(workspace, robot: Robot, bodies: tuple[Body, ...]) -> None:
     if min(sx - x0, x1 - sx, sy - y0, y1 - sy) < r - PLACE_TOLERANCE:
         raise SceneError(f"the robot, of radius {r:g}, starts at ({sx:g}, {sy:g}), across the edge "
                          f"of the workspace [{x0:g}, {y0:g}, {x1:g}, {y1:g}]", "robot.start")
-    for b in bodies:
-        if b.box.contains_point(sx, sy):
+    if not bodies:
+        return
+    centres = np.array([b.box.center for b in bodies], dtype=float)
+    yaws = np.array([b.box.yaw for b in bodies], dtype=float)
+    halves = np.array([b.box.half for b in bodies], dtype=float)
+    distances, _ = planar.distances_and_normals((sx, sy), centres, yaws, halves)
+    lx, ly = planar.in_frame(sx - centres[:, 0], sy - centres[:, 1], (np.cos(yaws), np.sin(yaws)),
+                             (-np.sin(yaws), np.cos(yaws)))
+    within = (np.abs(lx) < halves[:, 0] - TOLERANCE) & (np.abs(ly) < halves[:, 1] - TOLERANCE)
+    overlapping = distances < r - PLACE_TOLERANCE if r > 0 else np.zeros(len(bodies), dtype=bool)
+    for i in np.nonzero(within | overlapping)[0][:1].tolist():
+        b = bodies[i]
+        if within[i]:
             raise SceneError(f"the robot starts at ({sx:g}, {sy:g}), inside body {b.name!r}",
                              "robot.start")
-        if r > 0 and b.box.distance_to(sx, sy) < r - PLACE_TOLERANCE:
-            raise SceneError(f"the robot, of radius {r:g}, starts at ({sx:g}, {sy:g}), overlapping "
-                             f"body {b.name!r}", "robot.start")
+        raise SceneError(f"the robot, of radius {r:g}, starts at ({sx:g}, {sy:g}), overlapping "
+                         f"body {b.name!r}", "robot.start")
 
 
 def _unique(names, where):

@@ -13,9 +13,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
-import numpy as np
-import shapely
-
+from kb.planar import RegionLetters
 from kb.scene import Scene
 from planner_backend.search.automaton import build_automaton
 from planner_backend.system import KnowledgeBase, knowledge_base
@@ -30,15 +28,6 @@ def replay_system(scene: Scene):
     from planner_backend.robots.push_system import PushSystem
 
     return PushSystem(scene, None, None, knowledge=False)
-
-
-def region_letters(scene: Scene, positions: Sequence[tuple[float, float]]) -> list[str]:
-    """The region name of every point ("" for no region)."""
-    xy = np.asarray(positions, dtype=float).reshape(-1, 2)
-    letters = np.full(len(xy), "", dtype=object)
-    for region in scene.regions:
-        letters[shapely.contains_xy(region.shape, xy[:, 0], xy[:, 1])] = region.name
-    return letters.tolist()
 
 
 def collapse(letters: Sequence[str]) -> list[str]:
@@ -85,5 +74,5 @@ def _replay(scene, controls, steps, formula, system, trace_prefix, kb):
             complete = False
             break
         state = result.states[-1]
-    trace = collapse(region_letters(scene, [system.position(s) for s in states]))
+    trace = collapse(RegionLetters(scene.regions).of([system.position(s) for s in states]))
     return complete and accepts(formula, scene, collapse([*trace_prefix, *trace]), kb), trace, states

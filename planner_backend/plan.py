@@ -177,7 +177,7 @@ def solve_plan(scene: Scene, *, formula: str | None = None, seed: int = 0, time_
     if knowledge and planner == "ltl" and scene.robot.model == "sphere":
         from planner_backend.guidance.knowledge import knowledge_guidance
 
-        guidance = knowledge_guidance(scene, evaluation["bodies"])
+        guidance = knowledge_guidance(scene, evaluation["bodies"], kb.constants())
         decomposition = TriangularDecomposition(scene, obstacles=guidance.obstacles)
     else:
         decomposition = TriangularDecomposition(scene)

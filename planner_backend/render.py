@@ -25,10 +25,6 @@ MAX_FRAMES = 120
 FIXED, MOVABLE, REGION, ROBOT = "#c0392b", "#2e6fd1", "#f7dc6f", "#27ae60"
 
 
-def _corners(box, pose) -> np.ndarray:
-    return np.asarray(box.footprint(pose).exterior.coords)[:-1]
-
-
 def _figure(scene: Scene, title: str):
     """A figure with the workspace, the regions and the fixed bodies (what never moves)."""
     x0, y0, x1, y1 = scene.workspace
@@ -44,7 +40,7 @@ def _figure(scene: Scene, title: str):
         ax.text(cx, cy, region.name, ha="center", va="center", fontsize=9, weight="bold")
     for body in scene.bodies:
         if not body.movable:
-            ax.add_patch(PolygonPatch(_corners(body.box, None), closed=True, facecolor=FIXED,
+            ax.add_patch(PolygonPatch(body.box.corners(), closed=True, facecolor=FIXED,
                                       edgecolor=FIXED))
     ax.set_title(title, fontsize=9)
     ax.tick_params(labelsize=7)
@@ -65,9 +61,9 @@ def render_picture(scene: Scene, robot_xy: np.ndarray, body_poses: np.ndarray, p
     movable = scene.movable_bodies
     for k, body in enumerate(movable):
         start, end = body_poses[0, k], body_poses[-1, k]
-        ax.add_patch(PolygonPatch(_corners(body.box, start), closed=True, fill=False, edgecolor=MOVABLE,
+        ax.add_patch(PolygonPatch(body.box.corners(start), closed=True, fill=False, edgecolor=MOVABLE,
                                   linestyle="--", linewidth=1.2))
-        ax.add_patch(PolygonPatch(_corners(body.box, end), closed=True, facecolor=MOVABLE, alpha=0.85,
+        ax.add_patch(PolygonPatch(body.box.corners(end), closed=True, facecolor=MOVABLE, alpha=0.85,
                                   edgecolor="#1b4f72"))
         ax.text(end[0], end[1], body.name, ha="center", va="center", fontsize=7, color="white")
     ax.plot(robot_xy[:, 0], robot_xy[:, 1], color=ROBOT, linewidth=1.5, zorder=4)
@@ -90,7 +86,7 @@ def render_animation(scene: Scene, robot_xy: np.ndarray, body_poses: np.ndarray,
     frames_at = np.unique(np.linspace(0, n - 1, min(n, MAX_FRAMES)).round().astype(int))
     fig, ax = _figure(scene, title)
     movable = scene.movable_bodies
-    boxes = [ax.add_patch(PolygonPatch(_corners(b.box, body_poses[0, k]), closed=True, facecolor=MOVABLE,
+    boxes = [ax.add_patch(PolygonPatch(b.box.corners(body_poses[0, k]), closed=True, facecolor=MOVABLE,
                                        edgecolor="#1b4f72", alpha=0.85, animated=True))
              for k, b in enumerate(movable)]
     trail, = ax.plot([], [], color=ROBOT, linewidth=1.2, zorder=4, animated=True)
@@ -103,7 +99,7 @@ def render_animation(scene: Scene, robot_xy: np.ndarray, body_poses: np.ndarray,
     for i in frames_at:
         canvas.restore_region(background)
         for k, (body, patch) in enumerate(zip(movable, boxes)):
-            patch.set_xy(_corners(body.box, body_poses[i, k]))
+            patch.set_xy(body.box.corners(body_poses[i, k]))
             ax.draw_artist(patch)
         trail.set_data(robot_xy[: i + 1, 0], robot_xy[: i + 1, 1])
         ax.draw_artist(trail)

@@ -80,6 +80,11 @@ class KnowledgeBase(Protocol):
         built from); FormulaError naming the position of what breaks co-safety or, with
         `propositions`, of a proposition not among them."""
 
+    def constants(self) -> dict:
+        """The rule base's constants that the planner's own geometry (kb/planar.py) takes from
+        it: `contact_slop` (m), `contact_wedge` (m), `mregion_depth_radii` (an mRegion's depth
+        in robot radii)."""
+
 
 def knowledge_base(kb: KnowledgeBase | None) -> KnowledgeBase:
     """`kb`, or when None the in-process knowledge base (which starts SWI-Prolog): the planner

@@ -4,6 +4,7 @@
       evaluate_answer/4,       % +Scene, +Formula, -Psi, -Text
       static_answer/2,         % +Scene, -Text
       row_fields/3,            % ?Row, -Fields, -Rest
+      constant/2,              % ?Name, -Value
       json_text/2              % +Json, -Text
     ]).
 /** <module> The rule base's answers to the Python side, as one JSON text each
@@ -31,6 +32,17 @@ users of `/v1/query` and the plunit suites see; this module only changes how the
 :- use_module(library(lists)).
 :- use_module(library(http/json), [json_write/3]).
 :- use_module(inference).
+:- use_module(rectangles, [contact_slop/1]).
+:- use_module(contact, [contact_wedge/1]).
+:- use_module(mregions, [mregion_depth_radii/1]).
+
+%! constant(?Name, -Value) is nondet.
+%  The constants of the rules that the planner's own geometry takes from them (kb/planar.py):
+%  the contact slop (m), the least room beside a face the robot gets at (m), and how deep an
+%  mRegion is in robot radii. Read by KnowledgeBase.constants, in-process or over HTTP.
+constant(contact_slop, Slop) :- contact_slop(Slop).
+constant(contact_wedge, Gap) :- contact_wedge(Gap).
+constant(mregion_depth_radii, Radii) :- mregion_depth_radii(Radii).
 
 %! inference_answer(+Scene, +State, +Previous, -Text:string) is det.
 %  inference/4 as the JSON text `[Bodies, Changes]`, Changes null without a Previous state.

@@ -84,4 +84,9 @@ test(json_text_escapes_control_characters_and_quotes,
     read_json(Text, [Back, 1]),
     Back == S.
 
+test(constants_are_the_rules_own, [true(Found == [contact_slop-Slop, contact_wedge-Wedge, mregion_depth_radii-Radii])]) :-
+    findall(Name-Value, constant(Name, Value), Found),
+    rectangles:contact_slop(Slop), contact:contact_wedge(Wedge), mregions:mregion_depth_radii(Radii),
+    Wedge =:= 2 * Slop.
+
 :- end_tests(answers).

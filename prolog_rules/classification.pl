@@ -114,11 +114,9 @@ jam_kind(Scene, Index, Workspace, Body-Kind0, Footprint, Body-Kind) :-
 %  can_move(+Scene, +Footprint, +Index, +Workspace): some push has travel and an mRegion that
 %  no obstacle of Index occupies (other movable bodies could be pushed out of it).
 can_move(Scene, Footprint, Index, Workspace) :-
-    Footprint = fp(Body, _, _, bbox(X0, Y0, X1, Y1)),
-    robot_radius(Scene, Radius),
-    Reach is 2 * Radius,
-    AX0 is X0 - Reach, AY0 is Y0 - Reach, AX1 is X1 + Reach, AY1 is Y1 + Reach,
-    indexed_obstacles(Index, bbox(AX0, AY0, AX1, AY1), Near),
+    Footprint = fp(Body, _, _, _),
+    mregion_reach(Scene, Footprint, Around),
+    indexed_obstacles(Index, Around, Near),
     body_mregions(Scene, [Footprint|Near], Body, MRegions),
     member(mregion(D, _, true, _, _), MRegions),
     push_travel(Footprint, D, Index, Workspace, Travel, _),

@@ -49,11 +49,11 @@ contact_faces(Scene, Footprint, Faces) :-
     travel_obstacles(Scene, Index),
     indexed_obstacles(Index, Around, Static),
     pose_travels(Scene, Footprint, Travels),
-    robot_radius(Scene, Radius),
+    mregion_depth(Scene, Full),
     contact_wedge(Least),
     findall(D, ( nth1(I, Travels, Travel-_),
                  nth1(I, ['+x', '-x', '+y', '-y'], D),
-                 Depth is max(Least, 2 * Radius - Travel),
+                 Depth is max(Least, Full - Travel),
                  face_region(Scene, Footprint, Static, D, Depth, mregion(D, _, true, _, _)) ),
             Faces).
 
@@ -66,16 +66,16 @@ contact_wedge(Gap) :-
 %! contact_allowed(+Scene, +Footprint, +Faces, +X, +Y) is semidet.
 %
 %  The robot's reference point (X, Y) lies where the body of Footprint may be touched from, given
-%  its contact faces Faces: within the mRegions' depth (2 radius) of the body, beside a face in
+%  its contact faces Faces: within the mRegions' depth (mregion_depth/2) of the body, beside a face in
 %  Faces, or beside a corner between two faces in Faces (boundaries within rectangles:eps/1).
 contact_allowed(Scene, fp(Body, pose(BX, BY, Yaw), _, _), Faces, X, Y) :-
     body_size(Scene, Body, SX, SY),
-    robot_radius(Scene, Radius),
+    mregion_depth(Scene, Depth),
     eps(E),
     C is cos(Yaw), S is sin(Yaw),
     DX is X - BX, DY is Y - BY,
     LX is C*DX + S*DY, LY is C*DY - S*DX,
-    HX is SX / 2, HY is SY / 2, Depth is 2 * Radius,
+    HX is SX / 2, HY is SY / 2,
     abs(LX) =< HX + Depth + E,
     abs(LY) =< HY + Depth + E,
     side(LX, HX, E, '+x', '-x', FaceX),

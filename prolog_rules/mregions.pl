@@ -10,13 +10,15 @@
       face_region/6,             % +Scene, +Footprint, +Near, +Direction, +Depth, -MRegion
       mregion_reach/3,           % +Scene, +Footprint, -Around
       mregion_polygon/6,         % +Pose, +Size, +Radius, +Direction, -Corners, -Face
+      mregion_depth/2,           % +Scene, -Depth
+      mregion_depth_radii/1,     % -Radii
       inside_workspace/3         % +Scene, +X, +Y
     ]).
 /** <module> Manipulation regions (mRegions) of the movable bodies in a state
 
 For a push along direction D of a body's own frame (`'+x'`, `'-x'`, `'+y'`, `'-y'`) the robot
 stands beside the opposite face: the mRegion is the rectangle as wide as that face and as deep as
-the robot (2 radius), in world coordinates for the body's pose in the state. It is active when
+the robot (mregion_depth_radii/1: 2 radius), in world coordinates for the body's pose in the state. It is active when
 its axis is allowed for the body, it lies inside the workspace and no other body overlaps it
 (rectangles.pl: separating axes of oriented rectangles, after a bounding-box prefilter), both
 up to rectangles:contact_slop/1. Touching is not occupying: a box against a wall keeps its
@@ -56,6 +58,17 @@ direction_axis('+x', x).
 direction_axis('-x', x).
 direction_axis('+y', y).
 direction_axis('-y', y).
+
+%! mregion_depth_radii(-Radii) is det.
+%  How deep an mRegion is, in robot radii: as deep as the robot is wide.
+mregion_depth_radii(2).
+
+%! mregion_depth(+Scene, -Depth) is det.
+%  How deep (metres) the mRegions of Scene's robot are.
+mregion_depth(Scene, Depth) :-
+    robot_radius(Scene, Radius),
+    mregion_depth_radii(Radii),
+    Depth is Radii * Radius.
 
 %! footprints(+Scene, +State, -Footprints:list) is det.
 %
@@ -116,16 +129,14 @@ body_mregions(Scene, Footprints, Body, MRegions) :-
 %  The bounding box of the body of Footprint grown by the mRegions' depth: what holds its
 %  mRegions, so the only bodies that can occupy one are those whose boxes meet it.
 mregion_reach(Scene, fp(_, _, _, bbox(X0, Y0, X1, Y1)), bbox(AX0, AY0, AX1, AY1)) :-
-    robot_radius(Scene, Radius),
-    Depth is 2 * Radius,
+    mregion_depth(Scene, Depth),
     AX0 is X0-Depth, AY0 is Y0-Depth, AX1 is X1+Depth, AY1 is Y1+Depth.
 
 %! mregions_among(+Scene, +Footprint, +Near:list, -MRegions:list) is det.
 %  The four mRegions, as body_mregions/4 gives them, of the body of Footprint among the
 %  footprints Near (those that may occupy them).
 mregions_among(Scene, Footprint, Near, MRegions) :-
-    robot_radius(Scene, Radius),
-    Depth is 2 * Radius,
+    mregion_depth(Scene, Depth),
     push_directions(Directions),
     maplist(face_region_at(Scene, Footprint, Near, Depth), Directions, MRegions).
 
@@ -134,7 +145,8 @@ face_region_at(Scene, Footprint, Near, Depth, Direction, MRegion) :-
 
 %! face_region(+Scene, +Footprint, +Near:list, +Direction, +Depth, -MRegion) is det.
 %  The region Depth deep beside the face behind a push along Direction of the body of
-%  Footprint, with its status among Near as an mRegion has it (an mRegion is 2 radius deep).
+%  Footprint, with its status among Near as an mRegion has it (an mRegion is mregion_depth/2
+%  deep).
 face_region(Scene, fp(Body, Pose, _, _), Near, Direction, Depth, MRegion) :-
     body_size(Scene, Body, SX, SY),
     pose_frame(Pose, Frame),
@@ -389,7 +401,8 @@ larger_overlap(bbox(X0, Y0, X1, Y1), Other-bbox(OX0, OY0, OX1, OY1), Best-Found,
 %  The mRegion rectangle for pushing a body of Size = size(SX, SY) at Pose = pose(X, Y, Yaw)
 %  along Direction, for a robot of Radius; Face names the body face it lies beside.
 mregion_polygon(Pose, size(SX, SY), Radius, D, Corners, Face) :-
-    HX is SX / 2, HY is SY / 2, Depth is 2 * Radius,
+    mregion_depth_radii(Radii),
+    HX is SX / 2, HY is SY / 2, Depth is Radii * Radius,
     pose_frame(Pose, Frame),
     frame_mregion(Frame, HX, HY, Depth, D, Corners, Face).
 

@@ -18,13 +18,24 @@ def test_openapi_document_lists_every_resource(client):
     spec = client.get("/openapi.json").get_json()
     assert spec["openapi"].startswith("3.")
     for path in ("/health", "/v1/scenes", "/v1/scenes/{scene_id}/ontology", "/v1/evaluate",
-                 "/v1/inference", "/v1/validity", "/v1/query", "/v1/plans", "/v1/plans/{job_id}"):
+                 "/v1/inference", "/v1/validity", "/v1/query", "/v1/plans", "/v1/plans/{job_id}", "/v1/constants"):
         assert path in spec["paths"]
     post = spec["paths"]["/v1/scenes"]["post"]
     assert {"application/json", "application/rdf+xml"} <= set(post["requestBody"]["content"])
     assert post["security"] == [{"bearerAuth": []}]
     schemas = spec["components"]["schemas"]
     assert schemas["EvaluateStoredScene"]["additionalProperties"] is schemas["EvaluateSentScene"]["additionalProperties"] is False
+
+
+def test_the_rule_base_constants_are_served(client):
+    """What a planner on another machine computes with (kb/planar.py): the rules' own numbers."""
+    from kb.engine import Var, get_engine
+
+    answer = client.get("/v1/constants")
+    assert answer.status_code == 200
+    (slop,) = get_engine().once("rectangles", "contact_slop", Var())
+    (radii,) = get_engine().once("mregions", "mregion_depth_radii", Var())
+    assert answer.get_json() == {"contact_slop": slop, "contact_wedge": 2 * slop, "mregion_depth_radii": radii}
 
 
 @pytest.mark.parametrize("method, path, status", [

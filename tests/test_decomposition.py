@@ -112,7 +112,6 @@ def test_locate_agrees_with_shapely(scene, decomposition):
         inside = [name for name, shape in regions.items() if shape.contains(p)]
         if not any(shape.boundary.distance(p) < 1e-9 for shape in regions.values()):
             assert [label] == inside if inside else label == ""
-        assert decomposition.letter_at(x, y) == label
 
 
 def test_a_hint_does_not_change_the_answer(decomposition):

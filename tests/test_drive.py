@@ -99,7 +99,7 @@ def guide_of_pair():
     kb = LocalKnowledgeBase()
     scene_id = kb.load(scene)
     evaluation = kb.evaluate(scene_id)
-    guidance = knowledge_guidance(scene, evaluation["bodies"])
+    guidance = knowledge_guidance(scene, evaluation["bodies"], kb.constants())
     decomposition = TriangularDecomposition(scene, obstacles=guidance.obstacles)
     system = PushSystem(scene, kb, scene_id)
     yield scene, system, guidance.manoeuvres(system, decomposition)

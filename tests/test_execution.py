@@ -16,7 +16,8 @@ import shapely
 from kb.errors import BadInput
 from kb.local import LocalKnowledgeBase
 from kb.scene import GRAVITY, scene_from_dict
-from planner_backend.certify import accepts, certify, collapse, region_letters
+from kb.planar import RegionLetters
+from planner_backend.certify import accepts, certify, collapse
 from planner_backend.execution.executor import Executor, Plan, open_loop_succeeds, robustness
 from planner_backend.execution.model_error import ErrorModel, TrueWorld, sample_world, sample_worlds
 from planner_backend.plan import solve_plan
@@ -140,7 +141,7 @@ def test_a_ten_percent_world_open_loop_fails_and_closed_loop_succeeds(planned, e
     # satisfies φ
     states = true_replay(world, execution.controls)
     assert np.array_equal(np.asarray(states), np.asarray(execution.states))
-    trace = collapse(region_letters(scene, [s[:2] for s in states]))
+    trace = collapse(RegionLetters(scene.regions).of([s[:2] for s in states]))
     assert trace == execution.trace and accepts(plan.formula, scene, trace)
 
 
@@ -171,7 +172,7 @@ def test_execution_replans_from_the_trace_so_far(planned, executor):
     stands."""
     scene, plan = planned
     reference = plan.reference()
-    letters = region_letters(scene, [s[:2] for s in reference.states])
+    letters = RegionLetters(scene.regions).of([s[:2] for s in reference.states])
     cut = letters.index("p1") + 10
     short = dataclasses.replace(reference, controls=reference.controls[:cut], states=reference.states[:cut + 1],
                                 planned=cut).with_tail()
@@ -181,7 +182,7 @@ def test_execution_replans_from_the_trace_so_far(planned, executor):
     assert execution.events[0]["replan"] == "the plan ended before the task was done"
     step = execution.events[0]["step"]
     assert step >= cut
-    assert collapse(region_letters(scene, [s[:2] for s in execution.states[step:]])) == ["", "p2"]
+    assert collapse(RegionLetters(scene.regions).of([s[:2] for s in execution.states[step:]])) == ["", "p2"]
 
 
 def test_a_box_too_heavy_ends_with_the_reason(planned, executor, kb):

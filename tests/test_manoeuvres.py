@@ -17,8 +17,10 @@ from kb.local import LocalKnowledgeBase
 from kb.scene import scene_from_dict
 from planner_backend.search.decomposition import TriangularDecomposition
 from planner_backend.guidance.knowledge import knowledge_guidance
-from planner_backend.guidance.manoeuvres import PUSH_SPEED, STAND_CLEARANCE, Manoeuvre, Push
-from kb.planar import SLOP, clearing_distance, overlap_intervals, push_axis, rectangle
+from kb.engine import Compound, Var, get_engine
+from kb.planar import clearing_distance, inside_convex, overlap_intervals, push_axis, rectangle
+from planner_backend.guidance.controller import PUSH_SPEED, STAND_OFF, Manoeuvre, Push
+from planner_backend.guidance.manoeuvres import STAND_CLEARANCE
 from planner_backend.guidance.navigation import GridNavigator
 from planner_backend.plan import run_plan
 from planner_backend.search.product_graph import ProductGraph
@@ -28,6 +30,17 @@ from kb import ltl
 from test_push_system import push_scene
 
 ROBOT = {"model": "sphere", "radius": 0.2, "mass": 1.0, "max_force": 10.0, "max_speed": 1.0}
+#: The rule base's contact slop, which the planner's sweeps take from it.
+SLOP = LocalKnowledgeBase().constants()["contact_slop"]
+
+
+def mregion_polygon(pose, half, radius, direction):
+    """The rule base's mRegion of a box of half sizes `half` at `pose` along `direction`."""
+    x, y, yaw = map(float, pose)
+    corners, _ = get_engine().once("mregions", "mregion_polygon", Compound("pose", x, y, yaw),
+                                   Compound("size", 2.0 * half[0], 2.0 * half[1]), float(radius), direction,
+                                   Var(), Var())
+    return corners
 
 
 def door_scene(box_mass: float = 1.0, *, second_door: bool = False, name: str = "door"):
@@ -70,7 +83,7 @@ def test_clearing_distance_leaves_the_triangles_and_no_less_does(rect, tris, hea
     corners = rectangle((x, y, yaw), (sx / 2, sy / 2))
     unit = np.array([math.cos(heading), math.sin(heading)])
     tris = np.array([ccw(t) for t in tris])
-    s = clearing_distance(corners, unit, tris)
+    s = clearing_distance(corners, unit, tris, SLOP)
     shrunk = lambda shift: shapely.Polygon(corners + shift * unit).buffer(-SLOP)  # noqa: E731
     assert all(shrunk(s + 1e-6).intersection(shapely.Polygon(t)).area < 1e-9 for t in tris)
     if s > 0.02:  # a little less, and the rectangle still lies in some triangle
@@ -81,7 +94,7 @@ def test_clearing_distance_leaves_the_triangles_and_no_less_does(rect, tris, hea
 def test_overlap_without_motion_agrees_with_shapely():
     rect = rectangle((0.0, 0.0, 0.3), (0.5, 0.2))
     tris = np.array([[[0.3, 0.0], [1.0, 0.0], [0.3, 0.8]], [[2.0, 2.0], [3.0, 2.0], [2.0, 3.0]]])
-    low, high = overlap_intervals(rect, np.zeros(2), tris).T
+    low, high = overlap_intervals(rect, np.zeros(2), tris, SLOP).T
     assert list(low < high) == [True, False]
 
 
@@ -126,7 +139,7 @@ def door():
     kb = LocalKnowledgeBase()
     scene = door_scene()
     scene_id = kb.load(scene)
-    guidance = knowledge_guidance(scene, kb.evaluate(scene_id)["bodies"])
+    guidance = knowledge_guidance(scene, kb.evaluate(scene_id)["bodies"], kb.constants())
     decomposition = TriangularDecomposition(scene, obstacles=guidance.obstacles)
     system = PushSystem(scene, kb, scene_id)
     return scene, system, guidance, decomposition, guidance.manoeuvres(system, decomposition)
@@ -138,23 +151,49 @@ def test_a_box_against_a_wall_is_pushed_off_centre(door):
     body = guide.bodies[0]
     # box-1 in its door, pushed along +x from the hall: the robot stands on the centre line of
     # its -x face (0.6 m long), clear of the jambs
-    stand, offset = guide._standing_point(state, (3.0, 2.0, 0.0), body, "+x")
-    assert offset == 0.0 and stand == pytest.approx([3.0 - 0.2 - 0.2 - 0.04, 2.0])
+    mregion = mregion_polygon((3.0, 2.0, 0.0), body.half, 0.2, "+x")
+    stand, offset = guide._standing_point(state, (3.0, 2.0, 0.0), body, "+x", mregion)
+    assert offset == 0.0 and stand == pytest.approx([3.0 - 0.2 - 0.2 - STAND_OFF, 2.0])
+    assert inside_convex(mregion, *stand)
     # a box 0.3 m x 0.6 m lying against the wall's left face (x 2.6 .. 2.9), pushed along +y:
     # the face behind it is 0.3 m long, less than the robot is wide, so the robot stands as
     # near its centre line as it keeps clear of the wall
     narrow = type(body)(body.index, body.name, (0.15, 0.3), body.friction_force, body.mass)
-    stand, offset = guide._standing_point(state, (2.75, 1.0, 0.0), narrow, "+y")
+    mregion = mregion_polygon((2.75, 1.0, 0.0), narrow.half, 0.2, "+y")
+    stand, offset = guide._standing_point(state, (2.75, 1.0, 0.0), narrow, "+y", mregion)
+    assert inside_convex(mregion, *stand)
     assert offset > 0  # toward -x in the body frame turned... away from the wall
     assert 2.9 - stand[0] >= 0.2 + STAND_CLEARANCE - 1e-9
-    assert stand[1] == pytest.approx(1.0 - 0.3 - 0.2 - 0.04)
+    assert stand[1] == pytest.approx(1.0 - 0.3 - 0.2 - STAND_OFF)
+
+
+def test_a_small_robot_stands_inside_the_mregion():
+    """An mRegion is as deep as the robot is wide: a robot of radius 3 cm stands 3 cm beyond
+    touching the face, not STAND_OFF, which would put it outside."""
+    kb = LocalKnowledgeBase()
+    scene = scene_from_dict({**door_scene().to_dict(), "name": "small-robot",
+                             "robot": {**ROBOT, "radius": 0.03, "start": [1.0, 2.0, 0.0]}})
+    scene_id = kb.load(scene)
+    guidance = knowledge_guidance(scene, kb.evaluate(scene_id)["bodies"], kb.constants())
+    system = PushSystem(scene, kb, scene_id)
+    try:
+        guide = guidance.manoeuvres(system, TriangularDecomposition(scene, obstacles=guidance.obstacles))
+        body = guide.bodies[0]
+        kappa = system.kappa(system.body_key(system.start()), [body.name])["bodies"][body.name]
+        mregion = next(m["polygon"] for m in kappa["mregions"] if m["direction"] == "+x")
+        stand, _ = guide._standing_point(system.start(), (3.0, 2.0, 0.0), body, "+x", mregion)
+        assert inside_convex(mregion, *stand)
+        assert stand == pytest.approx([3.0 - 0.2 - 0.03 - 0.03, 2.0])
+    finally:
+        system.close()
 
 
 def test_a_push_manoeuvre_moves_the_box_as_far_as_meant(door):
     scene, system, guidance, decomposition, guide = door
     state = system.start()
     body = guide.bodies[0]
-    stand, offset = guide._standing_point(state, system.body_poses(state)[0], body, "+x")
+    mregion = mregion_polygon(system.body_poses(state)[0], body.half, 0.2, "+x")
+    stand, offset = guide._standing_point(state, system.body_poses(state)[0], body, "+x", mregion)
     path = guide.navigator.path(state[:2], stand, guide.rectangles_near(state, [state[:2], stand]))
     manoeuvre = Manoeuvre(guide, path, Push(body, "+x", 0.5, offset))
     controls = 0
@@ -189,7 +228,7 @@ def lead_crosses(scene, triangle_cost, y_door):
 def test_the_lead_prefers_an_open_door_to_a_blocked_one():
     kb = LocalKnowledgeBase()
     scene = door_scene(second_door=True, name="two-doors")
-    guidance = knowledge_guidance(scene, kb.evaluate(kb.load(scene))["bodies"])
+    guidance = knowledge_guidance(scene, kb.evaluate(kb.load(scene))["bodies"], kb.constants())
     assert lead_crosses(scene, None, 2.0)  # without knowledge: through the box, straight at p1
     assert lead_crosses(scene, guidance.triangle_cost, 3.6)  # with it: round by the open door
     assert not lead_crosses(scene, guidance.triangle_cost, 2.0)
@@ -198,7 +237,7 @@ def test_the_lead_prefers_an_open_door_to_a_blocked_one():
 def test_a_box_too_heavy_to_push_is_an_obstacle_of_the_lead():
     kb = LocalKnowledgeBase()
     scene = door_scene(box_mass=100.0, second_door=True, name="heavy-door")
-    guidance = knowledge_guidance(scene, kb.evaluate(kb.load(scene))["bodies"])
+    guidance = knowledge_guidance(scene, kb.evaluate(kb.load(scene))["bodies"], kb.constants())
     assert guidance.pushable == () and len(guidance.obstacles) == 1
     decomposition = TriangularDecomposition(scene, obstacles=guidance.obstacles)
     assert decomposition.locate(3.0, 2.0) == -1  # where the box stands is no passage

@@ -130,6 +130,9 @@ def test_inference_only_for_moved_configurations(kb_and_scene):
         def validity_batch(self, *args, **kwargs):
             return kb.validity_batch(*args, **kwargs)
 
+        def constants(self):
+            return kb.constants()
+
     counting = CountingKB()
     system = PushSystem(scene, counting, scene_id)
     rng = np.random.default_rng(1)

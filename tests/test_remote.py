@@ -76,6 +76,8 @@ def test_remote_answers_as_in_process(server):
     with pytest.raises(FormulaError) as err:
         remote.evaluate(rid, "F (")
     assert err.value.position is not None
+    assert remote.constants() == local.constants() == {"contact_slop": 0.005, "contact_wedge": 0.01,
+                                                        "mregion_depth_radii": 2.0}
 
 
 @pytest.fixture

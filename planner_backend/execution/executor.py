@@ -48,13 +48,13 @@ from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 import numpy as np
-import shapely
 
 from kb.errors import BadInput, LimitExceeded
 from kb.limits import MAX_PLAN_STEPS
+from kb.planar import RegionLetters, distances_and_normals
 from kb.scene import Scene
 from planner_backend.search.automaton import build_automaton
-from planner_backend.robots.physics import BODY_FIELDS, ROBOT_FIELDS, WALL_THICKNESS
+from planner_backend.robots.physics import BODY_FIELDS, ROBOT_FIELDS, walls
 from planner_backend.robots.push_system import PushSystem
 from planner_backend.system import knowledge_base
 
@@ -165,44 +165,6 @@ def _advance(system: PushSystem, state, control):
     return new, outcome.touched
 
 
-def nearest_points(point, centres, yaws, halves) -> tuple[np.ndarray, np.ndarray]:
-    """For rectangles (centres (n, 2), yaws (n,), half sizes (n, 2)): the distance from `point`
-    to each (0 inside) and the unit vector from each one's nearest point toward `point` (out
-    through the nearest side when inside)."""
-    c, s = np.cos(yaws), np.sin(yaws)
-    d = np.asarray(point, dtype=float) - centres
-    u = c * d[:, 0] + s * d[:, 1]
-    v = -s * d[:, 0] + c * d[:, 1]
-    du = u - np.clip(u, -halves[:, 0], halves[:, 0])
-    dv = v - np.clip(v, -halves[:, 1], halves[:, 1])
-    distance = np.hypot(du, dv)
-    inside = distance == 0.0
-    if inside.any():  # out through the nearest side
-        through_u = halves[:, 0] - np.abs(u) < halves[:, 1] - np.abs(v)
-        du = np.where(inside & through_u, np.copysign(1.0, u), du)
-        dv = np.where(inside & ~through_u, np.copysign(1.0, v), dv)
-    norm = np.hypot(du, dv)
-    away = np.column_stack([c * du - s * dv, s * du + c * dv]) / norm[:, None]
-    return distance, away
-
-
-class Letters:
-    """The region letter of a point ("" for none), for a scene's regions: the same as
-    certify.region_letters, asked once a step (bounding boxes first: most points are far from
-    most regions)."""
-
-    def __init__(self, scene: Scene):
-        self.regions = [(r.name, r.shape.bounds, r.shape) for r in scene.regions]
-        for _, _, shape in self.regions:
-            shapely.prepare(shape)
-
-    def __call__(self, x: float, y: float) -> str:
-        for name, (x0, y0, x1, y1), shape in self.regions:
-            if x0 <= x <= x1 and y0 <= y <= y1 and shapely.contains_xy(shape, x, y):
-                return name
-        return ""
-
-
 class Executor:
     """Executes plans of `scene` for `formula` (φ) in true worlds; re-plans through `kb` (see the
     module docstring), with knowledge or (`knowledge` false) as the paper's planner without it.
@@ -219,8 +181,8 @@ class Executor:
         self.max_replans = max_replans
         self.tolerance = tolerance
         self.automaton = build_automaton(kb.normal_form(formula), scene.proposition_names)
-        self.letter = Letters(scene)
-        self.halves = np.array([(b.box.size[0] / 2, b.box.size[1] / 2) for b in scene.movable_bodies]).reshape(-1, 2)
+        self.letter = RegionLetters(scene.regions)
+        self.halves = np.array([b.box.half for b in scene.movable_bodies]).reshape(-1, 2)
         self.reach = np.hypot(self.halves[:, 0], self.halves[:, 1])
         self.fixed = _fixed_rectangles(scene)
         #: the model's physics, for roll-outs (a run that learns has its own)
@@ -262,14 +224,8 @@ def _bounded(fx: float, fy: float, nx: float, ny: float, bound: float) -> tuple[
 def _fixed_rectangles(scene: Scene) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(centres, yaws, half sizes) of the fixed bodies and of the workspace's walls (as the
     physics builds them): what the robot must never touch."""
-    x0, y0, x1, y1 = scene.workspace
-    t = WALL_THICKNESS
-    boxes = [((b.box.center[0], b.box.center[1]), b.box.yaw, (b.box.size[0] / 2, b.box.size[1] / 2))
-             for b in scene.bodies if not b.movable]
-    boxes += [(((x0 + x1) / 2, y0 - t / 2), 0.0, ((x1 - x0) / 2 + t, t / 2)),
-              (((x0 + x1) / 2, y1 + t / 2), 0.0, ((x1 - x0) / 2 + t, t / 2)),
-              ((x0 - t / 2, (y0 + y1) / 2), 0.0, (t / 2, (y1 - y0) / 2)),
-              ((x1 + t / 2, (y0 + y1) / 2), 0.0, (t / 2, (y1 - y0) / 2))]
+    boxes = [(b.box.center, b.box.yaw, b.box.half) for b in scene.bodies if not b.movable]
+    boxes += [(centre, 0.0, half) for centre, half in walls(scene.workspace)]
     return (np.array([c for c, _, _ in boxes]), np.array([y for _, y, _ in boxes]),
             np.array([h for _, _, h in boxes]))
 
@@ -391,7 +347,7 @@ class _Run:
         dt, mass = self.true.dt, self.true.robot_mass
         x, y, vx, vy = state[0:4]
         reach = self.model.robot.radius + CLEARANCE + math.hypot(vx, vy) * dt + self.true.max_force / mass * dt ** 2
-        distance, away = nearest_points((x, y), *self.x.fixed)
+        distance, away = distances_and_normals((x, y), *self.x.fixed)
         for i in np.nonzero(distance < reach)[0][np.argsort(distance[distance < reach])]:
             gap = distance[i] - self.model.robot.radius
             nx, ny = away[i]
@@ -578,7 +534,7 @@ class _Run:
         """Clearance between the robot's disc and each of the movable bodies `indices` (negative:
         overlap), and the unit vectors from them toward the robot."""
         poses = state[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)[indices]
-        distance, away = nearest_points(state[:2], poses[:, :2], poses[:, 2], self.x.halves[indices])
+        distance, away = distances_and_normals(state[:2], poses[:, :2], poses[:, 2], self.x.halves[indices])
         return distance - self.model.robot.radius, away
 
     def scene_at(self, state) -> Scene:

@@ -10,7 +10,7 @@ per face of each, whether the robot may touch it there, how far a push from ther
 (chains included) and what it costs (prolog_rules/classification.pl, contact.pl); the route is
 a minimum-constraint-removal path over those costs (navigation.soft_path).
 
-A `Drive` is a closed-loop controller like the other manoeuvres (planner_backend/guidance/manoeuvres.py):
+A `Drive` is a closed-loop controller like the other manoeuvres (planner_backend/guidance/controller.py):
 it follows its route, re-planned every REPLAN steps from the state reached (the bodies it pushed
 are no longer where they were), until it reaches its goal, stops getting closer to it, or runs
 out of steps. Every control goes through the system's PROPAGATOR and VALIDITYCHECKER.
@@ -22,9 +22,9 @@ import math
 
 import numpy as np
 
+from kb.planar import rectangles, segment_distances
 from planner_backend.guidance.navigation import WINDOW, Movable
 from planner_backend.guidance.path_following import PathFollower
-from kb.planar import rectangle
 
 #: Steps between two plans of the route.
 REPLAN = 8
@@ -85,23 +85,17 @@ def movables_near(guide, state, points) -> list[Movable]:
     poses = system.poses(state)
     a, b = (np.asarray(p, dtype=float) for p in points)
     reach = WINDOW + guide.radius + guide.body_reach
-    near = [k for k in np.nonzero(_segment_distance(poses[:, :2], a, b) <= reach)[0].tolist()
+    near = [k for k in np.nonzero(segment_distances(poses[:, :2], a, b) <= reach)[0].tolist()
             if k in guide.pushable_index]
     names = [system.body_names[k] for k in near]
     kappa = system.kappa(system.body_key(state), names)["bodies"] if names else {}
     force = system.max_force
     movables = []
-    for k, name in zip(near, names):
+    for k, name, rect in zip(near, names, rectangles(poses[near], guide.halves[near])):
         mregions = kappa[name]["mregions"]
-        movables.append(Movable(rectangle(poses[k], guide.bodies[k].half),
+        movables.append(Movable(rect,
                                 {m["direction"]: m["contact"] for m in mregions},
                                 {m["direction"]: m["travel"] for m in mregions},
                                 {m["direction"]: m["force"] / force for m in mregions}))
     return movables
 
-
-def _segment_distance(xy: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(n,): the distance of each point of `xy` from the segment a-b."""
-    ab = b - a
-    t = np.clip(((xy - a) @ ab) / max(float(ab @ ab), 1e-12), 0.0, 1.0)
-    return np.hypot(*(xy - (a + t[:, None] * ab)).T)

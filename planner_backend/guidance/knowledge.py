@@ -39,13 +39,15 @@ class KnowledgeGuidance:
     """`obstacles`: footprints of the movable bodies this robot cannot move, grown by its radius
     (what they keep the robot's centre out of); `pushable` the names
     of those it can, `outlines` their footprints at E_init and `efforts` how hard each is to
-    clear (see the module docstring), in the same order."""
+    clear (see the module docstring), in the same order; `constants` the rule base's
+    (KnowledgeBase.constants)."""
 
     scene: Scene
     obstacles: tuple
     pushable: tuple[str, ...]
     outlines: tuple
     efforts: tuple[float, ...]
+    constants: dict
 
     def triangle_cost(self, decomposition) -> list[float]:
         """Per triangle of `decomposition`: 1 + PUSH_COST × the sum, over the pushable bodies, of
@@ -61,13 +63,13 @@ class KnowledgeGuidance:
     def manoeuvres(self, system, decomposition) -> PushManoeuvres:
         """The push manoeuvres of `system` over the decomposition's triangles; the obstacles they
         steer around are the fixed bodies and these obstacles."""
-        fixed = [np.asarray(b.box.footprint().exterior.coords)[:4] for b in self.scene.bodies
-                 if not b.movable or b.name not in self.pushable]
-        return PushManoeuvres(system, decomposition.vertices, self.pushable, fixed)
+        fixed = [b.box.corners() for b in self.scene.bodies if not b.movable or b.name not in self.pushable]
+        return PushManoeuvres(system, decomposition.vertices, self.pushable, fixed, self.constants["contact_slop"])
 
 
-def knowledge_guidance(scene: Scene, bodies: dict) -> KnowledgeGuidance:
-    """The guidance of `scene` from the knowledge of its E_init (`bodies` as Evaluate gives them)."""
+def knowledge_guidance(scene: Scene, bodies: dict, constants: dict) -> KnowledgeGuidance:
+    """The guidance of `scene` from the knowledge of its E_init (`bodies` as Evaluate gives them)
+    and the rule base's `constants` (KnowledgeBase.constants)."""
     diameter = 2 * scene.robot.radius
     obstacles, pushable, outlines, efforts = [], [], [], []
     for body in scene.movable_bodies:
@@ -83,4 +85,4 @@ def knowledge_guidance(scene: Scene, bodies: dict) -> KnowledgeGuidance:
         pushable.append(body.name)
         outlines.append(footprint)
         efforts.append(force * (1.0 + clearing / diameter))
-    return KnowledgeGuidance(scene, tuple(obstacles), tuple(pushable), tuple(outlines), tuple(efforts))
+    return KnowledgeGuidance(scene, tuple(obstacles), tuple(pushable), tuple(outlines), tuple(efforts), constants)

@@ -33,15 +33,13 @@ so solutions replay and certify as any other.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
+from kb.planar import axis_of, clearing_distance, distance_to, overlapping, path_length, push_axis, rectangle, rectangles
+from planner_backend.guidance.controller import STAND_OFF, Body, Manoeuvre, Push
 from planner_backend.guidance.drive import Drive, movables_near
 from planner_backend.guidance.navigation import WINDOW, GridNavigator
-from planner_backend.guidance.path_following import PathFollower
-from kb.planar import (clearing_distance, distance_to, overlapping, path_length, push_axis,
-                                    rectangle, rectangles)
 
 #: How often an expansion tries a manoeuvre (a push, a way round or a move) instead of a plain
 #: control.
@@ -49,20 +47,11 @@ PROBABILITY = 0.5
 #: A body farther than this from the robot (m, between the robot's centre and the body's
 #: footprint) is left to plain controls to approach.
 REACH = 2.0
-#: The robot stands this far (m) beyond touching the face it pushes, and at least this far
-#: (beyond touching) from everything else.
-STAND_OFF = 0.04
+#: Where the robot stands to push, it keeps at least this far (m, beyond touching) from
+#: everything but the body it pushes.
 STAND_CLEARANCE = 0.03
 #: Distance (m) past the least clearing translation that a push aims for, at least.
-CLEARANCE = 0.05
-#: The pushing speed as a fraction of the robot's speed bound.
-PUSH_SPEED = 0.6
-#: Gap (m) between the robot and the face below which the robot pushes the body.
-CONTACT = 0.005
-#: Gain (1/s) of the sideways correction while pushing.
-LATERAL_GAIN = 2.0
-#: Steps without the body moving (by a millimetre) that end a push.
-STALL_STEPS = 3
+OVERSHOOT = 0.05
 #: Manoeuvres tried for one body, one pose of it and one passage, at most.
 ATTEMPTS = 3
 #: How far (m) beyond the robot a manoeuvre goes on along the passage it cleared.
@@ -74,40 +63,29 @@ DETOUR = 2.0
 CARRY_ALIGNMENT = math.cos(math.pi / 4)
 
 
-
-@dataclass(frozen=True)
-class Body:
-    """What a manoeuvre needs of a movable body: its index among the movable bodies (the order of
-    the state's poses), half sizes, and floor friction force μ·m·g and mass (from K)."""
-
-    index: int
-    name: str
-    half: tuple[float, float]
-    friction_force: float
-    mass: float
-
-
 class PushManoeuvres:
     """Proposes manoeuvres for a `PushSystem` in knowledge mode (see the module docstring).
     `pushable` names the movable bodies this robot can move (not immovable, not jammed);
-    `fixed_rectangles` are the obstacles no push moves: fixed, immovable and jammed bodies."""
+    `fixed_rectangles` are the obstacles no push moves: fixed, immovable and jammed bodies;
+    `slop` the rule base's contact slop (a body overlapping a triangle by no more does not block
+    it)."""
 
-    def __init__(self, system, triangles: np.ndarray, pushable, fixed_rectangles,
+    def __init__(self, system, triangles: np.ndarray, pushable, fixed_rectangles, slop: float,
                  probability: float = PROBABILITY):
         self.system = system
         self.triangles = np.asarray(triangles, dtype=float)
+        self.slop = slop
         self.probability = probability
         scene = system.scene
         self.radius = scene.robot.radius
-        self.bodies = [Body(k, b.name, (b.box.size[0] / 2, b.box.size[1] / 2),
-                            scene.friction_force(b), b.mass)
+        self.bodies = [Body(k, b.name, b.box.half, scene.friction_force(b), b.mass)
                        for k, b in enumerate(scene.movable_bodies)]
         self.pushable = [b for b in self.bodies if b.name in set(pushable)]
         self.pushable_index = {b.index for b in self.pushable}
         self._pushable_rows = np.array([b.index for b in self.pushable], dtype=int)
         self._pushable_reach = np.array([math.hypot(*b.half) for b in self.pushable])
         self.body_reach = np.array([math.hypot(*b.half) for b in self.bodies])
-        self._halves = np.array([b.half for b in self.bodies], dtype=float).reshape(-1, 2)
+        self.halves = np.array([b.half for b in self.bodies], dtype=float).reshape(-1, 2)
         self.navigator = GridNavigator(scene.workspace, fixed_rectangles, self.radius)
         #: the manoeuvres tried, by what they were for: a push by (body, its pose, passage), a
         #: move by (passage, goal). One that did what it meant to is not tried again for the
@@ -142,7 +120,7 @@ class PushManoeuvres:
         if not len(rows):
             return len(passage), None
         bodies = self._pushable_rows[rows]
-        hit = overlapping(rectangles(poses[bodies], self._halves[bodies]), triangles[tris])
+        hit = overlapping(rectangles(poses[bodies], self.halves[bodies]), triangles[tris], self.slop)
         if not hit.any():
             return len(passage), None
         rows, tris = rows[hit], tris[hit]
@@ -178,17 +156,17 @@ class PushManoeuvres:
                 continue
             direction, travel = mregion["direction"], mregion["travel"]
             unit = push_axis(pose[2], direction)
-            place = self._standing_point(state, pose, body, direction)
+            place = self._standing_point(state, pose, body, direction, mregion["polygon"])
             if place is None:
                 continue
             stand, offset = place
             approach = float(np.hypot(*(stand - robot)))
-            clear = clearing_distance(rect, unit, triangles)
-            if clear + CLEARANCE <= travel:
-                distance = rng.uniform(clear + CLEARANCE, min(travel, clear + CLEARANCE + self.radius))
+            clear = clearing_distance(rect, unit, triangles, self.slop)
+            if clear + OVERSHOOT <= travel:
+                distance = rng.uniform(clear + OVERSHOOT, min(travel, clear + OVERSHOOT + self.radius))
                 candidates.append((False, approach + clear, direction, stand, offset, distance))
             elif unit @ lead >= CARRY_ALIGNMENT:
-                extent = 2 * body.half[0 if direction[1] == "x" else 1]
+                extent = 2 * body.half[axis_of(direction)]
                 distance = rng.uniform(min(extent, travel), travel)
                 candidates.append((True, approach + distance, direction, stand, offset, distance))
         candidates.sort(key=lambda c: (c[0], c[1]))
@@ -245,7 +223,8 @@ class PushManoeuvres:
         low, high = np.min(points, axis=0) - reach, np.max(points, axis=0) + reach
         xy = poses[:, :2]
         near = np.nonzero(((xy + self.body_reach[:, None] >= low) & (xy - self.body_reach[:, None] <= high)).all(axis=1))[0]
-        return [rectangle(poses[k], self.bodies[k].half) for k in near.tolist() if k != exclude]
+        near = near[near != exclude] if exclude is not None else near
+        return list(rectangles(poses[near], self.halves[near]))
 
     def soft_route(self, state, goal):
         """A soft path (navigation.soft_path) from the robot in `state` to `goal` through the
@@ -270,16 +249,22 @@ class PushManoeuvres:
         tried.append(drive)
         return drive
 
-    def _standing_point(self, state, pose, body: Body, direction: str):
-        """Where the robot stands to push, STAND_OFF beyond touching the face behind the push, and
-        the offset of that point from the face's centre line: on the centre line, or as near to it
-        as the robot keeps clear of the fixed bodies and the other movable ones (a box lying
-        against a wall is pushed along it off-centre); None when no point of the face will do."""
-        along = 0 if direction[1] == "x" else 1
+    def _standing_point(self, state, pose, body: Body, direction: str, mregion):
+        """Where the robot stands to push, inside the mRegion `mregion` (κ's polygon of it): on
+        the line through the face's centre along the push, STAND_OFF beyond touching the face or
+        less where the mRegion is shallower, and the offset of that point from the face's centre
+        line: on it, or as near to it as the robot keeps clear of the fixed bodies and the other
+        movable ones (a box lying against a wall is pushed along it off-centre); None when no
+        point of the face will do."""
+        along = axis_of(direction)
         extent, half_face = body.half[along], body.half[1 - along]
         unit = push_axis(pose[2], direction)
+        depth = float(np.ptp(np.asarray(mregion, dtype=float) @ unit))
+        beyond = min(STAND_OFF, depth - self.radius)
+        if beyond < 0:
+            return None
         normal = np.array([-unit[1], unit[0]])
-        behind = np.asarray(pose[:2]) - unit * (extent + self.radius + STAND_OFF)
+        behind = np.asarray(pose[:2]) - unit * (extent + self.radius + beyond)
         near = self.rectangles_near(state, [behind], exclude=body.index)
         near += self.navigator.fixed_near(behind, self.radius + half_face + STAND_CLEARANCE)
         for offset in _offsets(half_face):
@@ -296,17 +281,6 @@ class PushManoeuvres:
         return towards / norm if norm > 0 else np.zeros(2)
 
 
-@dataclass(frozen=True)
-class Push:
-    """The push of a manoeuvre: which body, along which of its directions, how far, and how far
-    off the centre line of the face the robot pushes."""
-
-    body: Body
-    direction: str
-    distance: float
-    offset: float = 0.0
-
-
 def _offsets(half_face: float, step: float = 0.02):
     """0, then ±step, ±2·step, ... within the face's half width."""
     yield 0.0
@@ -315,94 +289,3 @@ def _offsets(half_face: float, step: float = 0.02):
         yield k * step
         yield -k * step
         k += 1
-
-
-class Manoeuvre(PathFollower):
-    """A manoeuvre as a closed-loop controller: `next_control(state)` is the force for the next
-    step from the state reached, or None when the manoeuvre is over. Phases: approach (follow
-    `path`; for a move, that is all), push (until the body has moved the push's distance along
-    its first direction, or stops moving), onward (on through the cleared `passage`, as a move
-    planned from where the push left the bodies), then one braking step.
-    `done_what_meant` says whether it went as far as meant: the push's distance, or the move's
-    path to its end."""
-
-    def __init__(self, guide: PushManoeuvres, path, push: Push | None = None, passage=()):
-        super().__init__(guide.system, path)
-        self.guide = guide
-        system = self.system
-        self.push = push
-        self.passage = passage
-        self.phase = "approach"
-        self.origin = None  # where the body was, and which way it was pushed, when the push began
-        self.progress = []  # the body's progress along the push, per push step
-        self.done_what_meant = False
-        if push is not None:
-            self.steps_left += int(2 * push.distance / (PUSH_SPEED * system.max_speed * system.dt))
-
-    def next_control(self, state):
-        self.steps_left -= 1
-        if self.steps_left < 0 or self.phase == "done":
-            return None
-        robot, velocity = np.asarray(state[0:2], dtype=float), np.asarray(state[2:4], dtype=float)
-        if self.phase == "approach":
-            control = self._along_path(robot, velocity)
-            if control is not None:
-                return control
-            self.phase = "push" if self.push is not None else "done"
-            self.done_what_meant = self.push is None
-        if self.phase == "push":
-            control = self._push(state, robot, velocity)
-            if control is not None:
-                return control
-            path = self._onward(state, robot) if self.done_what_meant else None
-            if path is not None:
-                self.phase = "onward"
-                self.waypoints = [np.asarray(p, dtype=float) for p in path[1:]]
-                self.steps_left = self._steps_for(path)
-        if self.phase == "onward":
-            control = self._along_path(robot, velocity)
-            if control is not None:
-                return control
-        self.phase = "done"
-        if float(np.hypot(*velocity)) < 1e-3:
-            return None
-        return self._force(self.system.robot_mass, np.zeros(2), velocity)
-    def _onward(self, state, robot):
-        """The path of a move on through the passage from where the push left the bodies, first
-        backing off the face the robot pushed (touching it, it may only move within the mRegion)."""
-        guide = self.guide
-        if not len(self.passage):
-            return None
-        blocked, _ = guide.first_blocked(self.system.poses(state), self.passage)
-        goal = guide.goal_along(robot, self.passage, blocked)
-        if goal is None:
-            return None
-        _, first_unit = self.origin
-        back = robot - first_unit * STAND_OFF
-        path = guide.navigator.path(back, goal, guide.rectangles_near(state, [back, goal]))
-        return None if path is None else [robot] + path
-
-    def _push(self, state, robot, velocity):
-        system, push = self.system, self.push
-        x, y, yaw = system.poses(state)[push.body.index].tolist()
-        centre = np.array([x, y])
-        unit = push_axis(yaw, push.direction)
-        if self.origin is None:
-            self.origin = (centre, unit)
-        origin, first_unit = self.origin
-        progress = float((centre - origin) @ first_unit)
-        self.progress.append(progress)
-        if progress >= push.distance:
-            self.done_what_meant = True
-            return None
-        if len(self.progress) > 2 * STALL_STEPS and progress - self.progress[-1 - STALL_STEPS] < 1e-3:
-            return None  # the body does not move: something holds it
-        normal = np.array([-unit[1], unit[0]])
-        lateral = float((robot - centre) @ normal) - push.offset
-        desired = unit * PUSH_SPEED * system.max_speed - normal * LATERAL_GAIN * lateral
-        extent = push.body.half[0 if push.direction[1] == "x" else 1]
-        gap = float((centre - robot) @ unit) - extent - system.scene.robot.radius
-        if gap > CONTACT:  # not touching yet: the robot alone, no friction to overcome
-            return self._force(system.robot_mass, desired, velocity)
-        return self._force(system.robot_mass + push.body.mass, desired, velocity,
-                           push.body.friction_force, unit)

@@ -28,6 +28,8 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from kb.planar import beyond_sides, frame_of, in_frame, inside_convex, pushed_from, signed_distance
+
 #: Grid cell side (m).
 RESOLUTION = 0.05
 #: Clearance beyond the robot's radius that a cell needs to be free (m): paths keep the first
@@ -42,8 +44,6 @@ WINDOW = 1.0
 SOFT_MARGIN = 0.03
 #: What a cell costs per unit of pushing (effort times depth in robot diameters), in lengths.
 PUSH_PRICE = 4.0
-
-_SIDES = {(-1, "x"): "+x", (1, "x"): "-x", (-1, "y"): "+y", (1, "y"): "-y"}
 
 
 @dataclass(frozen=True)
@@ -169,11 +169,7 @@ def _rasterise(rect: np.ndarray, xs, ys, window, occupied) -> None:
     if i0 >= i1 or j0 >= j1:
         return
     px, py = np.meshgrid(xs[i0:i1], ys[j0:j1], indexing="ij")
-    inside = np.ones(px.shape, dtype=bool)
-    for k in range(len(rect)):
-        (ax, ay), (bx, by) = rect[k], rect[(k + 1) % len(rect)]
-        inside &= (bx - ax) * (py - ay) - (by - ay) * (px - ax) >= 0.0
-    occupied[i0:i1, j0:j1] |= inside
+    occupied[i0:i1, j0:j1] |= inside_convex(rect, px, py)
 
 
 def _nearest_free(free, xs, ys, x, y, res, search: float = 0.15):
@@ -264,20 +260,16 @@ def _price(movable: Movable, xs, ys, reach: float, diameter: float, price, close
     of radius `reach` overlaps it (its effort times how far it must go, in diameters), and close
     the cells from which the robot may not touch it, or it cannot go so far (its travel)."""
     rect = np.asarray(movable.rect, dtype=float)
-    centre = rect.mean(axis=0)
-    u, v = rect[1] - rect[0], rect[3] - rect[0]
-    hx, hy = float(np.hypot(*u)) / 2, float(np.hypot(*v)) / 2
-    u, v = u / (2 * hx), v / (2 * hy)
+    centre, u, v, (hx, hy) = frame_of(rect)
     low, high = rect.min(axis=0) - reach, rect.max(axis=0) + reach
     i0, i1 = np.searchsorted(xs, low[0]), np.searchsorted(xs, high[0], side="right")
     j0, j1 = np.searchsorted(ys, low[1]), np.searchsorted(ys, high[1], side="right")
     if i0 >= i1 or j0 >= j1:
         return
     px, py = np.meshgrid(xs[i0:i1] - centre[0], ys[j0:j1] - centre[1], indexing="ij")
-    lx, ly = px * u[0] + py * u[1], px * v[0] + py * v[1]
-    ex, ey = np.abs(lx) - hx, np.abs(ly) - hy
-    outside = np.hypot(np.maximum(ex, 0.0), np.maximum(ey, 0.0))
-    signed = np.where((ex > 0) | (ey > 0), outside, np.maximum(ex, ey))
+    lx, ly = in_frame(px, py, u, v)
+    ex, ey = beyond_sides(lx, ly, (hx, hy))
+    signed = signed_distance(ex, ey)
     need = reach - signed  # how far the body must go for the disc to pass
     touched = need > 0
     # the faces the robot stands beside (inside the body: the nearest face)
@@ -286,9 +278,9 @@ def _price(movable: Movable, xs, ys, reach: float, diameter: float, price, close
     allowed = np.ones(need.shape, dtype=bool)
     room = np.zeros(need.shape)
     effort = np.zeros(need.shape)
-    for axis, side in (("x", side_x), ("y", side_y)):
+    for axis, side in ((0, side_x), (1, side_y)):
         for sign in (-1, 1):
-            direction = _SIDES[(sign, axis)]
+            direction = pushed_from(sign, axis)
             here = side == sign
             allowed &= ~here | movable.contact[direction]
             better = here & (movable.travel[direction] > room)

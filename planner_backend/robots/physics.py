@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
+from kb.planar import bounding_extents, box_gaps, mean_radius, wall_boxes
 from kb.scene import Scene
 
 ROBOT_FIELDS = 4
@@ -161,13 +162,9 @@ class PhysicsWorld:
         return body
 
     def _walls(self, workspace):
-        """The workspace boundary as four fixed boxes just outside it."""
-        x0, y0, x1, y1 = workspace
-        t, w, h, z = WALL_THICKNESS, x1 - x0, y1 - y0, WALL_HEIGHT / 2
-        yield self._static_box(((x0 + x1) / 2, y0 - t / 2, z), 0.0, (w + 2 * t, t, WALL_HEIGHT))
-        yield self._static_box(((x0 + x1) / 2, y1 + t / 2, z), 0.0, (w + 2 * t, t, WALL_HEIGHT))
-        yield self._static_box((x0 - t / 2, (y0 + y1) / 2, z), 0.0, (t, h, WALL_HEIGHT))
-        yield self._static_box((x1 + t / 2, (y0 + y1) / 2, z), 0.0, (t, h, WALL_HEIGHT))
+        """The workspace boundary as four fixed boxes just outside it (`walls`)."""
+        for (x, y), (hx, hy) in walls(workspace):
+            yield self._static_box((x, y, WALL_HEIGHT / 2), 0.0, (2 * hx, 2 * hy, WALL_HEIGHT))
 
     def _planar_chain(self, height: float, shape: int, mass: float, yaw_joint: bool) -> int:
         """A fixed shapeless base at `height` carrying `shape` on prismatic x, prismatic y (and a
@@ -272,15 +269,12 @@ class PhysicsWorld:
         frontier = np.nonzero(taken)[0]
         if len(frontier) < len(candidates):
             # the boxes' bounding boxes, whose gaps are at most the boxes' own
-            c, s = np.abs(np.cos(near[:, 2])), np.abs(np.sin(near[:, 2]))
-            hx, hy = self._half[candidates, 0], self._half[candidates, 1]
-            extent = np.column_stack([c * hx + s * hy, s * hx + c * hy])
+            extent = bounding_extents(near[:, 2], self._half[candidates])
             low, high = xy - extent, xy + extent
             for _ in range(self._chain_depth):
                 if not len(frontier):
                     break
-                gaps = np.maximum(np.maximum(low[:, None, :] - high[None, frontier, :],
-                                             low[None, frontier, :] - high[:, None, :]).max(axis=-1), 0.0)
+                gaps = box_gaps(low, high, low[frontier], high[frontier])
                 left = np.where(taken[:, None], -np.inf, budget[None, frontier] - gaps)
                 best = left.max(axis=1)
                 reached = best > 0
@@ -522,9 +516,7 @@ def _chain_depth(max_force: float, frictions) -> int:
     return max(1, depth)
 
 
-def mean_radius(size, samples: int = 64) -> float:
-    """Mean distance of a rectangle's points from its centre (the lever arm of floor friction)."""
-    sx, sy = size
-    u = (np.arange(samples) + 0.5) / samples - 0.5
-    xs, ys = np.meshgrid(u * sx, u * sy)
-    return float(np.hypot(xs, ys).mean())
+def walls(workspace) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+    """(centre, half sizes) of the walls the physics puts around `workspace`: what the robot
+    must never touch, with the fixed bodies."""
+    return wall_boxes(workspace, WALL_THICKNESS)

@@ -32,6 +32,7 @@ import math
 
 import numpy as np
 
+from kb.planar import inside_convex
 from kb.scene import Scene
 from planner_backend.robots.physics import BODY_FIELDS, ROBOT_FIELDS, PhysicsWorld
 from planner_backend.system import Control, KnowledgeBase, StepResult
@@ -41,16 +42,6 @@ POSE_QUANTUM = (0.01, 0.01)
 _QUANTA = np.array([POSE_QUANTUM[0], POSE_QUANTUM[0], POSE_QUANTUM[1]])
 #: A body whose pose changed less than this in a step did not move (m or rad).
 MOVE_TOLERANCE = 1e-6
-
-
-def _in_convex(x: float, y: float, polygon) -> bool:
-    """Whether (x, y) lies in the convex, counter-clockwise `polygon` (boundary included)."""
-    n = len(polygon)
-    for i in range(n):
-        (ax, ay), (bx, by) = polygon[i], polygon[(i + 1) % n]
-        if (bx - ax) * (y - ay) - (by - ay) * (x - ax) < 0:
-            return False
-    return True
 
 
 def _rounded(value: float, quantum: float) -> float:
@@ -89,6 +80,9 @@ class PushSystem:
         self.pushes = 0
         self._kappa: dict[tuple, dict] = {}
         self._validity: dict[tuple, bool] = {}
+        #: how deep an mRegion is (the rule base's depth, in robot radii): a point in one lies
+        #: that near its body
+        self.mregion_depth = kb.constants()["mregion_depth_radii"] * scene.robot.radius if knowledge else None
 
     def close(self):
         self.world.close()
@@ -126,14 +120,14 @@ class PushSystem:
         """The push direction of a useful mRegion of κ (the robot can stand there, the push has
         travel) that holds the robot's point and points within 90° of `heading`, or None."""
         x, y = float(state[0]), float(state[1])
-        near = self.bodies_near(state, (x, y), 2 * self.scene.robot.radius)
+        near = self.bodies_near(state, (x, y), self.mregion_depth)
         if not near:
             return None
         bodies = self.kappa(self.body_key(state), near)["bodies"]
         poses = self.poses(state)
         for name in near:
             for mregion in bodies[name].get("mregions", ()):
-                if mregion["useful"] and _in_convex(x, y, mregion["polygon"]):
+                if mregion["useful"] and inside_convex(mregion["polygon"], x, y):
                     cx, cy = np.mean(mregion["polygon"], axis=0).tolist()
                     bx, by = poses[self._index[name], :2].tolist()
                     dx, dy = bx - cx, by - cy

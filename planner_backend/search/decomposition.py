@@ -174,12 +174,6 @@ class TriangularDecomposition:
         inside = (x >= xmin) & (x <= xmax) & (y >= ymin) & (y <= ymax)
         return np.where(found & inside, cand[np.arange(len(xy)), first], -1)
 
-    def letter_at(self, x: float, y: float) -> str | None:
-        """The propositional letter at (x, y): a region name, `""` for none, None outside the
-        free workspace."""
-        t = self.locate(x, y)
-        return None if t < 0 else self.labels[t]
-
 
 def _noded_segments(boundaries):
     """The boundaries' line work cut at every crossing, as Triangle's PSLG: (points, segments)."""
