@@ -23,7 +23,8 @@ from api import (admission, automaton, bodies, constants, extensions, health, no
                  reasoning, scenes)
 from api.auth import check_token
 from api.problems import PROBLEM_MIME, Problem, register_error_handlers
-from api.schemas import ProblemSchema, SchemaRules, exclusive_bounds, nullable_nested, object_sizes, variants_property
+from api.openapi_rules import SchemaRules, exclusive_bounds, nullable_nested, object_sizes, variants_property
+from api.schemas import ProblemSchema
 from api.store import default_data_dir
 from kb.version import __version__
 

@@ -13,7 +13,8 @@ from marshmallow import fields, validate
 from api.admission import heavy
 from api.bodies import Blueprint
 from api.problems import Problem
-from api.schemas import FORMULA_RULES, REGION_NAME, Answer, WholeMatch, formula_text, scene_name
+from api.fields import REGION_NAME, Answer, WholeMatch, formula_text, scene_name
+from api.schemas import FORMULA_RULES
 from kb.limits import MAX_NAME_LENGTH, MAX_REGIONS
 
 blp = Blueprint("automaton", __name__, url_prefix="/v1", description="the task automaton")

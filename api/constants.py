@@ -10,7 +10,7 @@ from marshmallow import fields
 
 from api.bodies import Blueprint
 from api.extensions import get_knowledge
-from api.schemas import Answer
+from api.fields import Answer
 
 blp = Blueprint("constants", __name__, url_prefix="/v1", description="the rule base's constants")
 

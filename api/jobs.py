@@ -116,7 +116,7 @@ def _end_with_the_service(service: int) -> None:
 def job_deadline(request: dict) -> float:
     """Seconds a job may run before it counts as overrun: its planning time limit and OVERRUN,
     and for each world it executes every re-plan's time limit and OVERRUN_PER_WORLD."""
-    from planner_backend.execution.executor import MAX_REPLANS
+    from planner_backend.execution.replanning import MAX_REPLANS
 
     time_limit = request.get("time_limit", 60.0)
     worlds = request.get("worlds") or 0

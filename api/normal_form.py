@@ -11,7 +11,8 @@ import marshmallow as ma
 from marshmallow import fields, validate
 
 from api.bodies import Blueprint
-from api.schemas import FORMULA_RULES, REGION_NAME, Answer, formula_text, scene_name
+from api.fields import REGION_NAME, Answer, formula_text, scene_name
+from api.schemas import FORMULA_RULES
 from kb import ltl
 from kb.limits import MAX_REGIONS
 

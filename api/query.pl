@@ -18,8 +18,8 @@ two gates:
      goal of the query (during/2), safe meta-predicates whose goal the sandbox checks.
 
 It then runs under call_with_time_limit/2, for at most Limit answers, with a lower stack limit,
-so that no goal can write files, run programs, change the database or the network, or keep the
-engine (which serializes every request) for long. What a goal may allocate outside its stacks
+so that no goal can write files, run programs, change the database or the network, or keep its
+thread's engine (each request thread has its own; they run side by side) for long. What a goal may allocate outside its stacks
 is bounded too: the text built-ins run under text_bounded/1, which refuses to make a text longer
 than query_text_limit/1 and counts the atoms they make (atoms live outside the stacks, and no
 stack limit stops one atom_concat/3 of two atoms of half a gigabyte). Once answered, a query's

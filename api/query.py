@@ -7,14 +7,32 @@ from __future__ import annotations
 import json
 
 import marshmallow as ma
-from api.bodies import Blueprint
+from marshmallow import fields, validate
 
+from api.bodies import Blueprint
 from api.extensions import get_knowledge
+from api.fields import Answer, integer, number, scene_name
 from api.problems import Problem
-from api.schemas import QueryAnswer, QueryRequest, scene_name
 from kb.engine import PrologError
+from kb.limits import MAX_QUERY_ANSWERS, MAX_QUERY_SECONDS
 
 blp = Blueprint("query", __name__, url_prefix="/v1/query", description="read-only Prolog queries")
+
+class QueryRequest(ma.Schema):
+    goal = fields.String(required=True, validate=validate.Length(min=1, max=4000), metadata={
+        "description": "a Prolog goal over the offered read predicates, e.g. "
+                       "`scene_body(S, B), body_class(S, B, C)`", "example": "member(X, [a, b])"})
+    limit = integer(load_default=100, validate=validate.Range(min=1, max=MAX_QUERY_ANSWERS))
+    time_limit = number(load_default=2.0, validate=validate.Range(min=0.01, max=MAX_QUERY_SECONDS),
+                        metadata={"description": "seconds"})
+
+
+class QueryAnswer(Answer):
+    answers = fields.List(fields.Dict(keys=fields.String()), required=True, metadata={
+        "description": "one object per solution: variable name -> value (atoms and strings as "
+                       "strings, numbers, lists; other terms as their Prolog text; unbound: null)"})
+    more = fields.Boolean(required=True, metadata={"description": "true when `limit` cut the answers short"})
+
 
 #: What a goal ran out of (run_query/5's resource_limit(What, Most)), said with its bound.
 RESOURCES = {"stack": "more than {} bytes of stack",

@@ -64,7 +64,15 @@ MAX_PLAN_STEPS = 100_000
 MAX_RUNS = 10_000
 #: The most true worlds `plan --robustness` and a plan job's `robustness` replay a plan in.
 MAX_ROBUSTNESS_WORLDS = 1000
-
+#: The most true worlds a plan job may execute in (it replays its plan in MAX_ROBUSTNESS_WORLDS).
+MAX_EXECUTION_WORLDS = 100
+#: The largest time limit a plan job may ask for, in seconds.
+MAX_PLAN_TIME = 600.0
+#: The most answers and seconds of a goal of `/v1/query`.
+MAX_QUERY_ANSWERS = 1000
+MAX_QUERY_SECONDS = 10.0
+#: The most contact checks of one `/v1/validity/batch` request.
+MAX_VALIDITY_CHECKS = 1000
 
 
 def check_seed(seed: int, where: str, runs: int = 1) -> None:

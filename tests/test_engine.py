@@ -4,7 +4,7 @@ import threading
 
 import pytest
 
-from kb import engine as kb_engine
+from kb import prolog_bridge
 from kb.engine import Compound, PString, PrologError, Var, deadline, get_engine
 from kb.errors import ReasoningTimeout
 
@@ -142,10 +142,10 @@ def test_threads_run_goals_side_by_side(engine):
 
 
 def test_atoms_kept_by_a_thread_are_bounded_and_answers_stay_right(engine, monkeypatch):
-    monkeypatch.setattr(kb_engine, "ATOMS_KEPT", 50)
+    monkeypatch.setattr(prolog_bridge, "ATOMS_KEPT", 50)
 
     def names(n):
-        bridge = kb_engine._bridge()
+        bridge = prolog_bridge.bridge()
         for i in range(n):
             name = f"client-name-{i}-é"
             assert engine.once("system", "atom_length", name, Var()) == (len(name),)

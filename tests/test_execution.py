@@ -18,7 +18,8 @@ from kb.local import LocalKnowledgeBase
 from kb.scene import GRAVITY, scene_from_dict
 from kb.planar import RegionLetters
 from planner_backend.certify import accepts, certify, collapse
-from planner_backend.execution.executor import Executor, Plan, open_loop_succeeds, robustness
+from planner_backend.execution.executor import Executor
+from planner_backend.execution.worlds import Plan, open_loop_succeeds, robustness
 from planner_backend.execution.model_error import ErrorModel, TrueWorld, sample_world, sample_worlds
 from planner_backend.plan import solve_plan
 from planner_backend.bench.scenegen import family_scene

@@ -54,6 +54,18 @@ def test_the_layout_names_only_what_exists():
     assert [p for p in layout_paths() if not (ROOT / p).exists()] == []
 
 
+#: The most lines a module of the packages may have: past it a module holds several jobs.
+MOST_LINES = 450
+
+
+def test_no_module_of_the_packages_is_too_long():
+    sources = [p for folder in FOLDERS for p in (ROOT / folder).rglob("*.py")]
+    assert len(sources) > len(FOLDERS)
+    long = {str(p.relative_to(ROOT)): n for p in sources
+            if (n := len(p.read_text(encoding="utf-8").splitlines())) > MOST_LINES}
+    assert long == {}
+
+
 @pytest.mark.parametrize("module", modules())
 def test_every_module_says_what_it_holds(module):
     text = (ROOT / module).read_text(encoding="utf-8")

@@ -8,7 +8,6 @@ import shutil
 import subprocess
 import sys
 import zipfile
-from pathlib import Path
 
 from api.page import STATIC
 from kb.paths import ROOT, SCENES

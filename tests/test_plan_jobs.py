@@ -19,7 +19,7 @@ import requests
 
 from conftest import ServerProcess, free_port, knowledge_stack_modules, refusing_environment
 from planner_backend.bench.scenegen import family_scene
-from test_api_server import job_when, problem
+from test_api_server import job_when
 
 DASK = Path(sys.executable).parent / "dask"
 #: A job that lasts (the simple planner on a box flush against a wall across a door searches

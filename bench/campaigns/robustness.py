@@ -31,7 +31,7 @@ from kb.paths import SCENES
 from kb.scene import scene_from_dict
 from kb.scene_files import load_scene
 from planner_backend.bench.campaign import code_version, machine_description
-from planner_backend.execution.executor import Plan, execute_in_worlds
+from planner_backend.execution.worlds import Plan, execute_in_worlds
 from planner_backend.execution.model_error import ErrorModel
 from planner_backend.plan import solve_plan
 from planner_backend.bench.scenegen import CLUTTER_FAMILIES, FAMILIES, family_scene

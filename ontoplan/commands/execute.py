@@ -49,7 +49,7 @@ def register(subparsers):
 
 def run(args):
     from kb.scene_files import load_scene
-    from planner_backend.execution.executor import execute_in_worlds
+    from planner_backend.execution.worlds import execute_in_worlds
     from planner_backend.execution.model_error import check_scene
     from planner_backend.system import knowledge_base
 
@@ -85,7 +85,7 @@ def run(args):
 
 
 def _given_plan(scene, args, kb):
-    from planner_backend.execution.executor import plan_from_trajectory
+    from planner_backend.execution.worlds import plan_from_trajectory
 
     try:
         doc = json.loads(read_regular_file(args.plan, MAX_SCENE_FILE_BYTES).decode("utf-8"))
@@ -109,7 +109,7 @@ def _given_plan(scene, args, kb):
 
 def _new_plan(scene, args, kb, progress):
     """The plan of the scene (None when unsolved) and the output's head: the plan's JSON."""
-    from planner_backend.execution.executor import Plan
+    from planner_backend.execution.worlds import Plan
     from planner_backend.plan import solve_plan
 
     solution = solve_plan(scene, formula=args.formula, seed=args.seed, time_limit=args.time_limit, kb=kb,

@@ -146,7 +146,7 @@ def run(args):
         if progress is not None:
             progress.close()
     if model is not None and result["solved"]:
-        from planner_backend.execution.executor import under_model_error
+        from planner_backend.execution.worlds import under_model_error
 
         result.update(under_model_error(scene, result["trajectory"], model, robustness_worlds=args.robustness,
                                         seed=args.seed, kb=kb))

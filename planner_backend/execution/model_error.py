@@ -71,10 +71,6 @@ class ErrorModel:
                 raise BadInput(f"must be {limit}, got {value}", names.get(field, field))
         return cls(float(mass), float(friction), float(pose), float(actuation))
 
-    @property
-    def is_zero(self) -> bool:
-        return not (self.mass or self.friction or self.pose or self.actuation)
-
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
 

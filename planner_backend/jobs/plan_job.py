@@ -47,7 +47,7 @@ def plan_job(scene_doc: dict, request: dict, out_dir: str, *, kb: KnowledgeBase,
 def _under_model_error(scene, plan: dict, asked: dict, options: dict, kb, progress, should_stop) -> dict:
     """The plan's `robustness` and `execution` (planner_backend/execution/executor.py), as asked, with the
     progress of every world executed sent as `{"execution": ...}`."""
-    from planner_backend.execution.executor import under_model_error
+    from planner_backend.execution.worlds import under_model_error
     from planner_backend.execution.model_error import ErrorModel
 
     relative = asked.get("model_error", 0.1)

@@ -48,8 +48,9 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from kb.planar import bounding_extents, box_gaps, mean_radius, wall_boxes
+from kb.planar import mean_radius, wall_boxes
 from kb.scene import Scene
+from planner_backend.robots.locality import REST_SPEED, WAKE_MARGIN, LocalBoxes
 
 ROBOT_FIELDS = 4
 BODY_FIELDS = 6
@@ -57,21 +58,9 @@ WALL_THICKNESS = 0.5
 WALL_HEIGHT = 1.0
 FAR_AWAY = 1e4  # where `restore` parks dynamic bodies to drop cached contacts
 CARRIER_MASS = 1e-6  # kg: the shapeless intermediate links of a planar joint chain
-REST_SPEED = 1e-9  # m/s (and rad/s): a box slower than this is at rest
-WAKE_MARGIN = 0.1  # m: more than anything moves in one physics step
 #: Scenes of more boxes than this simulate only the boxes a step may touch (in fewer, all of them
 #: are always in the world: the boxes a step leaves alone cost less than taking them in and out).
 LOCAL_ABOVE = 24
-#: How many answers of `local_boxes` a world remembers.
-LOCAL_MEMO = 4096
-#: Side (m) of the cells of the floor whose centre stands for the robot when the boxes of a step
-#: are chosen (PhysicsWorld.local_boxes).
-CELL = 1.0
-#: The longest chain of touching boxes a step follows from a box it simulates.
-MAX_CHAIN = 8
-#: Gap (m) beyond how far a box can go in a step within which it still counts as touching the
-#: next one (contact processing reaches a little beyond touching).
-CHAIN_SLACK = 0.02
 _FLAT = (0.0, 0.0, 0.0, 1.0)
 
 
@@ -125,15 +114,6 @@ class PhysicsWorld:
         #: per box: sliding friction force μ·m·g and friction torque μ·m·g·c
         self._friction = tuple((scene.friction_force(b), scene.friction_force(b) * mean_radius(b.box.size))
                                for b in scene.movable_bodies)
-        #: how close (centre to centre) something must come to touch a box, beyond its own reach
-        self._reach = np.array([math.hypot(*b.box.size) / 2 + WAKE_MARGIN / 2 for b in scene.movable_bodies])
-        self._reach_of = self._reach.tolist()
-        self._reach_max = float(self._reach.max(initial=0.0))
-        self._half = np.array([b.box.size for b in scene.movable_bodies]).reshape(-1, 2) / 2
-        self._robot_reach = scene.robot.radius + WAKE_MARGIN / 2
-        self._chain_depth = _chain_depth(self.max_force, [f for f, _ in self._friction])
-        #: how far a chain of touching boxes from a box taken could reach, at most
-        self._longest_chain = self._chain_depth * (2 * self._reach_max + CHAIN_SLACK + 2 * self.max_speed)
         self._everyone = list(range(len(self._movable)))
         #: the boxes in the pybullet world, ascending, and their pybullet ids; what pybullet holds
         #: of each (None once pybullet has moved it) and whether its friction motors are on
@@ -147,8 +127,11 @@ class PhysicsWorld:
         self.robot = self._robot(scene.robot)
         self.robot_mass = scene.robot.mass + 2 * CARRIER_MASS  # with its joints' carriers
         self.initial = self._initial_snapshot(scene)
-        self._initial_boxes = self.initial[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS).copy()
-        self._local_memo: dict[tuple, list[int]] = {}
+        self._locality = LocalBoxes(np.array([b.box.size for b in scene.movable_bodies]),
+                                    self.initial[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS).copy(), scene.robot.radius,
+                                    self.max_speed, self.max_force, [f for f, _ in self._friction])
+        self._reach_of = self._locality.reach.tolist()
+        self._robot_reach = self._locality.robot_reach
         self.restore(self.initial)
 
     # --- construction ---------------------------------------------------------------------
@@ -225,63 +208,8 @@ class PhysicsWorld:
 
     def local_boxes(self, snapshot: np.ndarray, horizon: float) -> list[int]:
         """The boxes a step of `horizon` seconds from `snapshot` simulates, ascending: those that
-        anything moving could touch by then. The robot's reach is taken from the centre of the
-        CELL it stands in (so that steps from nearby states simulate the same boxes), a moving
-        box's from where it is. A box taken could push the boxes within its travel in the step
-        (what the robot's speed bound lets it go, beyond its own speed), and those the boxes
-        within what is left of it, and so on, as far as the robot's force could push a chain
-        of them (`_chain_depth`): the gaps along a chain add up."""
-        boxes = snapshot[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)
-        if not len(boxes):
-            return []
-        cell = np.floor(snapshot[0:2] / CELL)
-        # what decides the answer: the cell, the horizon and the boxes not as the scene put them
-        changed = np.nonzero((boxes != self._initial_boxes).any(axis=1))[0]
-        key = (cell.tobytes(), horizon, changed.tobytes(), boxes[changed].tobytes())
-        found = self._local_memo.get(key)
-        if found is None:
-            found = self._local_memo[key] = self._boxes_reached(boxes, (cell + 0.5) * CELL, horizon)
-            if len(self._local_memo) > LOCAL_MEMO:
-                self._local_memo.pop(next(iter(self._local_memo)))
-        return found
-
-    def _boxes_reached(self, boxes: np.ndarray, centre: np.ndarray, horizon: float) -> list[int]:
-        """`local_boxes` worked out: the boxes reached from the robot's cell centre and from the
-        moving boxes."""
-        travel = 2 * self.max_speed * horizon + WAKE_MARGIN
-        moving = np.nonzero(np.abs(boxes[:, 3:6]).sum(axis=1) > REST_SPEED)[0]
-        # the candidates: within what a chain from the robot's cell or a moving box could reach
-        reach = self._robot_reach + travel + CELL * math.sqrt(0.5) + self._longest_chain
-        around = np.abs(boxes[:, :2] - centre).max(axis=1) < reach + self._reach_max
-        if len(moving):
-            lo = boxes[moving, :2].min(axis=0) - self._longest_chain - self._reach_max
-            hi = boxes[moving, :2].max(axis=0) + self._longest_chain + self._reach_max
-            around |= ((boxes[:, :2] >= lo) & (boxes[:, :2] <= hi)).all(axis=1)
-        candidates = np.nonzero(around)[0]
-        if not len(candidates):
-            return []
-        near = boxes[candidates]
-        xy, radius = near[:, :2], self._reach[candidates]
-        speed = np.hypot(near[:, 3], near[:, 4])
-        taken = (speed + np.abs(near[:, 5]) > REST_SPEED) | (
-            ((xy - centre) ** 2).sum(axis=1) < (radius + self._robot_reach + travel + CELL * math.sqrt(0.5)) ** 2)
-        budget = np.where(taken, self.max_speed * horizon + speed * horizon + CHAIN_SLACK, -np.inf)
-        frontier = np.nonzero(taken)[0]
-        if len(frontier) < len(candidates):
-            # the boxes' bounding boxes, whose gaps are at most the boxes' own
-            extent = bounding_extents(near[:, 2], self._half[candidates])
-            low, high = xy - extent, xy + extent
-            for _ in range(self._chain_depth):
-                if not len(frontier):
-                    break
-                gaps = box_gaps(low, high, low[frontier], high[frontier])
-                left = np.where(taken[:, None], -np.inf, budget[None, frontier] - gaps)
-                best = left.max(axis=1)
-                reached = best > 0
-                budget[reached] = best[reached]
-                frontier = np.nonzero(reached)[0]
-                taken[frontier] = True
-        return candidates[taken].tolist()
+        anything moving could touch by then (planner_backend/robots/locality.py)."""
+        return self._locality(snapshot[0:2], snapshot[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS), horizon)
 
     def _hold(self, wanted: list[int]) -> None:
         """Make the world's boxes `wanted` (ascending), always created in ascending order: boxes
@@ -502,18 +430,6 @@ class PhysicsWorld:
             snapshot = outcome.snapshot
             out.append(snapshot)
         return out
-
-
-def _chain_depth(max_force: float, frictions) -> int:
-    """How many boxes in a row the robot's force could push at most, the lightest first (at
-    least one, at most MAX_CHAIN): how far a step's boxes reach through boxes touching."""
-    total, depth = 0.0, 0
-    for force in sorted(frictions):
-        total += force
-        if total > max_force or depth >= MAX_CHAIN:
-            break
-        depth += 1
-    return max(1, depth)
 
 
 def walls(workspace) -> list[tuple[tuple[float, float], tuple[float, float]]]:
