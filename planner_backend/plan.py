@@ -117,27 +117,31 @@ class Solution:
 
 def run_plan(scene: Scene, *, formula: str | None = None, seed: int = 0, time_limit: float = 60.0,
              knowledge: bool = True, planner: str = "ltl", kb: KnowledgeBase | None = None,
-             out_dir: str | Path | None = None,
+             out_dir: str | Path | None = None, pictures: bool = True,
              progress: Callable[[dict], None] | None = None,
              should_stop: Callable[[], bool] | None = None) -> dict:
     """Plan `formula` (default: the scene's) in `scene`; the contract's `plan` JSON plus
     `exit_code` (0 solved, 1 not solved in time, 2 infeasible), `tree_size`, `iterations`, `seed`,
-    `planner`, `knowledge`, `reason` (why unsolved). Nothing is written when `out_dir` is None."""
+    `planner`, `knowledge`, `reason` (why unsolved). Nothing is written when `out_dir` is None;
+    the picture and the animation only with `pictures` (drawing them takes longer than most
+    plans: `picture` and `animation` stay None without)."""
     solution = solve_plan(scene, formula=formula, seed=seed, time_limit=time_limit, knowledge=knowledge,
                           planner=planner, kb=kb, progress=progress, should_stop=should_stop)
     out, result = solution.plan, solution.result
     if out_dir is not None and out["solved"]:
-        from planner_backend.render import draw, plan_title
-
         robot, bodies = _robot_and_bodies(scene, solution.states)
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
         trajectory = _write_trajectory(out_dir / "trajectory.json", scene, result, robot, bodies,
                                        solution.dt, out["formula"], out["simplified"])
-        title = plan_title(out["formula"], out["simplified"], result.planning_time, result.solved)
-        picture, animation = draw(scene, robot[:, :2], bodies, _pushing_steps(bodies), title, out_dir,
-                                  solution.dt)
-        out.update(trajectory=str(trajectory), picture=str(picture), animation=str(animation))
+        out.update(trajectory=str(trajectory))
+        if pictures:
+            from planner_backend.render import draw, plan_title  # matplotlib: only to draw
+
+            title = plan_title(out["formula"], out["simplified"], result.planning_time, result.solved)
+            picture, animation = draw(scene, robot[:, :2], bodies, _pushing_steps(bodies), title, out_dir,
+                                      solution.dt)
+            out.update(picture=str(picture), animation=str(animation))
     return out
 
 

@@ -4,6 +4,7 @@ trajectory refused, infeasible and bad input, and the paper's scenario B from th
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 from PIL import Image
@@ -111,6 +112,15 @@ def test_cli_plan_scenario_b(tmp_path, capsys):
     assert result["trace"][-1] == "p4"
     for key, name in (("trajectory", "trajectory.json"), ("picture", "plan.png"), ("animation", "plan.gif")):
         assert result[key] == str(tmp_path / name) and (tmp_path / name).stat().st_size > 0
+
+
+def test_cli_plan_without_out_writes_the_trajectory_alone_into_out_scene(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    code = main(["plan", str(SCENES / "scenario-b.yaml"), "--seed", "1", "--json", "--quiet"])
+    result = json.loads(capsys.readouterr().out)
+    assert code == 0 and result["picture"] is None and result["animation"] is None
+    assert result["trajectory"] == str(Path("out") / "scenario-b" / "trajectory.json")
+    assert sorted(p.name for p in (tmp_path / "out" / "scenario-b").iterdir()) == ["trajectory.json"]
 
 
 def test_cli_plan_bad_input(tmp_path, capsys):

@@ -37,7 +37,8 @@ def register(subparsers):
     cmd.add_argument("--kb-url", default=None, metavar="URL",
                      help="use the HTTP knowledge service at URL instead of the in-process one")
     cmd.add_argument("--out", default=None, metavar="DIR",
-                     help="write trajectory.json, plan.png and plan.gif here (default: out/<scene>)")
+                     help="write trajectory.json, plan.png and plan.gif here (default: trajectory.json "
+                          "alone, into out/<scene>)")
     cmd.add_argument("--quiet", action="store_true", help="no progress on stderr")
     cmd.add_argument("--robustness", type=int, default=None, metavar="N",
                      help="also replay the plan open-loop in N true worlds sampled from the error "
@@ -141,7 +142,7 @@ def run(args):
     try:
         result = run_plan(scene, formula=args.formula, seed=args.seed, time_limit=args.time_limit,
                           knowledge=not args.no_knowledge, planner=args.planner,
-                          kb=kb, out_dir=out_dir, progress=progress)
+                          kb=kb, out_dir=out_dir, pictures=args.out is not None, progress=progress)
     finally:
         if progress is not None:
             progress.close()

@@ -24,7 +24,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
@@ -84,7 +83,7 @@ class GridNavigator:
         window, xs, ys, occupied = self._window(start, goal)
         for rect in self._near(window) + [np.asarray(r, dtype=float) for r in movable_rectangles]:
             _rasterise(rect, xs, ys, window, occupied[1:-1, 1:-1])
-        clearance = ndimage.distance_transform_edt(~occupied)[1:-1, 1:-1] * res
+        clearance = _clearance(occupied, res)
         for margin in MARGINS:
             free = clearance >= radius + margin
             start_cell = _nearest_free(free, xs, ys, sx, sy, res)
@@ -108,7 +107,7 @@ class GridNavigator:
         (wx0, wy0, wx1, wy1), xs, ys, occupied = grid
         for rect in self._near((wx0, wy0, wx1, wy1)) + [np.asarray(r, dtype=float) for r in obstacles]:
             _rasterise(rect, xs, ys, (wx0, wy0, wx1, wy1), occupied[1:-1, 1:-1])
-        clearance = ndimage.distance_transform_edt(~occupied)[1:-1, 1:-1] * res
+        clearance = _clearance(occupied, res)
         price = np.zeros(clearance.shape)
         closed = np.zeros(clearance.shape, dtype=bool)
         for movable in movables:
@@ -155,6 +154,15 @@ class GridNavigator:
         b = self._fixed_boxes
         near = np.nonzero((b[:, 0] < wx1) & (b[:, 2] > wx0) & (b[:, 1] < wy1) & (b[:, 3] > wy0))[0]
         return [self.fixed[i] for i in near]
+
+
+def _clearance(occupied: np.ndarray, res: float) -> np.ndarray:
+    """Distance (m) from each inner cell of the padded grid `occupied` to the nearest occupied
+    cell. scipy.ndimage is imported here: it takes longer to import than most plans take, and
+    only scenes that need a path around bodies use it."""
+    from scipy import ndimage
+
+    return ndimage.distance_transform_edt(~occupied)[1:-1, 1:-1] * res
 
 
 def _rasterise(rect: np.ndarray, xs, ys, window, occupied) -> None:
