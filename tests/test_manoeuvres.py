@@ -254,8 +254,10 @@ def test_a_manoeuvre_clears_the_blocked_door_and_the_plan_certifies():
 
 
 def test_the_planner_without_knowledge_grows_the_trees_it_grew_before():
-    """Trees of the paper's simple planner on the push scene, recorded from the code before
-    knowledge guidance was added (commit 2615c03): the same seeds grow the same trees."""
+    """Trees of the paper's simple planner on the push scene: guidance for knowledge changes
+    nothing without it, and the same seeds grow the same trees. Recorded when every dynamic
+    body was put into the robot's simulation island (planner_backend/robots/physics.py), which
+    changed the solver's order and so the last bits of every step with a box in it."""
     grown = [(run_plan(push_scene(), seed=s, time_limit=60.0, knowledge=False)) for s in (1, 2)]
     assert [(r["tree_size"], r["iterations"], r["pushes"], r["path_length"]) for r in grown] == [
-        (199, 61, 28, 3.7936), (784, 239, 27, 4.1439)]
+        (199, 61, 28, 3.795), (806, 243, 34, 4.357)]

@@ -152,3 +152,34 @@ def test_a_step_is_the_same_whatever_the_world_did_before(family, variant):
     assert len(states) > 200
     tree.close()
     replay.close()
+
+
+@pytest.mark.parametrize("variant, size", [(4, 24), (1, 24), (4, 400)])
+def test_a_step_in_clutter_is_the_same_in_a_fresh_world(variant, size):
+    """Among many touching boxes, a world that lived through thousands of steps (the planner's)
+    and a world made for the one step (a certification's) give the same floats: pybullet's
+    solver order must not depend on the world's history. Both regimes: every box in the world
+    (24) and only the boxes a step may touch (400)."""
+    from kb.scene import scene_from_dict
+    from planner_backend.bench.clutter_scenes import clutter_scene
+
+    scene = scene_from_dict(clutter_scene("clutter", variant, size))
+    tree = PhysicsWorld(scene)
+    rng = np.random.default_rng(variant)
+    states, compared = [tree.initial.copy()], 0
+    for i in range(3000 if size <= 24 else 1000):
+        state = states[rng.integers(len(states))] if rng.random() < 0.3 else states[-1]
+        boxes = state[ROBOT_FIELDS:].reshape(-1, BODY_FIELDS)[:, :2]
+        toward = boxes[np.argmin(((boxes - state[:2]) ** 2).sum(axis=1))] - state[:2]
+        force = tuple(10 * toward / (np.linalg.norm(toward) + 1e-9) + rng.normal(0, 3, 2))
+        step = tree.step(state, force, 3)
+        if step.snapshot is None:
+            continue
+        if i % 5 == 0:
+            fresh = PhysicsWorld(scene)
+            assert fresh.step(state, force, 3).snapshot.tolist() == step.snapshot.tolist(), f"step {i}"
+            fresh.close()
+            compared += 1
+        states.append(step.snapshot)
+    assert compared > 150
+    tree.close()

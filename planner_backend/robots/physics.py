@@ -4,7 +4,8 @@ Design (why it looks like this):
 
 - One pybullet client per `PhysicsWorld`, in DIRECT mode, and every call names it: several
   worlds live in one process (planner + certification) without seeing each other.
-- Determinism: fixed time step, fixed solver iterations, deterministic overlapping pairs. The
+- Determinism: fixed time step, fixed solver iterations, deterministic overlapping pairs, and
+  all dynamic bodies in one simulation island (`_movable_box`). The
   world's whole dynamic state is the snapshot; `restore` first parks every dynamic body out of
   reach and runs one collision pass, so no contact cached from an earlier, unrelated state
   survives into the next step. Every step (`step`) starts from such a restore, so a step depends
@@ -122,9 +123,9 @@ class PhysicsWorld:
         self._index_of: dict[int, int] = {}
         self._placed: dict[int, list | None] = {}
         self._motors_on: dict[int, bool] = {}
-        if len(self._movable) <= LOCAL_ABOVE:  # every box in the world for good, before the robot
+        self.robot = self._robot(scene.robot)  # first: every box is tied to it (`_movable_box`)
+        if len(self._movable) <= LOCAL_ABOVE:  # every box in the world for good
             self._hold(self._everyone)
-        self.robot = self._robot(scene.robot)
         self.robot_mass = scene.robot.mass + 2 * CARRIER_MASS  # with its joints' carriers
         self.initial = self._initial_snapshot(scene)
         self._locality = LocalBoxes(np.array([b.box.size for b in scene.movable_bodies]),
@@ -176,6 +177,16 @@ class PhysicsWorld:
                                                       physicsClientId=c)
         uid = self._planar_chain(h / 2, self._shapes[k], body.mass, yaw_joint=True)
         pb.changeDynamics(uid, 2, lateralFriction=body.friction, physicsClientId=c)
+        # One island: a gear of zero force from the robot to the box, which never acts. Bullet
+        # sorts its multibody constraints (the friction motors among them) by island with an
+        # unstable sort, and islands are numbered from a union-find over contact pairs whose
+        # order depends on the broadphase's history; so a world that lived through other steps
+        # solved the same step in another order, and its floats differed in the last bits,
+        # which contacts amplify. With every dynamic body in the robot's island, the order is
+        # the order of creation (`_hold`), whatever came before.
+        tie = pb.createConstraint(self.robot, 1, uid, 2, pb.JOINT_GEAR, (0, 0, 1), (0, 0, 0), (0, 0, 0),
+                                  physicsClientId=c)
+        pb.changeConstraint(tie, gearRatio=1, maxForce=0, physicsClientId=c)
         return uid
 
     def _robot(self, robot) -> int:
