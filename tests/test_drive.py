@@ -15,8 +15,8 @@ from kb.scene import scene_from_dict
 from planner_backend.search.decomposition import TriangularDecomposition
 from planner_backend.guidance.drive import Drive, movables_near
 from planner_backend.guidance.knowledge import knowledge_guidance
-from planner_backend.guidance.navigation import GridNavigator, Movable
-from kb.planar import rectangle
+from planner_backend.guidance.navigation import MARGINS, RESOLUTION, GridNavigator, Movable
+from kb.planar import distance_to, rectangle
 from planner_backend.robots.push_system import PushSystem
 
 ROBOT = {"model": "sphere", "radius": 0.2, "mass": 1.0, "max_force": 10.0, "max_speed": 1.0}
@@ -68,6 +68,28 @@ def test_a_soft_path_goes_round_when_that_costs_less():
     path, price = navigator.soft_path(start, goal, box)
     assert price < 0.01  # round the box, not through it (at most grazing its margin)
     assert min(abs(x - 2.0) for x, y in path if 1.1 < y < 1.7) > 0.3 + 0.2 - 0.03
+
+
+
+def clearance_along(path, rect) -> float:
+    """The least distance from the polyline `path` to the rectangle `rect`, sampled every cm."""
+    points = [np.asarray(a) + t * (np.asarray(b) - np.asarray(a))
+              for a, b in zip(path, path[1:]) for t in np.linspace(0, 1, 1 + int(100 * math.dist(a, b)))]
+    return min(distance_to(rect, p) for p in points)
+
+
+def test_a_soft_path_keeps_the_wider_margin_round_a_corner_and_the_narrow_one_where_only_it_fits():
+    radius = 0.2
+    block = rectangle((2.0, 0.75, 0.0), (0.5, 0.75))  # from the bottom edge up to y = 1.5
+    navigator = GridNavigator((0, 0, 4, 4), [block], radius)
+    path, price = navigator.soft_path((1.0, 1.0), (3.0, 1.0))  # over the block's top, round its corners
+    assert price == 0 and clearance_along(path, block) >= radius + MARGINS[0] - RESOLUTION
+    gap = 2 * (radius + 0.025)  # room for the second margin, not the first
+    walls = [rectangle((1.0 - gap / 4, 2.0, 0.0), (1.0 - gap / 4, 0.2)),
+             rectangle((3.0 + gap / 4, 2.0, 0.0), (1.0 - gap / 4, 0.2))]
+    narrow = GridNavigator((0, 0, 4, 4), walls, radius)
+    path, price = narrow.soft_path((2.0, 1.0), (2.0, 3.0))
+    assert price == 0 and min(clearance_along(path, w) for w in walls) >= radius + MARGINS[-1] - RESOLUTION
 
 
 def tight_pair_scene():

@@ -84,18 +84,12 @@ class GridNavigator:
         for rect in self._near(window) + [np.asarray(r, dtype=float) for r in movable_rectangles]:
             _rasterise(rect, xs, ys, window, occupied[1:-1, 1:-1])
         clearance = _clearance(occupied, res)
-        for margin in MARGINS:
-            free = clearance >= radius + margin
-            start_cell = _nearest_free(free, xs, ys, sx, sy, res)
-            goal_cell = _nearest_free(free, xs, ys, gx, gy, res)
-            if start_cell is None or goal_cell is None:
-                continue
-            cells = _grid_path(free, clearance - radius, start_cell, goal_cell, res)
-            if cells is not None:
-                points = [(float(xs[i]), float(ys[j])) for i, j in cells]
-                corners = _prune(points, free, xs, ys, res)
-                return [(sx, sy)] + corners[1:-1] + [(gx, gy)]
-        return None
+        found = _widest_path(clearance, np.zeros(clearance.shape, dtype=bool), radius, start, goal, xs, ys, res)
+        if found is None:
+            return None
+        free, cells = found
+        corners = _prune([(float(xs[i]), float(ys[j])) for i, j in cells], free, xs, ys, res)
+        return [(sx, sy)] + corners[1:-1] + [(gx, gy)]
 
     def soft_path(self, start, goal, movables=(), obstacles=()) -> tuple[list, float] | None:
         """Waypoints from `start` to `goal` that may cross the `movables` (Movable) at the price
@@ -112,14 +106,10 @@ class GridNavigator:
         closed = np.zeros(clearance.shape, dtype=bool)
         for movable in movables:
             _price(movable, xs, ys, radius + SOFT_MARGIN, 2 * radius, price, closed)
-        free = (clearance >= radius + MARGINS[-1]) & ~closed
-        start_cell = _nearest_free(free, xs, ys, sx, sy, res)
-        goal_cell = _nearest_free(free, xs, ys, gx, gy, res)
-        if start_cell is None or goal_cell is None:
+        found = _widest_path(clearance, closed, radius, start, goal, xs, ys, res, PUSH_PRICE * price)
+        if found is None:
             return None
-        cells = _grid_path(free, clearance - radius, start_cell, goal_cell, res, PUSH_PRICE * price)
-        if cells is None:
-            return None
+        free, cells = found
         points = [(float(xs[i]), float(ys[j])) for i, j in cells]
         paid = float(sum(price[c] for c in cells)) * res
         corners = _prune(points, free & (price == 0), xs, ys, res, keep=price > 0)
@@ -178,6 +168,22 @@ def _rasterise(rect: np.ndarray, xs, ys, window, occupied) -> None:
         return
     px, py = np.meshgrid(xs[i0:i1], ys[j0:j1], indexing="ij")
     occupied[i0:i1, j0:j1] |= inside_convex(rect, px, py)
+
+
+def _widest_path(clearance, closed, radius, start, goal, xs, ys, res, extra=None):
+    """The grid path (`_grid_path`) from `start` to `goal` with the first of MARGINS that joins
+    them, over the cells that clear the robot by it and are not `closed`, and those cells; None
+    when no margin does."""
+    for margin in MARGINS:
+        free = (clearance >= radius + margin) & ~closed
+        start_cell = _nearest_free(free, xs, ys, *start, res)
+        goal_cell = _nearest_free(free, xs, ys, *goal, res)
+        if start_cell is None or goal_cell is None:
+            continue
+        cells = _grid_path(free, clearance - radius, start_cell, goal_cell, res, extra)
+        if cells is not None:
+            return free, cells
+    return None
 
 
 def _nearest_free(free, xs, ys, x, y, res, search: float = 0.15):
