@@ -74,6 +74,17 @@ class GridNavigator:
         self.fixed = [np.asarray(r, dtype=float) for r in fixed_rectangles]
         self._fixed_boxes = np.array([[r[:, 0].min(), r[:, 1].min(), r[:, 0].max(), r[:, 1].max()]
                                       for r in self.fixed]).reshape(-1, 4)
+        # scipy.ndimage is imported by a navigator, not with this module: it takes longer to
+        # import than most plans take, and only push manoeuvres make a navigator (before the
+        # planner's clock starts).
+        from scipy import ndimage
+
+        self._distance_transform = ndimage.distance_transform_edt
+
+    def _clearance(self, occupied: np.ndarray) -> np.ndarray:
+        """Distance (m) from each inner cell of the padded grid `occupied` to the nearest
+        occupied cell."""
+        return self._distance_transform(~occupied)[1:-1, 1:-1] * self.resolution
 
     def path(self, start, goal, movable_rectangles=()) -> list[tuple[float, float]] | None:
         """Waypoints from `start` to `goal` (both included), or None when the goal cannot be
@@ -83,7 +94,7 @@ class GridNavigator:
         window, xs, ys, occupied = self._window(start, goal)
         for rect in self._near(window) + [np.asarray(r, dtype=float) for r in movable_rectangles]:
             _rasterise(rect, xs, ys, window, occupied[1:-1, 1:-1])
-        clearance = _clearance(occupied, res)
+        clearance = self._clearance(occupied)
         found = _widest_path(clearance, np.zeros(clearance.shape, dtype=bool), radius, start, goal, xs, ys, res)
         if found is None:
             return None
@@ -101,7 +112,7 @@ class GridNavigator:
         (wx0, wy0, wx1, wy1), xs, ys, occupied = grid
         for rect in self._near((wx0, wy0, wx1, wy1)) + [np.asarray(r, dtype=float) for r in obstacles]:
             _rasterise(rect, xs, ys, (wx0, wy0, wx1, wy1), occupied[1:-1, 1:-1])
-        clearance = _clearance(occupied, res)
+        clearance = self._clearance(occupied)
         price = np.zeros(clearance.shape)
         closed = np.zeros(clearance.shape, dtype=bool)
         for movable in movables:
@@ -145,14 +156,6 @@ class GridNavigator:
         near = np.nonzero((b[:, 0] < wx1) & (b[:, 2] > wx0) & (b[:, 1] < wy1) & (b[:, 3] > wy0))[0]
         return [self.fixed[i] for i in near]
 
-
-def _clearance(occupied: np.ndarray, res: float) -> np.ndarray:
-    """Distance (m) from each inner cell of the padded grid `occupied` to the nearest occupied
-    cell. scipy.ndimage is imported here: it takes longer to import than most plans take, and
-    only scenes that need a path around bodies use it."""
-    from scipy import ndimage
-
-    return ndimage.distance_transform_edt(~occupied)[1:-1, 1:-1] * res
 
 
 def _rasterise(rect: np.ndarray, xs, ys, window, occupied) -> None:
