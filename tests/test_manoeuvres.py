@@ -211,6 +211,53 @@ def test_a_push_manoeuvre_moves_the_box_as_far_as_meant(door):
     assert controls < 60
 
 
+
+def jam_scene():
+    """A corridor along x (inside y 1.7 .. 2.3, too narrow to pass a box in it) with a crossing
+    at x 2.5 .. 3.6; in it box-a on p1 and box-b west of it, 5 cm apart, in the crossing. The two
+    together are too heavy to push west (11.8 N of friction, 10 N of force), and box-a's west
+    face, from which it would be pushed east off p1, has box-b in its mRegion."""
+    walls = [{"name": f"wall-{side}-{part}", "movable": False,
+              "box": {"center": [(x0 + x1) / 2, y], "size": [x1 - x0, 0.3]}}
+             for side, y in (("south", 1.55), ("north", 2.45)) for part, (x0, x1) in (("w", (0.5, 2.5)), ("e", (3.6, 5.0)))]
+    boxes = [{"name": "box-a", "movable": True, "mass": 1.4, "friction": 0.5, "box": {"center": [3.9, 2.0], "size": [0.6, 0.5]}},
+             {"name": "box-b", "movable": True, "mass": 1.0, "friction": 0.5, "box": {"center": [3.25, 2.0], "size": [0.6, 0.5]}}]
+    return scene_from_dict({
+        "name": "jam", "workspace": [0, 0, 6, 4], "robot": {**ROBOT, "start": [4.6, 2.0, 0.0]},
+        "bodies": walls + boxes, "formula": "F p1",
+        "regions": [{"name": "p1", "polygon": [[3.7, 1.8], [4.1, 1.8], [4.1, 2.2], [3.7, 2.2]]}]})
+
+
+def test_a_box_in_the_mregion_that_would_clear_a_region_is_pushed_out_of_it_first():
+    kb = LocalKnowledgeBase()
+    scene = jam_scene()
+    scene_id = kb.load(scene)
+    guidance = knowledge_guidance(scene, kb.evaluate(scene_id)["bodies"], kb.constants())
+    decomposition = TriangularDecomposition(scene, obstacles=guidance.obstacles)
+    system = PushSystem(scene, kb, scene_id)
+    try:
+        guide = guidance.manoeuvres(system, decomposition)
+        state = system.start()
+        a, b = guide.bodies
+        kappa = system.kappa(system.body_key(state), ["box-a"])["bodies"]["box-a"]
+        west_face = next(m for m in kappa["mregions"] if m["direction"] == "+x")
+        assert (west_face["reason"], west_face["by"]) == ("occupied", "box-b")
+        assert not any(m["useful"] and m["travel"] > 0.5 for m in kappa["mregions"])  # nothing clears p1
+        passage = [decomposition.locate(*state[:2]), decomposition.locate(3.9, 2.0)]
+        poses = system.poses(state)
+        manoeuvre = guide._push(np.random.default_rng(1), state, state[:2], poses, a,
+                                rectangle(poses[a.index], a.half), passage)
+        assert manoeuvre.push.body == b and manoeuvre.push.direction in ("+y", "-y")
+        while (control := manoeuvre.next_control(state)) is not None:
+            result = system.propagate(state, control, 1)
+            assert result.stopped is None, result.stopped
+            state = result.states[-1]
+        kappa = system.kappa(system.body_key(state), ["box-a"])["bodies"]["box-a"]
+        west_face = next(m for m in kappa["mregions"] if m["direction"] == "+x")
+        assert west_face["active"] and west_face["useful"] and west_face["travel"] > 0.5  # box-a may go now
+    finally:
+        system.close()
+
 # --- the knowledge-aware lead --------------------------------------------------------------------
 
 

@@ -15,6 +15,9 @@ translation that clears a tentative path):
   box in a corridor), a push along the lead's direction *carries* the body toward where it can be;
 - only useful pushes are considered: the robot can stand in the mRegion and the push has travel
   (prolog_rules/push_effects.pl, through κ);
+- where no useful push can be had but one would serve were its mRegion not occupied by another
+  movable body (κ says which), that body is pushed out of the mRegion first: boxes jammed in a
+  row are cleared from the one whose face is free;
 - a blocking body the robot can go round near by is passed (`_around`) rather than pushed, and
   where nothing blocks, a *move* follows the passage clear of every body (`_move`).
 
@@ -82,6 +85,7 @@ class PushManoeuvres:
                        for k, b in enumerate(scene.movable_bodies)]
         self.pushable = [b for b in self.bodies if b.name in set(pushable)]
         self.pushable_index = {b.index for b in self.pushable}
+        self._pushable_by_name = {b.name: b for b in self.pushable}
         self._pushable_rows = np.array([b.index for b in self.pushable], dtype=int)
         self._pushable_reach = np.array([math.hypot(*b.half) for b in self.pushable])
         self.body_reach = np.array([math.hypot(*b.half) for b in self.bodies])
@@ -139,45 +143,92 @@ class PushManoeuvres:
         return centroids[near[-1] if len(near) else 0]
 
     def _push(self, rng, state, robot, poses, body: Body, rect, passage):
-        """A push of `body`, which blocks `passage` near the robot, that clears the passage, or
-        else carries the body along it; then on through the passage. None when no useful push
-        does either, or none has a standing point the robot can reach."""
+        """A push of `body`, which blocks `passage` near the robot, that clears the passage; else
+        a push of a movable body out of the mRegion of such a push (`_clearing`); else a push
+        that carries the body along the passage; then on through it. Only pushes whose standing
+        point the robot can reach count. None when there is none."""
         key = self.system.body_key(state)
         tried = self.tried.setdefault((body.index, self.system.pose_in(key, body.index), tuple(passage)), [])
         if len(tried) >= ATTEMPTS or any(m is not None and m.done_what_meant for m in tried):
             return None
-        pose = poses[body.index]
         kappa = self.system.kappa(key, [body.name])["bodies"][body.name]
         triangles = self.triangles[passage]
-        lead = self._lead_direction(pose, triangles)
-        candidates = []  # (carries?, cost, direction, standing point, offset, distance)
+        lead = self._lead_direction(poses[body.index], triangles)
+        own = self._candidates(rng, state, robot, poses, body, rect, kappa, triangles, lead)
+        manoeuvre = (self._first_reachable(state, robot, [c for c in own if not c[0]], passage)
+                     or self._clearing(rng, state, robot, poses, body, rect, kappa, triangles, lead, passage)
+                     or self._first_reachable(state, robot, [c for c in own if c[0]], passage))
+        tried.append(manoeuvre)  # None too: no useful push reachable counts as a try
+        return manoeuvre
+
+    def _candidates(self, rng, state, robot, poses, body: Body, rect, kappa, regions, lead) -> list[tuple]:
+        """The useful pushes of `body` (κ `kappa`) that get it off `regions` (polygons) or, with
+        a `lead`, carry it along (`_serves`), each as (carries?, cost, body, direction, standing
+        point, offset, distance), cheapest first: the distance to the standing point plus the
+        push's."""
+        pose = poses[body.index]
+        candidates = []
         for mregion in kappa["mregions"]:
             if not mregion["useful"]:
                 continue
             direction, travel = mregion["direction"], mregion["travel"]
-            unit = push_axis(pose[2], direction)
             place = self._standing_point(state, pose, body, direction, mregion["polygon"])
             if place is None:
                 continue
+            served = self._serves(rect, pose, mregion, regions, lead)
+            if served is None:
+                continue
             stand, offset = place
             approach = float(np.hypot(*(stand - robot)))
-            clear = clearing_distance(rect, unit, triangles, self.slop)
-            if clear + OVERSHOOT <= travel:
+            carries, clear = served
+            if carries:
+                distance = rng.uniform(min(2 * body.half[axis_of(direction)], travel), travel)
+                candidates.append((True, approach + distance, body, direction, stand, offset, distance))
+            else:
                 distance = rng.uniform(clear + OVERSHOOT, min(travel, clear + OVERSHOOT + self.radius))
-                candidates.append((False, approach + clear, direction, stand, offset, distance))
-            elif unit @ lead >= CARRY_ALIGNMENT:
-                extent = 2 * body.half[axis_of(direction)]
-                distance = rng.uniform(min(extent, travel), travel)
-                candidates.append((True, approach + distance, direction, stand, offset, distance))
-        candidates.sort(key=lambda c: (c[0], c[1]))
-        others = self.rectangles_near(state, [robot, *(c[3] for c in candidates)])
-        for _, _, direction, stand, offset, distance in candidates:
+                candidates.append((False, approach + clear, body, direction, stand, offset, distance))
+        return sorted(candidates, key=lambda c: c[1])
+
+    def _first_reachable(self, state, robot, candidates, passage):
+        """The manoeuvre of the first of `candidates` (`_candidates`) whose standing point the
+        robot can reach clear of the other bodies, or None."""
+        others = self.rectangles_near(state, [robot, *(c[4] for c in candidates)])
+        for _, _, body, direction, stand, offset, distance in candidates:
             path = self.navigator.path(robot, stand, others)
             if path is not None:
-                manoeuvre = Manoeuvre(self, path, Push(body, direction, distance, offset), passage)
-                tried.append(manoeuvre)
+                return Manoeuvre(self, path, Push(body, direction, distance, offset), passage)
+        return None
+
+    def _clearing(self, rng, state, robot, poses, body: Body, rect, kappa, regions, lead, passage):
+        """A push that clears the mRegion of a push of `body` that would serve (`_serves`) but
+        for the movable body standing in it (κ: occupied, by that body): the first push of a
+        jam of boxes in a row, which frees the face the next one is pushed from. None when no
+        such mRegion has an occupant the robot can push out of it."""
+        key, pose = self.system.body_key(state), poses[body.index]
+        for mregion in kappa["mregions"]:
+            occupant = self._pushable_by_name.get(mregion.get("by")) if mregion.get("reason") == "occupied" else None
+            if occupant is None or self._serves(rect, pose, mregion, regions, lead) is None:
+                continue
+            occupant_kappa = self.system.kappa(key, [occupant.name])["bodies"][occupant.name]
+            region = np.asarray(mregion["polygon"], dtype=float)[None]
+            candidates = self._candidates(rng, state, robot, poses, occupant,
+                                          rectangle(poses[occupant.index], occupant.half), occupant_kappa, region, None)
+            manoeuvre = self._first_reachable(state, robot, candidates, passage)
+            if manoeuvre is not None:
                 return manoeuvre
-        tried.append(None)  # no useful push reachable: counted as a try
+        return None
+
+    def _serves(self, rect, pose, mregion, regions, lead):
+        """How a push along κ's `mregion` of the body of rectangle `rect` and `pose` gets it off
+        `regions` (convex polygons): (False, s) when it clears them within its travel, s the
+        least clearing translation; else (True, None) when the push carries it along `lead`
+        (a unit vector; None: never); else None."""
+        unit = push_axis(pose[2], mregion["direction"])
+        clear = clearing_distance(rect, unit, regions, self.slop)
+        if clear + OVERSHOOT <= mregion["travel"]:
+            return False, clear
+        if lead is not None and unit @ lead >= CARRY_ALIGNMENT:
+            return True, None
         return None
 
     def _move(self, state, robot, passage, blocked: int):
