@@ -134,15 +134,20 @@ def test_no_grid_path_into_a_closed_room():
 # --- manoeuvres ----------------------------------------------------------------------------------
 
 
-@pytest.fixture(scope="module")
-def door():
+def guided(scene):
+    """The push system of `scene` with its knowledge guidance, decomposition and manoeuvres."""
     kb = LocalKnowledgeBase()
-    scene = door_scene()
     scene_id = kb.load(scene)
     guidance = knowledge_guidance(scene, kb.evaluate(scene_id)["bodies"], kb.constants())
     decomposition = TriangularDecomposition(scene, obstacles=guidance.obstacles)
     system = PushSystem(scene, kb, scene_id)
-    return scene, system, guidance, decomposition, guidance.manoeuvres(system, decomposition)
+    return system, guidance, decomposition, guidance.manoeuvres(system, decomposition)
+
+
+@pytest.fixture(scope="module")
+def door():
+    scene = door_scene()
+    return (scene, *guided(scene))
 
 
 def test_a_box_against_a_wall_is_pushed_off_centre(door):
@@ -229,14 +234,8 @@ def jam_scene():
 
 
 def test_a_box_in_the_mregion_that_would_clear_a_region_is_pushed_out_of_it_first():
-    kb = LocalKnowledgeBase()
-    scene = jam_scene()
-    scene_id = kb.load(scene)
-    guidance = knowledge_guidance(scene, kb.evaluate(scene_id)["bodies"], kb.constants())
-    decomposition = TriangularDecomposition(scene, obstacles=guidance.obstacles)
-    system = PushSystem(scene, kb, scene_id)
+    system, _, decomposition, guide = guided(jam_scene())
     try:
-        guide = guidance.manoeuvres(system, decomposition)
         state = system.start()
         a, b = guide.bodies
         kappa = system.kappa(system.body_key(state), ["box-a"])["bodies"]["box-a"]
