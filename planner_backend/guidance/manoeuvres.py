@@ -156,7 +156,7 @@ class PushManoeuvres:
         lead = self._lead_direction(poses[body.index], triangles)
         own = self._candidates(rng, state, robot, poses, body, rect, kappa, triangles, lead)
         manoeuvre = (self._first_reachable(state, robot, [c for c in own if not c[0]], passage)
-                     or self._clearing(rng, state, robot, poses, body, rect, kappa, triangles, lead, passage)
+                     or self._clearing(rng, state, robot, key, poses, body, rect, kappa, triangles, lead, passage)
                      or self._first_reachable(state, robot, [c for c in own if c[0]], passage))
         tried.append(manoeuvre)  # None too: no useful push reachable counts as a try
         return manoeuvre
@@ -199,12 +199,12 @@ class PushManoeuvres:
                 return Manoeuvre(self, path, Push(body, direction, distance, offset), passage)
         return None
 
-    def _clearing(self, rng, state, robot, poses, body: Body, rect, kappa, regions, lead, passage):
+    def _clearing(self, rng, state, robot, key, poses, body: Body, rect, kappa, regions, lead, passage):
         """A push that clears the mRegion of a push of `body` that would serve (`_serves`) but
         for the movable body standing in it (κ: occupied, by that body): the first push of a
         jam of boxes in a row, which frees the face the next one is pushed from. None when no
-        such mRegion has an occupant the robot can push out of it."""
-        key, pose = self.system.body_key(state), poses[body.index]
+        such mRegion has an occupant the robot can push out of it. `key`: the state's body key."""
+        pose = poses[body.index]
         for mregion in kappa["mregions"]:
             occupant = self._pushable_by_name.get(mregion.get("by")) if mregion.get("reason") == "occupied" else None
             if occupant is None or self._serves(rect, pose, mregion, regions, lead) is None:
