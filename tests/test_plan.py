@@ -121,6 +121,9 @@ def test_cli_plan_without_out_writes_the_trajectory_alone_into_out_scene(tmp_pat
     assert code == 0 and result["picture"] is None and result["animation"] is None
     assert result["trajectory"] == str(Path("out") / "scenario-b" / "trajectory.json")
     assert sorted(p.name for p in (tmp_path / "out" / "scenario-b").iterdir()) == ["trajectory.json"]
+    main(["plan", str(SCENES / "scenario-b.yaml"), "--seed", "1", "--quiet"])
+    text = capsys.readouterr().out
+    assert "trajectory  out/scenario-b/trajectory.json" in text and "picture" not in text
 
 
 def test_cli_plan_bad_input(tmp_path, capsys):

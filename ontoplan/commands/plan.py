@@ -175,7 +175,8 @@ def render(result: dict) -> str:
     if robust is not None:
         lines.append(f"robustness  {robust['accepted']}/{robust['worlds']} worlds accept the plan "
                      f"open-loop ({describe_error(robust['model_error'])})")
-    lines += [f"{name:<11} {result[name]}" for name in ("trajectory", "picture", "animation")]
+    lines += [f"{name:<11} {result[name]}" for name in ("trajectory", "picture", "animation")
+              if result[name] is not None]  # the pictures only when drawn (--out)
     return "\n".join(lines)
 
 
