@@ -2,10 +2,11 @@
 
     .venv/bin/python bench/bench_physics.py                        # this checkout
     .venv/bin/python bench/bench_physics.py --code OTHER_CHECKOUT  # and another, run by turns
-    .venv/bin/python bench/bench_physics.py --cases clutter-4@24,grid-tight-2@400 --steps 2000 --runs 3
+    .venv/bin/python bench/bench_physics.py --generate clutter=4@24 --generate grid-tight=2@400 --steps 3000 --runs 1
 
 A planner's world jumps between the states of its tree. Per case (a clutter family's variant at a
-size, planner_backend/bench/clutter_scenes.py) one world takes `--steps` steps of 3 physics steps
+size, planner_backend/bench/clutter_scenes.py, named as `ontoplan bench --generate` names them)
+one world takes `--steps` steps of 3 physics steps
 each, from its last state or (three times in ten) from an earlier one, pushing toward the nearest
 box with a random wobble; every fifth step is also taken in a world made for it alone, and the two
 snapshots compared float for float. Reported per case and checkout: the median over `--runs`
@@ -25,6 +26,9 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from planner_backend.bench.scenegen import CLUTTER_FAMILIES, parse_generate  # noqa: E402
 
 CHILD = r"""
 import json, sys, time
@@ -62,15 +66,6 @@ print(json.dumps({"steps_per_second": steps / spent, "mismatches": mismatches, "
 """
 
 
-def parse_case(text: str) -> tuple[str, int, int]:
-    """`FAMILY-VARIANT@SIZE`, e.g. `grid-tight-2@400`."""
-    name, _, size = text.partition("@")
-    family, _, variant = name.rpartition("-")
-    if not (family and variant.isdigit() and size.isdigit()):
-        raise argparse.ArgumentTypeError(f"a case is FAMILY-VARIANT@SIZE, got {text!r}")
-    return family, int(variant), int(size)
-
-
 def run_once(code: Path, case: tuple[str, int, int], steps: int) -> dict:
     out = subprocess.run([sys.executable, "-c", CHILD, json.dumps([*case, steps])], cwd=code,
                          env={**os.environ, "PYTHONPATH": str(code)},
@@ -80,14 +75,18 @@ def run_once(code: Path, case: tuple[str, int, int], steps: int) -> dict:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--cases", default="clutter-4@24,clutter-1@24,clutter-4@400,grid-tight-2@400",
-                        help="FAMILY-VARIANT@SIZE, comma-separated")
+    parser.add_argument("--generate", action="append", metavar="FAMILY=V@SIZE[,V@SIZE...]",
+                        help="clutter scenes, as `ontoplan bench --generate` takes them; repeatable "
+                             "(default: clutter=4@24,1@24,4@400 and grid-tight=2@400)")
     parser.add_argument("--steps", type=int, default=2000, help="steps per run (2000)")
     parser.add_argument("--runs", type=int, default=3, help="fresh processes per case and checkout (3)")
     parser.add_argument("--code", type=Path, action="append", default=[],
                         help="another checkout to measure by turns with this one")
     args = parser.parse_args(argv)
-    cases = [parse_case(c) for c in args.cases.split(",")]
+    specs = args.generate or ["clutter=4@24,1@24,4@400", "grid-tight=2@400"]
+    cases = [case for spec in specs for case in parse_generate(spec)]
+    if any(family not in CLUTTER_FAMILIES for family, _, _ in cases):
+        parser.error(f"--generate: the clutter families only ({', '.join(CLUTTER_FAMILIES)})")
     codes = [ROOT, *(c.resolve() for c in args.code)]
     print("| case | checkout | steps/s (median) | runs | mismatches |")
     print("|---|---|---|---|---|")
@@ -99,7 +98,7 @@ def main(argv=None) -> int:
         for code, runs in results.items():
             rate = statistics.median(r["steps_per_second"] for r in runs)
             bad, compared = sum(r["mismatches"] for r in runs), sum(r["compared"] for r in runs)
-            print(f"| {case[0]}-{case[1]}@{case[2]} | {code.name} | {rate:.0f} | {len(runs)} | {bad}/{compared} |")
+            print(f"| {case[0]}={case[1]}@{case[2]} | {code.name} | {rate:.0f} | {len(runs)} | {bad}/{compared} |")
     return 0
 
 
