@@ -55,7 +55,9 @@ def free_space(scene):
 def test_areas_add_up_to_the_free_workspace(scene, decomposition):
     assert decomposition.areas.min() > 0
     assert decomposition.areas.max() <= 0.05 + 1e-12
-    assert decomposition.areas.sum() == pytest.approx(free_space(scene).area, rel=1e-9)
+    free = free_space(scene)
+    # vertices are rounded to the decomposition's grid, 1e-6 m in a 6 m workspace
+    assert decomposition.areas.sum() == pytest.approx(free.area, abs=free.boundary.length * 1e-6)
 
 
 def test_every_region_is_kept_whole_by_its_triangles(scene, decomposition):
@@ -123,3 +125,45 @@ def test_a_hint_does_not_change_the_answer(decomposition):
 def test_bad_area_bound_is_refused(scene):
     with pytest.raises(ValueError, match="max_area"):
         TriangularDecomposition(scene, max_area=0)
+
+
+#: Triangulates, for each clutter scene named on the command line, the free space with the
+#: obstacles the knowledge adds (the too-heavy boxes, grown by the robot's radius), and prints
+#: each decomposition's triangle count and how far its area is from the free space's.
+TRIANGULATE_WITH_KNOWLEDGE = r"""
+import json, sys
+from kb.local import LocalKnowledgeBase
+from kb.scene import scene_from_dict
+from planner_backend.bench.scenegen import family_scene
+from planner_backend.guidance.knowledge import knowledge_guidance
+from planner_backend.search.decomposition import TriangularDecomposition
+kb = LocalKnowledgeBase()
+for family, variant, size in json.loads(sys.argv[1]):
+    scene = scene_from_dict(family_scene(family, variant, size))
+    evaluation = kb.evaluate(kb.load(scene), None)
+    guidance = knowledge_guidance(scene, evaluation["bodies"], kb.constants())
+    decomposition = TriangularDecomposition(scene, obstacles=guidance.obstacles)
+    gap = abs(decomposition.areas.sum() - decomposition.free_space.area)
+    print(json.dumps([len(guidance.obstacles), len(decomposition), gap]), flush=True)
+"""
+
+
+def test_knowledge_obstacles_in_clutter_are_triangulated_quickly():
+    """Heavy boxes grown by the robot's radius overlap in clutter; clipping the regions to that
+    free space computed crossings a second time, a nanometre from the first, and Triangle's
+    quality refinement never ended around them (these variants hung before the geometry was
+    rounded to one grid). A child process, so that a regression fails instead of hanging."""
+    import json
+    import subprocess
+    import sys
+
+    cases = [("clutter", 22, 100), ("clutter", 26, 100), ("clutter", 102, 100), ("clutter", 104, 100)]
+    done = subprocess.run([sys.executable, "-c", TRIANGULATE_WITH_KNOWLEDGE, json.dumps(cases)],
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    rows = [json.loads(line) for line in done.stdout.splitlines()]
+    assert len(rows) == len(cases)
+    for (obstacles, triangles, gap), case in zip(rows, cases):
+        assert obstacles >= 10, case  # the knowledge did add the heavy boxes
+        assert 200 <= triangles <= 2000, case  # the area bound alone asks for 200
+        assert gap < 1e-4, case

@@ -36,10 +36,13 @@ from shapely.geometry import box as shapely_box
 #: Default bound on a triangle's area, as a fraction of the workspace area.
 DEFAULT_AREA_FRACTION = 0.005
 MIN_ANGLE_DEGREES = 20
-#: Geometry is snapped to a power-of-ten grid about this fraction of the workspace size, so that
-#: rounding errors (a wall at 3.1 - 0.1 against one at 3.0) give Triangle no needle-thin
-#: features; decimal scene coordinates stay where they are.
-SNAP_FRACTION = 1e-9
+#: Every overlay (the union of the obstacles, the free space, the regions clipped to it, the
+#: noding of their outlines) rounds to one power-of-ten grid about this fraction of the
+#: workspace size. Rounding errors then give Triangle no needle-thin features: a wall at
+#: 3.1 - 0.1 against one at 3.0, or a crossing of a region's outline with two overlapping
+#: grown obstacles computed twice, once per overlay, a nanometre apart (around such pairs the
+#: quality refinement never ended). Decimal scene coordinates stay where they are.
+SNAP_FRACTION = 1e-6
 
 
 class TriangularDecomposition:
@@ -62,15 +65,14 @@ class TriangularDecomposition:
         snap = 10.0 ** math.floor(math.log10(SNAP_FRACTION * max(xmax - xmin, ymax - ymin)))
 
         fixed = shapely.unary_union([b.box.footprint() for b in scene.bodies if not b.movable]
-                                    + list(obstacles))
-        fixed = shapely.set_precision(fixed.intersection(workspace), snap)
-        free = shapely.set_precision(workspace.difference(fixed), snap)
-        regions = [shapely.set_precision(r.shape.intersection(free), snap) for r in scene.regions]
+                                    + list(obstacles), grid_size=snap).intersection(workspace, grid_size=snap)
+        free = workspace.difference(fixed, grid_size=snap)
+        regions = [r.shape.intersection(free, grid_size=snap) for r in scene.regions]
         self.free_space = free
         self.region_shapes = dict(zip(scene.proposition_names, regions))
         self.letters: tuple[str, ...] = ("",) + tuple(scene.proposition_names)
 
-        points, segments = _noded_segments([free.boundary] + [g.boundary for g in regions if not g.is_empty])
+        points, segments = _noded_segments([free.boundary] + [g.boundary for g in regions if not g.is_empty], snap)
         pslg = {"vertices": points, "segments": segments}
         hole_points = [p.representative_point().coords[0] for p in shapely.get_parts(fixed) if p.area > 0]
         if hole_points:
@@ -175,9 +177,10 @@ class TriangularDecomposition:
         return np.where(found & inside, cand[np.arange(len(xy)), first], -1)
 
 
-def _noded_segments(boundaries):
-    """The boundaries' line work cut at every crossing, as Triangle's PSLG: (points, segments)."""
-    noded = shapely.unary_union(boundaries)
+def _noded_segments(boundaries, snap: float):
+    """The boundaries' line work cut at every crossing and rounded to the `snap` grid, as
+    Triangle's PSLG: (points, segments)."""
+    noded = shapely.unary_union(boundaries, grid_size=snap)
     index: dict[tuple[float, float], int] = {}
     segments = []
     for line in shapely.get_parts(noded):
