@@ -1,6 +1,10 @@
 """The triangular decomposition: it covers exactly the free workspace, keeps every region whole,
 and its point locator agrees with shapely."""
 
+import json
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 import shapely
@@ -153,10 +157,6 @@ def test_knowledge_obstacles_in_clutter_are_triangulated_quickly():
     free space computed crossings a second time, a nanometre from the first, and Triangle's
     quality refinement never ended around them (these variants hung before the geometry was
     rounded to one grid). A child process, so that a regression fails instead of hanging."""
-    import json
-    import subprocess
-    import sys
-
     cases = [("clutter", 22, 100), ("clutter", 26, 100), ("clutter", 102, 100), ("clutter", 104, 100)]
     done = subprocess.run([sys.executable, "-c", TRIANGULATE_WITH_KNOWLEDGE, json.dumps(cases)],
                           capture_output=True, text=True, timeout=120)
