@@ -46,14 +46,15 @@ class ServerProcess:
         if self.token:
             env["ONTOPLAN_API_TOKEN"] = self.token
         self.url = f"http://127.0.0.1:{port}"
-        self.log = open(self.data_dir / f"serve-{port}.log", "wb")
+        self.log_path = self.data_dir / f"serve-{port}.log"
+        self.log = open(self.log_path, "wb")
         self.process = subprocess.Popen(
             [str(ONTOPLAN), "serve", "--port", str(port), "--data-dir", str(self.data_dir), *self.options],
             env=env, stdout=self.log, stderr=subprocess.STDOUT)
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
             if self.process.poll() is not None:
-                raise RuntimeError(f"ontoplan serve exited: {(self.data_dir / f'serve-{port}.log').read_text()}")
+                raise RuntimeError(f"ontoplan serve exited: {self.log_text()}")
             try:
                 if requests.get(f"{self.url}/health", timeout=2).status_code == 200:
                     return self
@@ -62,6 +63,11 @@ class ServerProcess:
             time.sleep(0.2)
         self.stop()
         raise RuntimeError("ontoplan serve did not answer /health within 60 s")
+
+    def log_text(self) -> str:
+        """What the server wrote so far (stdout and stderr): for a failing test's message."""
+        self.log.flush()
+        return self.log_path.read_text(errors="replace")
 
     def __enter__(self) -> "ServerProcess":
         return self.start()

@@ -27,7 +27,8 @@ def fuzzed(tmp_path_factory):
 
     with ServerProcess(tmp_path_factory.mktemp("fuzzed"), options=("--plan-queue", "0")) as proc:
         doc = yaml.safe_load((SCENES / "scenario-a.yaml").read_text())
-        requests.post(f"{proc.url}/v1/scenes", json=doc, headers=proc.headers, timeout=30).raise_for_status()
+        stored = requests.post(f"{proc.url}/v1/scenes", json=doc, headers=proc.headers, timeout=30)
+        assert stored.ok, f"{stored.status_code} {stored.text}\n{proc.log_text()[-4000:]}"
         yield proc
 
 
