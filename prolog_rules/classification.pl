@@ -4,7 +4,8 @@
       travel_obstacles/2,      % +Scene, -Obstacles
       chain_push/6,            % +Scene, +Footprints, +Footprint, +Direction, +Static, -Push
       pose_travels/3,          % +Scene, +Footprint, -Travels
-      classify/5               % +Scene, +Footprints, +Body, -Class, -Knowledge
+      classify/5,              % +Scene, +Footprints, +Body, -Class, -Knowledge
+      remember/4               % +Counter, +Scene, :Forget, :Fact
     ]).
 /** <module> Classification of the rigid bodies (the paper's B_fixed, B_free, B_co)
 
@@ -44,6 +45,8 @@ with the poses its clients sent, megabytes that only grew.
 :- use_module(rectangles).
 
 :- dynamic travel_memo_/5.
+
+:- meta_predicate remember(+, +, :, :).
 
 %! travel_memo_limit(+Scene, -Limit) is det.
 %  The most poses the process remembers the travels of before it forgets them all, when a pose
@@ -314,19 +317,23 @@ pose_travels(Scene, fp(Body, Pose, Corners, BBox), Travels) :-
                 ( push_direction(D),
                   push_travel(fp(Body, Pose, Corners, BBox), D, Index, Workspace, Travel, By) ),
                 Travels),
-        remember_travels(Hash, Scene, Generation, Body-Pose, Travels)
+        remember(ontoplan_travel_memo_size, Scene, travel_memo_(_, _, _, _, _),
+                 travel_memo_(Hash, Scene, Generation, Body-Pose, Travels))
     ).
 
-%  remember_travels(+Hash, +Scene, +Generation, +Key, +Travels): add to the memo, emptied first
-%  when it holds its limit (the count is a flag, which threads update atomically).
-remember_travels(Hash, Scene, Generation, Key, Travels) :-
-    flag(ontoplan_travel_memo_size, Size, Size + 1),
+%! remember(+Counter, +Scene, :Forget, :Fact) is det.
+%
+%  Add Fact to a memo of the process, bounded as the travel memo is (travel_memo_limit/2, for a
+%  body of Scene): when the memo holds its limit it is emptied first (every clause of Forget).
+%  Counter names the flag that counts the memo's facts (threads update flags atomically).
+remember(Counter, Scene, Forget, Fact) :-
+    flag(Counter, Size, Size + 1),
     (   travel_memo_full(Scene, Size)
-    ->  retractall(travel_memo_(_, _, _, _, _)),
-        flag(ontoplan_travel_memo_size, _, 1)
+    ->  retractall(Forget),
+        flag(Counter, _, 1)
     ;   true
     ),
-    assertz(travel_memo_(Hash, Scene, Generation, Key, Travels)).
+    assertz(Fact).
 
 %  active_directions(+MRegions, -Directions): the directions of the active mRegions, in order.
 active_directions([], []).

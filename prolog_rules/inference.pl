@@ -27,6 +27,15 @@ directions differ.
 
 States are `state(robot(X, Y, Yaw), Poses)`, Poses a list of `pose(Body, X, Y, Yaw)`; bodies
 without a pose stand at their scene pose.
+
+INFERENCE is incremental: a planner's states differ from one another by the few bodies its robot
+pushed, and a body's knowledge depends on its pose and on the bodies around it, those of its
+mRegions and those its pushes' chains meet, which the rules look up through
+mregions:near_footprints/4 alone. So the knowledge of a body is kept with the record of those
+lookups (knowledge_memo_/6), and asked again in a state where each lookup finds the same bodies
+at the same poses it is that knowledge again: only the bodies that moved, and those whose
+neighbourhood a moved body entered or left, are worked out anew. The memo is the process's and
+bounded as the travel memo is (classification:remember/4).
 */
 
 :- set_prolog_flag(optimise, true).
@@ -41,6 +50,10 @@ without a pose stand at their scene pose.
 :- use_module(accessibility).
 :- use_module(contact).
 :- use_module(ltl).
+
+%  knowledge_memo_(Hash, Scene, Generation, Body-Pose, Record, Knowledge): the kappa of Body at
+%  Pose in a state whose neighbourhoods are those of Record (mregions:recorded_neighbourhoods/3).
+:- dynamic knowledge_memo_/6.
 
 %! kappa(+Scene, +State, -Bodies:list) is det.
 %  The instantiated knowledge of every body in State.
@@ -74,7 +87,47 @@ bodies_knowledge(Scene, State, Kind, Bodies) :-
     findall(B, body_kind(Scene, B, Kind), Selected),
     maplist(body_knowledge(Scene, View), Selected, Bodies).
 
-body_knowledge(Scene, Footprints, B, body(B, Class, Kind, Directions, MRegions)) :-
+%  body_knowledge(+Scene, +Footprints, +Body, -Knowledge): kappa of Body in the state of
+%  Footprints; of a pushable body from the knowledge memo where it holds (knowledge_memo_/6).
+body_knowledge(Scene, Footprints, B, Knowledge) :-
+    Footprints \== [],
+    body_kind(Scene, B, movable), !,
+    body_footprint(Footprints, B, fp(_, Pose, _, _)),
+    scene_loaded(Scene, Generation),
+    term_hash(B-Pose, Hash),
+    (   knowledge_memo_(Hash, Scene, Generation, B-Pose, Record, Found),
+        same_neighbourhoods(Footprints, Record)
+    ->  Knowledge = Found
+    ;   recorded_neighbourhoods(Footprints, found_knowledge(Scene, Footprints, B, Knowledge), Record),
+        forget_older(Hash, Scene, Generation, B-Pose),
+        remember(ontoplan_knowledge_memo_size, Scene, knowledge_memo_(_, _, _, _, _, _),
+                 knowledge_memo_(Hash, Scene, Generation, B-Pose, Record, Knowledge))
+    ).
+body_knowledge(Scene, Footprints, B, Knowledge) :-
+    found_knowledge(Scene, Footprints, B, Knowledge).
+
+%  forget_older(+Hash, +Scene, +Generation, +Key): keep the newest knowledge_memo_per_pose/1 - 1
+%  memos of Key: each is checked in turn when Key is asked for, and a body standing still while
+%  others move about it has a memo for every neighbourhood it had.
+forget_older(Hash, Scene, Generation, Key) :-
+    knowledge_memo_per_pose(Most),
+    findall(Ref, clause(knowledge_memo_(Hash, Scene, Generation, Key, _, _), true, Ref), Refs),
+    length(Refs, N),
+    (   N >= Most
+    ->  Drop is N - Most + 1,
+        length(Older, Drop),
+        append(Older, _, Refs),
+        maplist(erase_memo, Older)
+    ;   true
+    ).
+
+erase_memo(Ref) :-
+    ignore(catch(erase(Ref), error(existence_error(_, _), _), true)).   % another thread was first
+
+%  knowledge_memo_per_pose(-Most): how many neighbourhoods of one body at one pose are kept.
+knowledge_memo_per_pose(2).
+
+found_knowledge(Scene, Footprints, B, body(B, Class, Kind, Directions, MRegions)) :-
     classify(Scene, Footprints, B, Class, knowledge(Kind, Directions, Found, Pushes)),
     (   Found == []
     ->  Faces = []

@@ -167,4 +167,26 @@ test(evaluate_without_formula) :-
     set_region_access(in, []),
     evaluate(in, none, evaluation(none, [], _)).
 
+%  The knowledge memo: states in which the cart comes into free-box's -y mRegion and into the way
+%  of its pushes, and leaves again, asked in turn, twice over.
+memo_states([[], [pose(cart, 4.5, 1.6, 0.0)], [], [pose(cart, 4.5, 1.6, 0.0)],
+             [pose(cart, 5.2, 2.0, 0.0)], [pose('free-box', 3.0, 2.0, 0.0)], [pose(cart, 4.5, 1.6, 0.0)], []]).
+
+test(knowledge_memo_answers_what_the_rules_find, [setup(retractall(inference:knowledge_memo_(_, _, _, _, _, _)))]) :-
+    memo_states(States),
+    forall(member(Poses, States),
+           ( state_view(in, state(robot(0.5, 0.5, 0.0), Poses), View),
+             forall(body_kind(in, B, movable),
+                    ( inference:body_knowledge(in, View, B, Memo),
+                      inference:found_knowledge(in, View, B, Found),
+                      assertion(Memo == Found) )) )).
+
+test(knowledge_memo_keeps_a_neighbourhood_once,
+     [setup(retractall(inference:knowledge_memo_(_, _, _, _, _, _))), true(Counts == [1, 1, 2, 2])]) :-
+    memo_states([S0, S1, _, _, S2|_]),
+    findall(N, ( member(Poses, [S0, S0, S1, S2]),
+                 movable_kappa(in, state(robot(0.5, 0.5, 0.0), Poses), _),
+                 aggregate_all(count, inference:knowledge_memo_(_, in, _, 'free-box'-_, _, _), N) ),
+            Counts).
+
 :- end_tests(inference).

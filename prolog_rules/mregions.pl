@@ -5,6 +5,8 @@
       indexed_footprints/2,      % +Footprints, -Indexed
       body_footprint/3,          % +Footprints, +Body, -Footprint
       near_footprints/4,         % +Footprints, +Body, +Around, -Near
+      recorded_neighbourhoods/3, % +Footprints, :Goal, -Record
+      same_neighbourhoods/2,     % +Footprints, +Record
       body_mregions/4,           % +Scene, +Footprints, +Body, -MRegions
       mregions_among/4,          % +Scene, +Footprint, +Near, -MRegions
       face_region/6,             % +Scene, +Footprint, +Near, +Direction, +Depth, -MRegion
@@ -45,6 +47,11 @@ neighbourhood, not the scene.
 :- use_module(scene_kb).
 :- use_module(rectangles).
 :- use_module(push_effects).
+
+:- meta_predicate recorded_neighbourhoods(+, 0, -).
+
+%  While recording_ holds (in this thread), near_footprints/4 notes what it is asked for.
+:- thread_local recording_/0, recorded_/1.
 
 %! push_direction(?Direction) is nondet.
 %  The four push directions in the body frame, in the order answers list them.
@@ -310,7 +317,14 @@ body_footprint(Footprints, Body, Footprint) :-
 %  The footprints of the bodies other than Body whose bounding boxes meet the box Around (the only
 %  ones that can overlap a region inside it), in the scene's order, in a list of footprints, its
 %  index or a view.
-near_footprints(view(base(Index, _), MovedByName, MovedFps), Body, Around, Near) :- !,
+near_footprints(Footprints, Body, Around, Near) :-
+    neighbourhood(Footprints, Body, Around, Near),
+    (   recording_
+    ->  assertz(recorded_(Body-Around))
+    ;   true
+    ).
+
+neighbourhood(view(base(Index, _), MovedByName, MovedFps), Body, Around, Near) :- !,
     numbered_obstacles(Index, Around, Based),
     not_moved(Based, MovedByName, Kept),
     meeting(MovedFps, Around, Moved),
@@ -318,12 +332,52 @@ near_footprints(view(base(Index, _), MovedByName, MovedFps), Body, Around, Near)
     keysort(Found, Sorted),
     pairs_values(Sorted, Candidates),
     neighbours(Candidates, Body, Around, Near).
-near_footprints(indexed(Array, _, Cell, Grid, Large), Body, Around, Near) :- !,
+neighbourhood(indexed(Array, _, Cell, Grid, Large), Body, Around, Near) :- !,
     indexed_near(indexed(Array, _, Cell, Grid, Large), Around, Numbers),
     foldl(nth_footprint(Array), Numbers, Candidates, []),
     neighbours(Candidates, Body, Around, Near).
-near_footprints(Footprints, Body, Around, Near) :-
+neighbourhood(Footprints, Body, Around, Near) :-
     neighbours(Footprints, Body, Around, Near).
+
+%! recorded_neighbourhoods(+Footprints, :Goal, -Record) is semidet.
+%
+%  Run Goal once and record the neighbourhoods it asks near_footprints/4 for: Record =
+%  `neighbourhoods(Asked, Digest)`, Asked `Body-Around` for each body asked about, Around the
+%  bounding box of the boxes asked about it, and Digest the variant_sha1/2 of the bodies and
+%  poses each Around holds in the state of Footprints. Whatever Goal computes from that state
+%  through near_footprints/4 alone (and from what never moves), it computes again in any state in
+%  which same_neighbourhoods/2 holds for Record: what a box holds is what the larger Around holds
+%  that meets it. Not reentrant: Goal may not record itself.
+recorded_neighbourhoods(Footprints, Goal, neighbourhoods(Asked, Digest)) :-
+    retractall(recorded_(_)),
+    setup_call_cleanup(assertz(recording_), once(Goal), retractall(recording_)),
+    findall(Q, retract(recorded_(Q)), Queries),
+    msort(Queries, Sorted),
+    group_pairs_by_key(Sorted, Grouped),
+    maplist(united_boxes, Grouped, Asked),
+    neighbourhoods_digest(Footprints, Asked, Digest).
+
+united_boxes(Body-[Box|Boxes], Body-Around) :-
+    foldl(bbox_union, Boxes, Box, Around).
+
+bbox_union(bbox(AX0, AY0, AX1, AY1), bbox(BX0, BY0, BX1, BY1), bbox(X0, Y0, X1, Y1)) :-
+    X0 is min(AX0, BX0), Y0 is min(AY0, BY0), X1 is max(AX1, BX1), Y1 is max(AY1, BY1).
+
+%! same_neighbourhoods(+Footprints, +Record) is semidet.
+%  The neighbourhoods of Record (recorded_neighbourhoods/2) hold the same bodies at the same
+%  poses in the state of Footprints as when Record was made.
+same_neighbourhoods(Footprints, neighbourhoods(Asked, Digest)) :-
+    neighbourhoods_digest(Footprints, Asked, Digest).
+
+neighbourhoods_digest(Footprints, Asked, Digest) :-
+    maplist(neighbourhood_poses(Footprints), Asked, Found),
+    variant_sha1(Found, Digest).
+
+neighbourhood_poses(Footprints, Body-Around, Poses) :-
+    neighbourhood(Footprints, Body, Around, Near),
+    maplist(footprint_pose, Near, Poses).
+
+footprint_pose(fp(Body, Pose, _, _), Body-Pose).
 
 not_moved([], _, []).
 not_moved([I-Fp|Numbered], MovedByName, Kept) :-
