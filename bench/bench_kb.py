@@ -5,7 +5,11 @@
 Every call is a real query to the rule base: LocalKnowledgeBase keeps no answers between calls
 (it keeps only what does not depend on the state: the scene and the knowledge of its fixed and
 immovable bodies, computed by the rules on load; and, in kb.ltl, the normal form of a formula
-text already seen). Targets: evaluate <= 5 ms, inference <= 0.5 ms.
+text already seen). The rules keep each body's knowledge with the neighbourhood it was found in
+(prolog_rules/inference.pl): `inference` takes turns among 7 states, so after the first round it
+measures bodies seen before where they were; `inference_new_poses` moves every body to a pose
+not seen before at each call, so every body is worked out. Targets: evaluate <= 5 ms,
+inference <= 0.5 ms.
 """
 
 from __future__ import annotations
@@ -66,6 +70,12 @@ def kb_calls(scene, kb, scene_id) -> dict:
     def inference():
         kb.inference(scene_id, states[next(cycle) % len(states)])
 
+    def inference_new_poses():
+        i = next(cycle)
+        kb.inference(scene_id, {"robot": list(scene.robot.start),
+                                "bodies": {b.name: [b.box.center[0] + 1e-6 * i, b.box.center[1], b.box.yaw]
+                                           for b in movable}})
+
     def inference_with_previous():
         i = next(cycle)
         kb.inference(scene_id, states[i % len(states)], previous=states[(i + 1) % len(states)])
@@ -76,7 +86,8 @@ def kb_calls(scene, kb, scene_id) -> dict:
         kb.validity(scene_id, states[next(cycle) % len(states)], [contact] if contact else [])
 
     return {"evaluate": lambda: kb.evaluate(scene_id), "inference": inference,
-            "inference_with_previous": inference_with_previous, "validity": validity}
+            "inference_new_poses": inference_new_poses, "inference_with_previous": inference_with_previous,
+            "validity": validity}
 
 
 def main(argv=None) -> int:
@@ -103,7 +114,7 @@ def main(argv=None) -> int:
         print(json.dumps(results, indent=2))
     else:
         print(f"{scene.name}: load {load_ms:.1f} ms; medians over {args.calls} calls ({results['machine']})")
-        for name in ("evaluate", "inference", "inference_with_previous", "validity"):
+        for name in ("evaluate", "inference", "inference_new_poses", "inference_with_previous", "validity"):
             r = results[name]
             target = TARGETS_MS.get(name)
             verdict = "" if target is None else f"  target <= {target} ms: {'met' if r['median_ms'] <= target else 'MISSED'}"

@@ -5,7 +5,7 @@
       chain_push/6,            % +Scene, +Footprints, +Footprint, +Direction, +Static, -Push
       pose_travels/3,          % +Scene, +Footprint, -Travels
       classify/5,              % +Scene, +Footprints, +Body, -Class, -Knowledge
-      remember/4               % +Counter, +Scene, :Forget, :Fact
+      remember/5               % +Counter, +Spare, +Scene, :Forget, :Fact
     ]).
 /** <module> Classification of the rigid bodies (the paper's B_fixed, B_free, B_co)
 
@@ -29,7 +29,7 @@ jammed bodies are of class op:FixedBody.
 A push's travel depends on the pushed body's pose alone (what stops it never moves), so the
 travels of the poses seen are kept (travel_memo_/5): in a planner's states most bodies stand where
 they stood in the state before. The memo is the process's, shared by its threads, and bounded
-(travel_memo_limit/2): kept per thread, a service's eight threads each filled a memo of its own
+(memo_limit/3): kept per thread, a service's eight threads each filled a memo of its own
 with the poses its clients sent, megabytes that only grew.
 */
 
@@ -46,28 +46,27 @@ with the poses its clients sent, megabytes that only grew.
 
 :- dynamic travel_memo_/5.
 
-:- meta_predicate remember(+, +, :, :).
+:- meta_predicate remember(+, +, +, :, :).
 
-%! travel_memo_limit(+Scene, -Limit) is det.
-%  The most poses the process remembers the travels of before it forgets them all, when a pose
-%  of a body of Scene is added: room for the scene's movable bodies twice over (the knowledge of
-%  one state asks for all of them) and for travel_memo_spare/1 poses more.
-travel_memo_limit(Scene, Limit) :-
+%! memo_limit(+Scene, +Spare, -Limit) is det.
+%  The most facts a memo of the process (remember/5) holds before it forgets them all, when a
+%  fact about a body of Scene is added: room for the scene's movable bodies twice over (the
+%  knowledge of one state asks for all of them) and for Spare facts more.
+memo_limit(Scene, Spare, Limit) :-
     scene_derived(Scene, movable_count, Movable),
-    travel_memo_spare(Spare),
     Limit is Spare + 2 * Movable.
 
+%  travel_memo_spare(-Poses): the spare room of the travel memo, in poses.
 travel_memo_spare(4096).
 
 movable_count(Scene, Count) :-
     aggregate_all(count, body(Scene, _, movable), Count).
 
-%  travel_memo_full(+Scene, +Size): a memo of Size poses is at its limit (the limit is only
-%  worked out once Size is past the spare poses).
-travel_memo_full(Scene, Size) :-
-    travel_memo_spare(Spare),
+%  memo_full(+Scene, +Spare, +Size): a memo of Size facts is at its limit (the limit is only
+%  worked out once Size is past the spare room).
+memo_full(Scene, Spare, Size) :-
     Size >= Spare,
-    travel_memo_limit(Scene, Limit),
+    memo_limit(Scene, Spare, Limit),
     Size >= Limit.
 
 %! body_kind(?Scene, ?Body, ?Kind) is nondet.
@@ -317,18 +316,19 @@ pose_travels(Scene, fp(Body, Pose, Corners, BBox), Travels) :-
                 ( push_direction(D),
                   push_travel(fp(Body, Pose, Corners, BBox), D, Index, Workspace, Travel, By) ),
                 Travels),
-        remember(ontoplan_travel_memo_size, Scene, travel_memo_(_, _, _, _, _),
+        travel_memo_spare(Spare),
+        remember(ontoplan_travel_memo_size, Spare, Scene, travel_memo_(_, _, _, _, _),
                  travel_memo_(Hash, Scene, Generation, Body-Pose, Travels))
     ).
 
-%! remember(+Counter, +Scene, :Forget, :Fact) is det.
+%! remember(+Counter, +Spare, +Scene, :Forget, :Fact) is det.
 %
-%  Add Fact to a memo of the process, bounded as the travel memo is (travel_memo_limit/2, for a
-%  body of Scene): when the memo holds its limit it is emptied first (every clause of Forget).
-%  Counter names the flag that counts the memo's facts (threads update flags atomically).
-remember(Counter, Scene, Forget, Fact) :-
+%  Add Fact, about a body of Scene, to a memo of the process: when the memo holds its limit
+%  (memo_limit/3) it is emptied first (every clause of Forget). Counter names the flag that
+%  counts the memo's facts (threads update flags atomically).
+remember(Counter, Spare, Scene, Forget, Fact) :-
     flag(Counter, Size, Size + 1),
-    (   travel_memo_full(Scene, Size)
+    (   memo_full(Scene, Spare, Size)
     ->  retractall(Forget),
         flag(Counter, _, 1)
     ;   true

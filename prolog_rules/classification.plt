@@ -50,7 +50,8 @@ test(rotated_quarter_turn_against_the_wall) :-
 %  answers after it was emptied as before.
 test(travel_memo_bounded) :-
     class_of('free-box', [], _, First),
-    classification:travel_memo_limit(cl, Limit),
+    classification:travel_memo_spare(Spare),
+    classification:memo_limit(cl, Spare, Limit),
     Poses is Limit + 10,
     forall(between(1, Poses, I),
            ( X is 2.0 + I / (10 * Poses),

@@ -34,8 +34,9 @@ mRegions and those its pushes' chains meet, which the rules look up through
 mregions:near_footprints/4 alone. So the knowledge of a body is kept with the record of those
 lookups (knowledge_memo_/6), and asked again in a state where each lookup finds the same bodies
 at the same poses it is that knowledge again: only the bodies that moved, and those whose
-neighbourhood a moved body entered or left, are worked out anew. The memo is the process's and
-bounded as the travel memo is (classification:remember/4).
+neighbourhood a moved body entered or left, are worked out anew. The memo is the process's, two
+neighbourhoods per body and pose, bounded (classification:remember/5) by the scene's movable
+bodies twice over and 1024 bodies more: about 2.8 KB a body, a few megabytes at most.
 */
 
 :- set_prolog_flag(optimise, true).
@@ -100,7 +101,7 @@ body_knowledge(Scene, Footprints, B, Knowledge) :-
     ->  Knowledge = Found
     ;   recorded_neighbourhoods(Footprints, found_knowledge(Scene, Footprints, B, Knowledge), Record),
         forget_older(Hash, Scene, Generation, B-Pose),
-        remember(ontoplan_knowledge_memo_size, Scene, knowledge_memo_(_, _, _, _, _, _),
+        remember(ontoplan_knowledge_memo_size, 1024, Scene, knowledge_memo_(_, _, _, _, _, _),
                  knowledge_memo_(Hash, Scene, Generation, B-Pose, Record, Knowledge))
     ).
 body_knowledge(Scene, Footprints, B, Knowledge) :-

@@ -189,4 +189,13 @@ test(knowledge_memo_keeps_a_neighbourhood_once,
                  aggregate_all(count, inference:knowledge_memo_(_, in, _, 'free-box'-_, _, _), N) ),
             Counts).
 
+test(knowledge_memo_bounded, [setup(retractall(inference:knowledge_memo_(_, _, _, _, _, _)))]) :-
+    classification:memo_limit(in, 1024, Limit),
+    Poses is Limit + 10,
+    forall(between(1, Poses, I),
+           ( X is 4.4 + I / (10 * Poses),
+             movable_kappa(in, state(robot(0.5, 0.5, 0.0), [pose('free-box', X, 2.0, 0.0)]), _) )),
+    predicate_property(inference:knowledge_memo_(_, _, _, _, _, _), number_of_clauses(Kept)),
+    assertion(Kept =< Limit).
+
 :- end_tests(inference).
