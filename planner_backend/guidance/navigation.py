@@ -255,7 +255,7 @@ def _prune(points, free, xs, ys, res, keep=None):
     """The path's corners: from each kept point, the farthest later point in sight. Points on
     cells of `keep` are kept as they are (a soft path's way through bodies is its own): a
     straight stretch ends at the first of them."""
-    kept_flags = [False] * len(points) if keep is None else [bool(keep[_cell(p, xs, ys, res)]) for p in points]
+    kept_flags = [False] * len(points) if keep is None else keep[_cells(points, xs, ys, res)].tolist()
     kept, k = [points[0]], 0
     while k < len(points) - 1:
         far = next((j for j in range(k + 1, len(points) - 1) if kept_flags[j]), len(points) - 1)
@@ -266,9 +266,11 @@ def _prune(points, free, xs, ys, res, keep=None):
     return kept
 
 
-def _cell(point, xs, ys, res) -> tuple[int, int]:
-    i = int(np.clip(round((point[0] - xs[0]) / res), 0, len(xs) - 1))
-    j = int(np.clip(round((point[1] - ys[0]) / res), 0, len(ys) - 1))
+def _cells(points, xs, ys, res) -> tuple[np.ndarray, np.ndarray]:
+    """The grid cells (rows, columns) of `points`, each the nearest cell centre's."""
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    i = np.clip(np.round((p[:, 0] - xs[0]) / res), 0, len(xs) - 1).astype(int)
+    j = np.clip(np.round((p[:, 1] - ys[0]) / res), 0, len(ys) - 1).astype(int)
     return i, j
 
 
