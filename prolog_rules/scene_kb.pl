@@ -231,9 +231,12 @@ not_rdf(E) :-
 %! ensure_ontology is det.
 %
 %  The ontologies (ontology_file/2) in their graphs, each loaded once: before the first scene, and
-%  for goals that read the store before any scene is loaded.
+%  for goals that read the store before any scene is loaded. One thread at a time: a graph is
+%  there as soon as its load begins, and a second thread that took it for loaded read an ontology
+%  half in the store (a service's first scene and its warm-up, racing).
 ensure_ontology :-
-    forall(ontology_file(Graph, File), ensure_ontology(Graph, File)).
+    with_mutex(ontoplan_ontology,
+               forall(ontology_file(Graph, File), ensure_ontology(Graph, File))).
 
 ensure_ontology(Graph, _) :-
     rdf_graph(Graph), !.

@@ -138,6 +138,23 @@ test(derived_forgotten_at_unload, [setup(load_fixture(classes, kb_c))]) :-
     \+ scene_derived(kb_c, counted_bodies, _),
     \+ scene_kb:derived_(kb_c, _, _, _).
 
+%  Threads that ask for the ontology while it is being loaded find all of it, not the part of it
+%  in the store so far.
+test(ontology_whole_for_threads_racing_to_load_it, [cleanup(ensure_ontology)]) :-
+    forall(rdf_graph(G), ( memberchk(G, [ontoplan, ontoplan_dul]) -> rdf_unload_graph(G) ; true )),
+    findall(Id, ( between(1, 4, _), thread_create(ontology_triples_seen, Id, []) ), Ids),
+    maplist(thread_join, Ids, Statuses),
+    assertion(maplist(==(true), Statuses)),
+    aggregate_all(count, rdf(_, _, _, ontoplan), Whole),
+    forall(retract(triples_seen(N)), assertion(N == Whole)).
+
+:- dynamic triples_seen/1.
+
+ontology_triples_seen :-
+    ensure_ontology,
+    aggregate_all(count, rdf(_, _, _, ontoplan), N),
+    assertz(triples_seen(N)).
+
 test(derived_once_for_all_threads, [setup(load_fixture(classes, kb_c)), cleanup(unload_scene(kb_c))]) :-
     flag(kb_derivations, _, 0),
     scene_derived(kb_c, counted_bodies, Here),
