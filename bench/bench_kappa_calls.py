@@ -16,7 +16,6 @@ answers (a digest of all of them).
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import statistics
@@ -28,7 +27,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from planner_backend.bench.scenegen import CLUTTER_FAMILIES, parse_generate  # noqa: E402
+from turns import cases_and_checkouts, checkout_parser  # noqa: E402
+
+#: The cases measured without --generate.
+DEFAULT_CASES = ["clutter=103@400", "grid-open=2@400"]
 
 RECORD = r"""
 import json, sys
@@ -84,20 +86,10 @@ def child(code: Path, program: str, argument: list) -> dict | None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--generate", action="append", metavar="FAMILY=V@SIZE[,V@SIZE...]",
-                        help="clutter scenes, as `ontoplan bench --generate` takes them; repeatable "
-                             "(default: clutter=103@400 and grid-open=2@400)")
+    parser = checkout_parser(__doc__, DEFAULT_CASES)
     parser.add_argument("--seconds", type=float, default=15.0, help="planning time whose calls are kept (15)")
-    parser.add_argument("--runs", type=int, default=3, help="fresh replays per case and checkout (3)")
-    parser.add_argument("--code", type=Path, action="append", default=[],
-                        help="another checkout to replay by turns with this one")
     args = parser.parse_args(argv)
-    specs = args.generate or ["clutter=103@400", "grid-open=2@400"]
-    cases = [case for spec in specs for case in parse_generate(spec)]
-    if any(family not in CLUTTER_FAMILIES for family, _, _ in cases):
-        parser.error(f"--generate: the clutter families only ({', '.join(CLUTTER_FAMILIES)})")
-    codes = [ROOT, *(c.resolve() for c in args.code)]
+    cases, codes = cases_and_checkouts(parser, args, DEFAULT_CASES, ROOT)
     print("| case | calls | checkout | replay total (s) | per call, median (ms) | p90 (ms) | runs | same answers |")
     print("|---|---|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as scratch:

@@ -17,7 +17,6 @@ see the same machine.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import statistics
@@ -28,7 +27,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from planner_backend.bench.scenegen import CLUTTER_FAMILIES, parse_generate  # noqa: E402
+from turns import cases_and_checkouts, checkout_parser  # noqa: E402
+
+#: The cases measured without --generate.
+DEFAULT_CASES = ["clutter=4@24,1@24,4@400", "grid-tight=2@400"]
 
 CHILD = r"""
 import json, sys, time
@@ -74,20 +76,10 @@ def run_once(code: Path, case: tuple[str, int, int], steps: int) -> dict:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--generate", action="append", metavar="FAMILY=V@SIZE[,V@SIZE...]",
-                        help="clutter scenes, as `ontoplan bench --generate` takes them; repeatable "
-                             "(default: clutter=4@24,1@24,4@400 and grid-tight=2@400)")
+    parser = checkout_parser(__doc__, DEFAULT_CASES)
     parser.add_argument("--steps", type=int, default=2000, help="steps per run (2000)")
-    parser.add_argument("--runs", type=int, default=3, help="fresh processes per case and checkout (3)")
-    parser.add_argument("--code", type=Path, action="append", default=[],
-                        help="another checkout to measure by turns with this one")
     args = parser.parse_args(argv)
-    specs = args.generate or ["clutter=4@24,1@24,4@400", "grid-tight=2@400"]
-    cases = [case for spec in specs for case in parse_generate(spec)]
-    if any(family not in CLUTTER_FAMILIES for family, _, _ in cases):
-        parser.error(f"--generate: the clutter families only ({', '.join(CLUTTER_FAMILIES)})")
-    codes = [ROOT, *(c.resolve() for c in args.code)]
+    cases, codes = cases_and_checkouts(parser, args, DEFAULT_CASES, ROOT)
     print("| case | checkout | steps/s (median) | runs | mismatches |")
     print("|---|---|---|---|---|")
     for case in cases:
