@@ -107,9 +107,10 @@ body_knowledge(Scene, Footprints, B, Knowledge) :-
 body_knowledge(Scene, Footprints, B, Knowledge) :-
     found_knowledge(Scene, Footprints, B, Knowledge).
 
-%  forget_older(+Hash, +Scene, +Generation, +Key): keep the newest knowledge_memo_per_pose/1 - 1
-%  memos of Key: each is checked in turn when Key is asked for, and a body standing still while
-%  others move about it has a memo for every neighbourhood it had.
+%  forget_older(+Hash, +Scene, +Generation, +Key): before a memo of Key is added, forget all but
+%  its newest knowledge_memo_per_pose/1 - 1: every memo of a key is checked in turn when the key
+%  is asked for, and a body standing still while others move about it would gather one for every
+%  neighbourhood it had.
 forget_older(Hash, Scene, Generation, Key) :-
     knowledge_memo_per_pose(Most),
     findall(Ref, clause(knowledge_memo_(Hash, Scene, Generation, Key, _, _), true, Ref), Refs),
@@ -128,6 +129,7 @@ erase_memo(Ref) :-
 %  knowledge_memo_per_pose(-Most): how many neighbourhoods of one body at one pose are kept.
 knowledge_memo_per_pose(2).
 
+%  found_knowledge(+Scene, +Footprints, +Body, -Knowledge): kappa of Body derived by the rules.
 found_knowledge(Scene, Footprints, B, body(B, Class, Kind, Directions, MRegions)) :-
     classify(Scene, Footprints, B, Class, knowledge(Kind, Directions, Found, Pushes)),
     (   Found == []
