@@ -101,7 +101,8 @@ body_knowledge(Scene, Footprints, B, Knowledge) :-
     ->  Knowledge = Found
     ;   recorded_neighbourhoods(Footprints, found_knowledge(Scene, Footprints, B, Knowledge), Record),
         forget_older(Hash, Scene, Generation, B-Pose),
-        remember(ontoplan_knowledge_memo_size, 1024, Scene, knowledge_memo_(_, _, _, _, _, _),
+        knowledge_memo_spare(Spare),
+        remember(ontoplan_knowledge_memo_size, Spare, Scene, knowledge_memo_(_, _, _, _, _, _),
                  knowledge_memo_(Hash, Scene, Generation, B-Pose, Record, Knowledge))
     ).
 body_knowledge(Scene, Footprints, B, Knowledge) :-
@@ -128,6 +129,10 @@ erase_memo(Ref) :-
 
 %  knowledge_memo_per_pose(-Most): how many neighbourhoods of one body at one pose are kept.
 knowledge_memo_per_pose(2).
+
+%  knowledge_memo_spare(-Bodies): the knowledge memo's room beyond twice the movable bodies
+%  (classification:memo_limit/3), in bodies: about 2.8 KB each.
+knowledge_memo_spare(1024).
 
 %  found_knowledge(+Scene, +Footprints, +Body, -Knowledge): kappa of Body derived by the rules.
 found_knowledge(Scene, Footprints, B, body(B, Class, Kind, Directions, MRegions)) :-

@@ -190,7 +190,8 @@ test(knowledge_memo_keeps_a_neighbourhood_once,
             Counts).
 
 test(knowledge_memo_bounded, [setup(retractall(inference:knowledge_memo_(_, _, _, _, _, _)))]) :-
-    classification:memo_limit(in, 1024, Limit),
+    inference:knowledge_memo_spare(Spare),
+    classification:memo_limit(in, Spare, Limit),
     Poses is Limit + 10,
     forall(between(1, Poses, I),
            ( X is 4.4 + I / (10 * Poses),

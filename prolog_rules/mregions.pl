@@ -364,7 +364,7 @@ bbox_union(bbox(AX0, AY0, AX1, AY1), bbox(BX0, BY0, BX1, BY1), bbox(X0, Y0, X1, 
     X0 is min(AX0, BX0), Y0 is min(AY0, BY0), X1 is max(AX1, BX1), Y1 is max(AY1, BY1).
 
 %! same_neighbourhoods(+Footprints, +Record) is semidet.
-%  The neighbourhoods of Record (recorded_neighbourhoods/2) hold the same bodies at the same
+%  The neighbourhoods of Record (recorded_neighbourhoods/3) hold the same bodies at the same
 %  poses in the state of Footprints as when Record was made.
 same_neighbourhoods(Footprints, neighbourhoods(Asked, Digest)) :-
     neighbourhoods_digest(Footprints, Asked, Digest).
